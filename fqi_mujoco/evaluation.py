@@ -1,0 +1,108 @@
+"""Closed-loop evaluation of a policy in a dm_control environment from a given state."""
+
+from collections.abc import Callable
+import dataclasses
+
+from dm_control.rl import control
+import numpy as np
+
+from fqi_mujoco.fuzzy_model import BatchTask, state_size
+
+__all__ = ["Trajectory", "closed_loop"]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Trajectory:
+  """A controlled trajectory of T control steps.
+
+  Attributes:
+    times: (T + 1,) s, from 0.
+    states: (T + 1, D) (qpos, qvel) at those times.
+    actions: (T, n_actuators) applied during [times[k], times[k + 1]).
+    rewards: (T,) rewards r_{k+1}.
+    in_goal: (T + 1,) bool, or None when the task has no `in_goal`.
+    gamma: the discount of `discounted_return`.
+  """
+  times: np.ndarray
+  states: np.ndarray
+  actions: np.ndarray
+  rewards: np.ndarray
+  in_goal: np.ndarray | None
+  gamma: float
+
+  @property
+  def discounted_return(self) -> float:
+    """sum_k gamma^k r_{k+1}."""
+    return float(np.sum(self.gamma ** np.arange(len(self.rewards)) * self.rewards))
+
+  @property
+  def first_entry_s(self) -> float | None:
+    """The first time the state is in the goal, or None."""
+    if self.in_goal is None or not self.in_goal.any():
+      return None
+    return float(self.times[np.argmax(self.in_goal)])
+
+  @property
+  def time_to_goal_s(self) -> float | None:
+    """The time from which the state stays in the goal to the end, or None."""
+    if self.in_goal is None or not self.in_goal[-1]:
+      return None
+    outside = np.flatnonzero(~self.in_goal)
+    return float(self.times[outside[-1] + 1]) if outside.size else 0.0
+
+  @property
+  def stays_in_goal(self) -> bool:
+    """Whether, once in the goal, the state never left it."""
+    entry = self.first_entry_s
+    return entry is not None and entry == self.time_to_goal_s
+
+
+def closed_loop(env: control.Environment, policy: Callable[[np.ndarray], np.ndarray],
+                initial_state: np.ndarray, *, seconds: float, gamma: float) -> Trajectory:
+  """Runs policy(state) -> action in env for `seconds` from initial_state.
+
+  Args:
+    env: a dm_control environment whose state is (qpos, qvel); its time limit must be at
+      least `seconds`.
+    policy: maps a (D,) state to an action.
+    initial_state: (D,) the state to start from (the task's normalisation is applied).
+    seconds: duration, a positive multiple of the control timestep.
+    gamma: discount for the return, 0 <= gamma <= 1.
+
+  Raises:
+    ValueError: a bad argument, or an episode that ends before `seconds`.
+  """
+  physics, task = env.physics, env.task
+  dim, nq = state_size(physics), physics.model.nq
+  x0 = np.asarray(initial_state, dtype=float)
+  if x0.shape != (dim,) or not np.isfinite(x0).all():
+    raise ValueError(f"initial_state must be a finite array of shape ({dim},), got {x0}")
+  n_steps = seconds / env.control_timestep()
+  if not (seconds > 0 and abs(n_steps - round(n_steps)) < 1e-9 * max(n_steps, 1)):
+    raise ValueError(f"seconds must be a positive multiple of the control timestep "
+                     f"{env.control_timestep()} s, got {seconds}")
+  if not 0.0 <= gamma <= 1.0:
+    raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
+  n_steps = int(round(n_steps))
+  if isinstance(task, BatchTask):
+    x0 = task.normalize_states(x0[None])[0]
+  env.reset()
+  with physics.reset_context():
+    physics.data.qpos[:], physics.data.qvel[:] = x0[:nq], x0[nq:]
+  state = lambda: np.concatenate([physics.data.qpos, physics.data.qvel])
+  states, actions, rewards = [state()], [], []
+  for k in range(n_steps):
+    action = np.asarray(policy(states[-1]), dtype=float)
+    time_step = env.step(action)
+    actions.append(action)
+    rewards.append(time_step.reward)
+    states.append(state())
+    if time_step.last() and k < n_steps - 1:
+      raise ValueError(f"the episode ended after {k + 1} steps, before seconds={seconds}; "
+                       f"make the environment's time limit at least that long")
+  states = np.array(states)
+  goal = getattr(task, "in_goal", None)
+  return Trajectory(times=np.arange(n_steps + 1) * env.control_timestep(), states=states,
+                    actions=np.array(actions), rewards=np.array(rewards, dtype=float),
+                    in_goal=None if goal is None else np.asarray(goal(states), dtype=bool),
+                    gamma=float(gamma))

@@ -1,0 +1,217 @@
+"""The model fuzzy Q-iteration needs: f(x_i, u_j) and rho(x_i, u_j) at every core and action.
+
+Built by setting MuJoCo's state to each partition core and stepping each discrete action for
+one control period of the environment, in batches through `mujoco.rollout`. The solver
+knows only the dm_control and MuJoCo interfaces; the task supplies its own post-step
+normalisation and reward through the optional `BatchTask` methods.
+"""
+
+from collections.abc import Callable
+import dataclasses
+import os
+from typing import Protocol, runtime_checkable
+
+from dm_control.rl import control
+import mujoco
+from mujoco import rollout
+import numpy as np
+
+from fqi_mujoco import actions as actions_lib
+from fqi_mujoco.partition import ProductPartition
+
+__all__ = ["BatchTask", "FuzzyModel", "build_model", "n_substeps", "state_size",
+           "compress_memberships"]
+
+_UNSUPPORTED_JOINTS = (mujoco.mjtJoint.mjJNT_FREE, mujoco.mjtJoint.mjJNT_BALL)
+
+
+@runtime_checkable
+class BatchTask(Protocol):
+  """What a task may offer so that the model is built without a Python loop per transition.
+
+  States are MuJoCo's (qpos, qvel) concatenated: (n, nq + nv).
+  """
+
+  def normalize_states(self, states: np.ndarray) -> np.ndarray:
+    """(n, D) raw states after a step -> (n, D), exactly what the task's after_step does."""
+
+  def transition_rewards(self, states: np.ndarray, actions: np.ndarray,
+                         next_states: np.ndarray) -> np.ndarray:
+    """(n,) the task's get_reward for each transition, given normalised next states."""
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class FuzzyModel:
+  """All N x M transitions from the cores, with their rewards and next-state memberships.
+
+  Transition r = i * M + j is core i under action j.
+
+  Attributes:
+    partition: the fuzzy partition, N sets over D state dimensions.
+    actions: (M, n_actuators) the discrete actions.
+    rewards: (N, M) rho(x_i, u_j).
+    next_states: (N * M, D) f(x_i, u_j), normalised by the task.
+    indptr: (N * M + 1,) int64; transition r's non-zero memberships are the entries
+      indptr[r]:indptr[r + 1] of `indices` and `degrees` (at most 2**D, summing to 1).
+    indices: (nnz,) int32 set indices.
+    degrees: (nnz,) float64 membership degrees mu_i'(f(x_i, u_j)).
+    n_substeps: physics steps per control period used to build it.
+  """
+  partition: ProductPartition
+  actions: np.ndarray
+  rewards: np.ndarray
+  next_states: np.ndarray
+  indptr: np.ndarray
+  indices: np.ndarray
+  degrees: np.ndarray
+  n_substeps: int
+
+  @property
+  def n_sets(self) -> int:
+    return self.partition.n_sets
+
+  @property
+  def n_actions(self) -> int:
+    return len(self.actions)
+
+  @property
+  def n_transitions(self) -> int:
+    return self.n_sets * self.n_actions
+
+  @property
+  def nbytes(self) -> int:
+    return sum(a.nbytes for a in (self.rewards, self.next_states, self.indptr, self.indices,
+                                  self.degrees))
+
+
+def n_substeps(env: control.Environment) -> int:
+  """Physics steps in one control period of env (what control.Environment itself uses)."""
+  ratio = env.control_timestep() / env.physics.timestep()
+  if abs(ratio - round(ratio)) > 1e-9 * ratio:
+    raise ValueError(f"env's control timestep {env.control_timestep()} s is not a multiple "
+                     f"of its physics timestep {env.physics.timestep()} s")
+  return int(round(ratio))
+
+
+def state_size(physics) -> int:
+  """D = nq + nv for a model whose state (qpos, qvel) can be partitioned coordinate-wise."""
+  model = physics.model
+  bad = [model.joint(i).name or str(i) for i in range(model.njnt)
+         if model.jnt_type[i] in _UNSUPPORTED_JOINTS]
+  if bad:
+    raise ValueError(f"the model's state must be coordinates a partition can cover; "
+                     f"free and ball joints are not: {bad}")
+  return model.nq + model.nv
+
+
+def compress_memberships(indices: np.ndarray, degrees: np.ndarray):
+  """Drops zero degrees of (n, K) sparse memberships: returns indptr, indices, degrees (CSR)."""
+  keep = degrees != 0.0
+  indptr = np.zeros(len(degrees) + 1, dtype=np.int64)
+  np.cumsum(keep.sum(axis=1), out=indptr[1:])
+  return indptr, indices[keep].astype(np.int32), degrees[keep]
+
+
+def build_model(env: control.Environment, partition: ProductPartition, actions: np.ndarray,
+                *, n_threads: int | None = None, chunk_size: int = 1 << 16,
+                progress: Callable[[int, int], None] | None = None) -> FuzzyModel:
+  """Builds the fuzzy Q-iteration model of a dm_control environment.
+
+  Args:
+    env: a dm_control environment whose physics state is (qpos, qvel) (no free or ball
+      joints) and whose task sets actions as controls (`base.Task.before_step`).
+    partition: a partition of the D = nq + nv dimensional state.
+    actions: (M, n_actuators) discrete actions within env's action spec.
+    n_threads: rollout threads, default the usable cores.
+    chunk_size: transitions per rollout call; bounds the memory of the intermediates.
+    progress: called as progress(done, total) after each chunk.
+
+  Returns:
+    The model. Transitions go through `mujoco.rollout`; the task's `normalize_states` and
+    `transition_rewards` (see `BatchTask`) are used when it has them, else the state is
+    left as is and rewards come from the task's get_reward, one transition at a time.
+
+  Raises:
+    ValueError: bad arguments, or a non-finite next state (naming the core and action).
+  """
+  physics, task = env.physics, env.task
+  dim = state_size(physics)
+  if partition.ndim != dim:
+    raise ValueError(f"partition must cover the {dim} state dimensions (nq + nv), "
+                     f"got {partition.ndim}")
+  actions = actions_lib.check_actions(actions, env.action_spec())
+  n_threads = n_threads or len(os.sched_getaffinity(0))
+  if not isinstance(chunk_size, int) or chunk_size < 1:
+    raise ValueError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+  nstep = n_substeps(env)
+  period = nstep * physics.timestep()
+  model = physics.model.ptr
+  nq, n_sets, n_actions = model.nq, partition.n_sets, len(actions)
+  total = n_sets * n_actions
+
+  # A template full state from a reset MjData: time 0, activations, mocap as at reset.
+  scratch = mujoco.MjData(model)
+  full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+  template = np.empty(mujoco.mj_stateSize(model, full))
+  mujoco.mj_getState(model, scratch, template, full)
+  qpos_at = 1  # FULLPHYSICS is [time, qpos, qvel, act, ...].
+
+  rewards = np.empty(total)
+  next_states = np.empty((total, dim))
+  parts = []  # Compressed memberships of each chunk, so the (n, 2**D) arrays stay small.
+  batch = isinstance(task, BatchTask)
+  datas = [mujoco.MjData(model) for _ in range(n_threads)]
+  with rollout.Rollout(nthread=n_threads) as pool:
+    for start in range(0, total, chunk_size):
+      rows = np.arange(start, min(start + chunk_size, total))
+      states = partition.cores[rows // n_actions]
+      controls = actions[rows % n_actions]
+      initial = np.tile(template, (len(rows), 1))
+      initial[:, qpos_at:qpos_at + dim] = states
+      out, _ = pool.rollout(model, datas, initial, controls[:, None, :], nstep=nstep)
+      raw = out[:, -1, qpos_at:qpos_at + dim]
+      # MuJoCo resets a diverging simulation (bad qacc) to its initial state, time 0: a
+      # trajectory whose clock did not advance over the whole period diverged.
+      elapsed = out[:, -1, 0]
+      bad = ~np.isfinite(raw).all(axis=1) | (np.abs(elapsed - period) > 1e-9 * period)
+      if bad.any():
+        r = int(rows[np.argmax(bad)])
+        raise ValueError(f"diverged (non-finite or reset by MuJoCo) next state from core "
+                         f"{r // n_actions} "
+                         f"{partition.cores[r // n_actions]} under action {r % n_actions} "
+                         f"{actions[r % n_actions]}: {raw[np.argmax(bad)]}")
+      if batch:
+        nxt = np.asarray(task.normalize_states(raw), dtype=float)
+        rewards[rows] = task.transition_rewards(states, controls, nxt)
+      else:
+        nxt = raw
+        rewards[rows] = _rewards_one_by_one(physics, task, controls, nxt, nq)
+      next_states[rows] = nxt
+      memberships = partition.memberships(nxt)
+      parts.append(compress_memberships(memberships.indices, memberships.degrees))
+      if progress is not None:
+        progress(int(rows[-1]) + 1, total)
+  indptr, indices, degrees = _concatenate_compressed(parts)
+  return FuzzyModel(partition=partition, actions=actions, rewards=rewards.reshape(
+      n_sets, n_actions), next_states=next_states, indptr=indptr, indices=indices,
+                    degrees=degrees, n_substeps=nstep)
+
+
+def _concatenate_compressed(parts):
+  """One CSR from the chunks' CSRs."""
+  counts = np.concatenate([np.diff(p[0]) for p in parts])
+  indptr = np.zeros(len(counts) + 1, dtype=np.int64)
+  np.cumsum(counts, out=indptr[1:])
+  return indptr, np.concatenate([p[1] for p in parts]), np.concatenate([p[2] for p in parts])
+
+
+def _rewards_one_by_one(physics, task, controls, next_states, nq) -> np.ndarray:
+  """The task's own get_reward at each next state, with the control that led there."""
+  out = np.empty(len(next_states))
+  for k, (u, x) in enumerate(zip(controls, next_states)):
+    with physics.reset_context():
+      physics.data.qpos[:] = x[:nq]
+      physics.data.qvel[:] = x[nq:]
+      physics.data.ctrl[:] = u
+    out[k] = task.get_reward(physics)
+  return out

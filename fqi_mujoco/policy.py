@@ -1,0 +1,69 @@
+"""Policies from theta: the paper's interpolated policy and the greedy discrete one."""
+
+from collections.abc import Mapping
+
+import dm_env
+import numpy as np
+
+from fqi_mujoco.partition import ProductPartition
+
+__all__ = ["InterpolatedPolicy", "GreedyPolicy"]
+
+
+class _Policy:
+  """State(s) or a dm_control observation / TimeStep in, action(s) out."""
+
+  def __init__(self, partition: ProductPartition, theta: np.ndarray, actions: np.ndarray):
+    theta, actions = np.asarray(theta, dtype=float), np.asarray(actions, dtype=float)
+    if theta.shape != (partition.n_sets, len(actions)):
+      raise ValueError(f"theta must have shape ({partition.n_sets}, {len(actions)}) "
+                       f"(sets x actions), got {theta.shape}")
+    if actions.ndim != 2:
+      raise ValueError(f"actions must have shape (M, n_actuators), got {actions.shape}")
+    self.partition, self.theta, self.actions = partition, theta, actions
+
+  def _states(self, x) -> tuple[np.ndarray, bool]:
+    if isinstance(x, dm_env.TimeStep):
+      x = x.observation
+    if isinstance(x, Mapping):
+      # A dm_control observation: its entries, flattened in order, must be the state.
+      x = np.concatenate([np.ravel(v) for v in x.values()])
+    x = np.asarray(x, dtype=float)
+    single = x.ndim == 1
+    return np.atleast_2d(x), single
+
+  def __call__(self, x) -> np.ndarray:
+    """(D,) or (n, D) states, an observation dict or a TimeStep -> (n_act,) or (n, n_act)."""
+    states, single = self._states(x)
+    out = self._actions(states)
+    return out[0] if single else out
+
+  def _actions(self, states: np.ndarray) -> np.ndarray:
+    raise NotImplementedError
+
+
+class InterpolatedPolicy(_Policy):
+  """h(x) = sum_i mu_i(x) u_{j_i*}, j_i* = argmax_j theta[i, j] (the paper's heuristic).
+
+  A convex combination of discrete actions, so continuous and within their bounds.
+  """
+
+  def __init__(self, partition, theta, actions):
+    super().__init__(partition, theta, actions)
+    self.core_actions = self.actions[np.argmax(self.theta, axis=1)]  # Ties: lowest index.
+
+  def _actions(self, states):
+    m = self.partition.memberships(states)
+    return np.einsum("nk,nka->na", m.degrees, self.core_actions[m.indices])
+
+
+class GreedyPolicy(_Policy):
+  """u(x) = u_j with j = argmax_j sum_i mu_i(x) theta[i, j] (ties: lowest index)."""
+
+  def q_values(self, states) -> np.ndarray:
+    """(n, M) interpolated Q(x, u_j) of (n, D) states."""
+    m = self.partition.memberships(np.atleast_2d(states))
+    return np.einsum("nk,nkm->nm", m.degrees, self.theta[m.indices])
+
+  def _actions(self, states):
+    return self.actions[np.argmax(self.q_values(states), axis=1)]

@@ -1,0 +1,138 @@
+"""Parallel (Algorithm 1) and serial (Algorithm 2) fuzzy Q-iteration on a built model."""
+
+from collections.abc import Callable
+import dataclasses
+import enum
+import time
+
+import numpy as np
+
+from fqi_mujoco import sweeps
+from fqi_mujoco.fuzzy_model import FuzzyModel
+
+__all__ = ["Algorithm", "Status", "IterationLog", "QIterationResult", "q_iteration",
+           "parallel_q_iteration", "serial_q_iteration"]
+
+
+class Algorithm(enum.Enum):
+  PARALLEL = "parallel"  # Algorithm 1: theta_{l+1} = PTF(theta_l).
+  SERIAL = "serial"  # Algorithm 2: in place, i outer, j inner, sets in the partition's order.
+
+
+class Status(enum.Enum):
+  CONVERGED = "converged"  # ||theta_{l+1} - theta_l||_inf <= eps.
+  MAX_ITERATIONS = "max_iterations"  # Stopped at max_iterations without converging.
+
+
+@dataclasses.dataclass(frozen=True)
+class IterationLog:
+  """One sweep: its number l (1-based), ||theta_l - theta_{l-1}||_inf, seconds since start."""
+  iteration: int
+  delta: float
+  elapsed_s: float
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class QIterationResult:
+  """The outcome of fuzzy Q-iteration.
+
+  Attributes:
+    theta: (N, M) the last iterate.
+    algorithm: parallel or serial.
+    status: converged or stopped at max_iterations.
+    iterations: sweeps done.
+    log: one IterationLog per sweep.
+    gamma, eps: the settings used.
+  """
+  theta: np.ndarray
+  algorithm: Algorithm
+  status: Status
+  iterations: int
+  log: tuple[IterationLog, ...]
+  gamma: float
+  eps: float
+
+  @property
+  def converged(self) -> bool:
+    return self.status is Status.CONVERGED
+
+  @property
+  def deltas(self) -> np.ndarray:
+    return np.array([entry.delta for entry in self.log])
+
+  @property
+  def solve_seconds(self) -> float:
+    return self.log[-1].elapsed_s if self.log else 0.0
+
+
+def q_iteration(model: FuzzyModel, *, algorithm: Algorithm | str, gamma: float,
+                eps: float = 1e-8, max_iterations: int = 10_000,
+                theta0: np.ndarray | None = None,
+                callback: Callable[[int, np.ndarray], None] | None = None) -> QIterationResult:
+  """Runs fuzzy Q-iteration until ||theta_{l+1} - theta_l||_inf <= eps.
+
+  Args:
+    model: the built model (rewards and next-state memberships).
+    algorithm: "parallel" (Algorithm 1) or "serial" (Algorithm 2).
+    gamma: discount, 0 <= gamma < 1.
+    eps: stopping threshold on the inf-norm change, > 0.
+    max_iterations: at most this many sweeps, >= 1.
+    theta0: (N, M) initial parameters, default zeros.
+    callback: called as callback(l, theta_l) after sweep l with a read-only view.
+
+  Returns:
+    The result; not converging within max_iterations is its status, not an exception.
+
+  Raises:
+    ValueError: a bad argument, naming it.
+  """
+  algorithm = Algorithm(algorithm)
+  gamma, eps = float(gamma), float(eps)
+  if not 0.0 <= gamma < 1.0:
+    raise ValueError(f"gamma must satisfy 0 <= gamma < 1, got {gamma}")
+  if not (np.isfinite(eps) and eps > 0):
+    raise ValueError(f"eps must be a positive finite number, got {eps}")
+  if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)) \
+      or max_iterations < 1:
+    raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
+  shape = (model.n_sets, model.n_actions)
+  if theta0 is None:
+    theta = np.zeros(shape)
+  else:
+    theta = np.array(theta0, dtype=np.float64, order="C")
+    if theta.shape != shape:
+      raise ValueError(f"theta0 must have shape {shape}, got {theta.shape}")
+    if not np.isfinite(theta).all():
+      raise ValueError("theta0 must be finite")
+  serial_sweep, parallel_sweep = sweeps.kernels(model.n_actions)
+  spare = np.empty_like(theta)
+  args = (model.rewards, gamma, model.indptr, model.indices, model.degrees)
+  log = []
+  status = Status.MAX_ITERATIONS
+  start = time.perf_counter()
+  for iteration in range(1, max_iterations + 1):
+    if algorithm is Algorithm.SERIAL:
+      delta = serial_sweep(theta, *args)
+    else:
+      delta = parallel_sweep(theta, spare, *args)
+      theta, spare = spare, theta
+    log.append(IterationLog(iteration, float(delta), time.perf_counter() - start))
+    if callback is not None:
+      view = theta.view()
+      view.flags.writeable = False
+      callback(iteration, view)
+    if delta <= eps:
+      status = Status.CONVERGED
+      break
+  return QIterationResult(theta=theta, algorithm=algorithm, status=status,
+                          iterations=len(log), log=tuple(log), gamma=gamma, eps=eps)
+
+
+def parallel_q_iteration(model: FuzzyModel, **kwargs) -> QIterationResult:
+  """Algorithm 1; keyword arguments as `q_iteration`."""
+  return q_iteration(model, algorithm=Algorithm.PARALLEL, **kwargs)
+
+
+def serial_q_iteration(model: FuzzyModel, **kwargs) -> QIterationResult:
+  """Algorithm 2; keyword arguments as `q_iteration`."""
+  return q_iteration(model, algorithm=Algorithm.SERIAL, **kwargs)

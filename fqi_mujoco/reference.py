@@ -1,0 +1,99 @@
+"""Slow, obviously correct twins of the fast paths, for tests to assert equality against."""
+
+import numpy as np
+
+from fqi_mujoco import actions as actions_lib
+from fqi_mujoco.fuzzy_model import FuzzyModel, n_substeps
+from fqi_mujoco.partition import ProductPartition, TriangularPartition
+
+__all__ = ["triangle", "dense_memberships", "transitions", "serial_sweep", "parallel_sweep"]
+
+
+def triangle(dimension: TriangularPartition, k: int, x: float) -> float:
+  """Membership of x in set k of a 1-D partition, from the triangle's definition."""
+  cores, n = dimension.cores, dimension.size
+  if dimension.cyclic:
+    period = dimension.period
+    left = cores[k - 1] - (period if k == 0 else 0.0)
+    right = cores[k + 1] if k < n - 1 else cores[0] + period
+    # Try x and its images one period away; the triangle is narrower than a period.
+    return max(_hat(left, cores[k], right, x + s) for s in (-period, 0.0, period))
+  if k == 0 and x <= cores[0] or k == n - 1 and x >= cores[-1]:
+    return 1.0
+  left = cores[k - 1] if k > 0 else cores[0]
+  right = cores[k + 1] if k < n - 1 else cores[-1]
+  return _hat(left, cores[k], right, x)
+
+
+def _hat(left: float, peak: float, right: float, x: float) -> float:
+  if left < x <= peak:
+    return (x - left) / (peak - left)
+  if peak < x < right:
+    return (right - x) / (right - peak)
+  return 1.0 if x == peak else 0.0
+
+
+def dense_memberships(partition: ProductPartition, states: np.ndarray) -> np.ndarray:
+  """(n, N): eq. (15) for every set, the product over dimensions of the 1-D triangles."""
+  states = np.atleast_2d(np.asarray(states, dtype=float))
+  out = np.zeros((len(states), partition.n_sets))
+  for i in range(partition.n_sets):
+    multi = np.unravel_index(i, partition.shape, order="F")
+    for s, x in enumerate(states):
+      out[s, i] = np.prod([triangle(dim, k, v)
+                           for dim, k, v in zip(partition.dimensions, multi, x)])
+  return out
+
+
+def transitions(env, partition: ProductPartition, actions: np.ndarray):
+  """f and rho at every core and action through the environment's own step machinery.
+
+  For each transition: reset the physics to the core, then exactly what
+  `control.Environment.step` does: task.before_step, physics.step(n_substeps),
+  task.after_step, task.get_reward.
+
+  Returns:
+    next_states: (N * M, D), rewards: (N, M).
+  """
+  physics, task = env.physics, env.task
+  actions = actions_lib.check_actions(actions, env.action_spec())
+  nq, nstep = physics.model.nq, n_substeps(env)
+  next_states = np.empty((partition.n_sets * len(actions), partition.ndim))
+  rewards = np.empty((partition.n_sets, len(actions)))
+  for i, core in enumerate(partition.cores):
+    for j, action in enumerate(actions):
+      with physics.reset_context():
+        physics.data.qpos[:] = core[:nq]
+        physics.data.qvel[:] = core[nq:]
+      task.before_step(action, physics)
+      physics.step(nstep)
+      task.after_step(physics)
+      rewards[i, j] = task.get_reward(physics)
+      next_states[i * len(actions) + j] = np.concatenate([physics.data.qpos, physics.data.qvel])
+  return next_states, rewards
+
+
+def _backup(model: FuzzyModel, theta: np.ndarray, gamma: float, i: int, j: int) -> float:
+  r = i * model.n_actions + j
+  q = [0.0] * model.n_actions
+  for p in range(model.indptr[r], model.indptr[r + 1]):
+    for a in range(model.n_actions):
+      q[a] += model.degrees[p] * theta[model.indices[p], a]
+  return model.rewards[i, j] + gamma * max(q)
+
+
+def serial_sweep(model: FuzzyModel, theta: np.ndarray, gamma: float) -> float:
+  """Algorithm 2, one sweep in place; returns the inf-norm change."""
+  delta = 0.0
+  for i in range(model.n_sets):
+    for j in range(model.n_actions):
+      new = _backup(model, theta, gamma, i, j)
+      delta = max(delta, abs(new - theta[i, j]))
+      theta[i, j] = new
+  return delta
+
+
+def parallel_sweep(model: FuzzyModel, theta: np.ndarray, gamma: float) -> np.ndarray:
+  """Algorithm 1, one sweep: returns T(theta) as a new array."""
+  return np.array([[_backup(model, theta, gamma, i, j) for j in range(model.n_actions)]
+                   for i in range(model.n_sets)])

@@ -1,0 +1,26 @@
+"""Arm problems shared by the solver tests: the paper's, and a small one for references."""
+
+import functools
+
+from fqi_mujoco import actions, fuzzy_model, paper_setup, tasks
+
+
+def arm_env(**task_kwargs):
+  return tasks.load(paper_setup.DOMAIN, paper_setup.TASK, task_kwargs=task_kwargs)
+
+
+def small_partition():
+  return paper_setup.arm_partition((-180, -90, 0, 5, 90), (-360, 0, 360))
+
+
+@functools.cache
+def paper_model() -> fuzzy_model.FuzzyModel:
+  env = arm_env()
+  return fuzzy_model.build_model(env, paper_setup.arm_partition(),
+                                 actions.bound_levels(env.action_spec()))
+
+
+@functools.cache
+def small_model() -> fuzzy_model.FuzzyModel:
+  env = arm_env()
+  return fuzzy_model.build_model(env, small_partition(), actions.bound_levels(env.action_spec()))

@@ -5,11 +5,11 @@ import hashlib
 import json
 import os
 import pathlib
-import tempfile
 import zipfile
 
 import numpy as np
 
+from fqi_mujoco.atomic import atomic_path
 from fqi_mujoco.partition import ProductPartition, TriangularPartition
 from fqi_mujoco.policy import GreedyPolicy, InterpolatedPolicy
 
@@ -85,10 +85,8 @@ def save(path: str | os.PathLike, *, theta: np.ndarray, partition: ProductPartit
       dim_cores=np.concatenate([d.cores for d in partition.dimensions]),
       domain=domain, task=task, task_kwargs_json=json.dumps(task_kwargs, sort_keys=True),
       model_fingerprint=model_fingerprint(physics))
-  path.parent.mkdir(parents=True, exist_ok=True)
-  with tempfile.NamedTemporaryFile(dir=path.parent, suffix=".npz.tmp", delete=False) as f:
-    np.savez(f, **arrays)
-  os.replace(f.name, path)
+  with atomic_path(path) as tmp:
+    np.savez(tmp, **arrays)
   return path
 
 

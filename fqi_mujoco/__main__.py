@@ -1,0 +1,7 @@
+"""`python -m fqi_mujoco`: the command line."""
+
+import sys
+
+from fqi_mujoco.cli import main
+
+sys.exit(main())

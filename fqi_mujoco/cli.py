@@ -1,6 +1,7 @@
 """The command line: `fqi-mujoco reproduce | solve | rollout | specs | bench`."""
 
 import argparse
+import gc
 import math
 import os
 import pathlib
@@ -191,6 +192,16 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+  # The start-up imports allocate a million long-lived objects; collecting garbage among
+  # them is wasted work (about 0.2 s of the 5 s reproduce). Freeze them once imported.
+  gc.disable()
+  try:
+    return _main(argv)
+  finally:
+    gc.enable()
+
+
+def _main(argv: list[str] | None) -> int:
   args = _parser().parse_args(argv)
   reporter = _Reporter(getattr(args, "quiet", False))
   rendering = (args.command == "reproduce" and not args.no_video) or (
@@ -202,6 +213,8 @@ def main(argv: list[str] | None = None) -> int:
     except gl_backend.NoGLBackendError as e:
       raise _UserError(str(e)) from None
     from fqi_mujoco import commands  # pylint: disable=g-import-not-at-top
+    gc.freeze()
+    gc.enable()
     if args.command == "reproduce":
       _writable_dir(args.out, "--out")
     for option in ("output", "video", "json"):

@@ -16,7 +16,7 @@ class Trajectory:
   """A controlled trajectory of T control steps.
 
   Attributes:
-    times: (T + 1,) s, from 0.
+    times: (T + 1,) s, k times the control timestep.
     states: (T + 1, D) (qpos, qvel) at those times.
     actions: (T, n_actuators) applied during [times[k], times[k + 1]).
     rewards: (T,) rewards r_{k+1}.
@@ -102,7 +102,9 @@ def closed_loop(env: control.Environment, policy: Callable[[np.ndarray], np.ndar
                        f"make the environment's time limit at least that long")
   states = np.array(states)
   goal = getattr(task, "in_goal", None)
-  return Trajectory(times=np.arange(n_steps + 1) * env.control_timestep(), states=states,
+  # k * Ts rounded to the nanosecond, so that 53 * 0.05 reads 2.65, not 2.6500000000000004.
+  times = np.round(np.arange(n_steps + 1) * env.control_timestep(), 9)
+  return Trajectory(times=times, states=states,
                     actions=np.array(actions), rewards=np.array(rewards, dtype=float),
                     in_goal=None if goal is None else np.asarray(goal(states), dtype=bool),
                     gamma=float(gamma))

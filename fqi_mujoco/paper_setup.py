@@ -29,9 +29,9 @@ def arm_partition(angle_cores_deg=ANGLE_CORES_DEG,
 def scaled_arm_partition(n_angle: int, n_velocity: int) -> ProductPartition:
   """A partition like the paper's with n_angle and n_velocity cores per dimension.
 
-  Cores are spread evenly (angles over the circle from -180 deg, velocities over
-  [-360, 360] deg/s); an odd n_velocity puts a core at 0, and an n_angle divisible by 4 or
-  by 36 puts cores on 0 and +-5 deg, so the goal stays representable.
+  Cores are spread evenly: angles over the circle from -180 deg, velocities over
+  [-360, 360] deg/s. An even n_angle and an odd n_velocity put cores at the goal, 0; unlike
+  the paper's hand-placed cores, these do not crowd around it.
   """
   if n_angle < 2 or n_velocity < 2:
     raise ValueError(f"n_angle and n_velocity must be >= 2, got {n_angle}, {n_velocity}")

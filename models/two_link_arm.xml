@@ -22,7 +22,7 @@
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.16 0.18 0.21" rgb2="0.21 0.23 0.27"
              width="512" height="512" mark="edge" markrgb="0.3 0.32 0.36"/>
-    <material name="floor" texture="grid" texrepeat="6 6"/>
+    <material name="floor" texture="grid" texrepeat="8 8"/>
     <material name="upper_arm" rgba="0.15 0.45 0.85 1"/>
     <material name="forearm" rgba="0.95 0.55 0.1 1"/>
     <material name="joint" rgba="0.85 0.85 0.85 1"/>
@@ -35,12 +35,12 @@
 
   <worldbody>
     <light name="sun" pos="0 0 3" dir="0 0 -1" diffuse="0.8 0.8 0.8"/>
-    <geom name="floor" type="plane" size="1.1 1.1 0.01" pos="0 0 -0.05" material="floor"/>
+    <geom name="floor" type="plane" size="1.6 1.6 0.01" pos="0 0 -0.05" material="floor"/>
     <!-- The goal posture a = 0: both links stretched along +x. A ghost, for videos only,
          below and wider than the links so that it stays visible when the arm is on it. -->
     <geom name="goal_posture" type="capsule" fromto="0 0 -0.03 0.8 0 -0.03" size="0.04" material="goal"/>
     <site name="goal_tip" pos="0.8 0 0" size="0.03" rgba="0.2 0.85 0.3 0.6"/>
-    <camera name="top" pos="0 0 2.3" xyaxes="1 0 0 0 1 0" fovy="45"/>
+    <camera name="top" pos="0 0 2.05" xyaxes="1 0 0 0 1 0" fovy="45"/>
     <camera name="angled" pos="0 -1.25 1.3" xyaxes="1 0 0 0 0.72 0.69" fovy="55"/>
 
     <body name="upper_arm" pos="0 0 0">

@@ -1,0 +1,292 @@
+"""`fqi-mujoco bench`: every stage timed beside simple baselines in one run, and growth.
+
+Timings are medians of repeated runs in this process (end to end and growth points run in
+child processes, so their wall time and peak memory are their own). Ratios compare figures
+measured side by side, so they hold on a noisy machine. Tests never assert timings; one test
+runs `--quick` so that this command cannot rot.
+"""
+
+import json
+import os
+import pathlib
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+
+import mujoco
+import numpy as np
+import scipy
+import scipy.sparse
+
+from fqi_mujoco import actions as actions_lib
+from fqi_mujoco import fuzzy_model, paper_setup, q_iteration, sweeps, tasks
+from fqi_mujoco.reproduce import write_json
+
+__all__ = ["main", "TARGETS"]
+
+# The targets of the benchmark issue, for this 2-core machine.
+TARGETS = {"build_over_floor_max": 1.3, "loop_over_build_min": 4.0,
+           "sweep_over_scipy_max": 0.7, "reproduce_wall_s_max": 5.0,
+           "reproduce_peak_mb_max": 600.0, "million_sets_s_max": 900.0,
+           "million_sets_peak_gib_max": 8.0}
+_DEFAULT_SIZES = "paper,20:11,28:15,36:27"  # 7056 up to 944,784 sets.
+_QUICK_SIZES = "6:3,8:5"
+_QUICK_ANGLES = "-180,-90,-5,0,5,90"  # 6 x 6 x 3 x 3 = 324 sets.
+_QUICK_VELOCITIES = "-360,0,360"
+
+
+def _median(fn, repeats: int) -> float:
+  times = []
+  for _ in range(repeats):
+    start = time.perf_counter()
+    fn()
+    times.append(time.perf_counter() - start)
+  return float(np.median(times))
+
+
+def _child(args: list[str]) -> tuple[float, float, str]:
+  """Runs a Python child to completion: (wall seconds, peak RSS MiB, stdout)."""
+  start = time.perf_counter()
+  with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+    process = subprocess.Popen([sys.executable, *args], stdout=out, stderr=err)
+    _, status, usage = os.wait4(process.pid, 0)
+    wall = time.perf_counter() - start
+    process.returncode = os.waitstatus_to_exitcode(status)
+    out.seek(0)
+    err.seek(0)
+    if process.returncode != 0:
+      raise RuntimeError(f"{args} failed ({process.returncode}): {err.read()[-2000:]}")
+    return wall, usage.ru_maxrss / 1024.0, out.read()
+
+
+def _partition(size: str):
+  if size == "paper":
+    return paper_setup.arm_partition()
+  try:
+    n_angle, n_velocity = (int(v) for v in size.split(":"))
+  except ValueError:
+    raise ValueError(f"--sizes entries must be 'paper' or NA:NV, got {size!r}") from None
+  return paper_setup.scaled_arm_partition(n_angle, n_velocity)
+
+
+def _machine() -> dict:
+  import numba  # pylint: disable=g-import-not-at-top
+  cpu = platform.processor()
+  try:
+    with open("/proc/cpuinfo") as f:
+      cpu = next(l.split(":", 1)[1].strip() for l in f if l.startswith("model name"))
+  except (OSError, StopIteration):
+    pass
+  return {"cpu": cpu, "cores": len(os.sched_getaffinity(0)),
+          "python": platform.python_version(), "mujoco": mujoco.__version__,
+          "numpy": np.__version__, "numba": numba.__version__, "scipy": scipy.__version__}
+
+
+def _python_loop(env, partition, acts) -> np.ndarray:
+  """The first-draft builder: one reset, set, step and read per transition."""
+  model = env.physics.model.ptr
+  data = mujoco.MjData(model)
+  nq, nstep = model.nq, fuzzy_model.n_substeps(env)
+  out = np.empty((partition.n_sets * len(acts), partition.ndim))
+  r = 0
+  for core in partition.cores:
+    for action in acts:
+      mujoco.mj_resetData(model, data)
+      data.qpos[:] = core[:nq]
+      data.qvel[:] = core[nq:]
+      data.ctrl[:] = action
+      mujoco.mj_step(model, data, nstep)
+      out[r, :nq] = data.qpos
+      out[r, nq:] = data.qvel
+      r += 1
+  return out
+
+
+def _step_cost(env, n: int) -> float:
+  """Seconds per mj_step of the model, stepping one MjData in C."""
+  model = env.physics.model.ptr
+  data = mujoco.MjData(model)
+  data.qvel[:] = 1.0
+  mujoco.mj_step(model, data, 1000)
+  return _median(lambda: mujoco.mj_step(model, data, n), 3) / n
+
+
+def _build_section(env, partition, acts, repeats, reporter) -> tuple[dict, object]:
+  reporter.log(f"model building: {partition.n_sets} sets x {len(acts)} actions")
+  n_threads = len(os.sched_getaffinity(0))
+  model = fuzzy_model.build_model(env, partition, acts)  # Warm-up.
+  build = _median(lambda: fuzzy_model.build_model(env, partition, acts), repeats)
+  substeps = fuzzy_model.n_substeps(env)
+  step = _step_cost(env, 200_000 if repeats > 1 else 20_000)
+  floor = model.n_transitions * substeps * step / n_threads
+  loop = _median(lambda: _python_loop(env, partition, acts), 1)
+  return {"transitions": model.n_transitions, "substeps": substeps, "threads": n_threads,
+          "build_s": build, "mj_step_us": step * 1e6, "floor_s": floor,
+          "python_loop_s": loop, "build_over_floor": build / floor,
+          "loop_over_build": loop / build}, model
+
+
+def _sweep_section(model, repeats, reporter) -> dict:
+  reporter.log("sweeps: serial, parallel and the scipy formulation")
+  n, m = model.n_sets, model.n_actions
+  gamma = paper_setup.GAMMA
+  serial, parallel = sweeps.kernels(m)
+  f = scipy.sparse.csr_matrix((model.degrees, model.indices, model.indptr), shape=(n * m, n))
+  r = model.rewards.ravel()
+  rng = np.random.default_rng(0)
+  theta = rng.uniform(-30, 0, (n, m))
+  scipy_out = (r + gamma * (f @ theta).max(axis=1)).reshape(n, m)
+  compiled_out = np.empty_like(theta)
+  args = (model.rewards, gamma, model.indptr, model.indices, model.degrees)
+  parallel(theta, compiled_out, *args)
+  if not np.allclose(scipy_out, compiled_out, rtol=0, atol=1e-12):
+    raise RuntimeError("the scipy baseline does not compute the parallel sweep")
+  work = theta.copy()
+  scipy_s = _median(lambda: (r + gamma * (f @ theta).max(axis=1)).reshape(n, m), repeats)
+  serial_s = _median(lambda: serial(work, *args), repeats)
+  parallel_s = _median(lambda: parallel(theta, compiled_out, *args), repeats)
+  return {"scipy_ms": scipy_s * 1e3, "serial_ms": serial_s * 1e3,
+          "parallel_ms": parallel_s * 1e3, "serial_over_scipy": serial_s / scipy_s,
+          "parallel_over_scipy": parallel_s / scipy_s}
+
+
+def _end_to_end_section(quick: bool, repeats: int, reporter) -> dict:
+  reporter.log("end to end: fqi-mujoco reproduce --no-video (child processes)")
+  extra = ([f"--angle-cores={_QUICK_ANGLES}", f"--velocity-cores={_QUICK_VELOCITIES}",
+            "--seconds", "2"] if quick else [])
+  runs = []
+  with tempfile.TemporaryDirectory() as out:
+    args = ["-m", "fqi_mujoco", "reproduce", "--no-video", "--quiet", "--out", out, *extra]
+    _child(args)  # Warms numba's cache, as a first run after installing does.
+    for _ in range(repeats):
+      wall, peak, _ = _child(args)
+      runs.append((wall, peak))
+  walls, peaks = zip(*runs)
+  return {"command": "fqi-mujoco reproduce --no-video " + " ".join(extra),
+          "wall_s": float(np.median(walls)), "peak_mb": float(max(peaks)),
+          "runs": len(runs)}
+
+
+def _growth_point(size: str, eps: float) -> dict:
+  """One growth point, in its own process: build, one sweep of each, serial to eps."""
+  env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK)
+  partition = _partition(size)
+  acts = actions_lib.bound_levels(env.action_spec())
+  serial, parallel = sweeps.kernels(len(acts))
+  start = time.perf_counter()
+  model = fuzzy_model.build_model(env, partition, acts)
+  build = time.perf_counter() - start
+  theta = np.zeros((model.n_sets, model.n_actions))
+  args = (model.rewards, paper_setup.GAMMA, model.indptr, model.indices, model.degrees)
+  out = np.empty_like(theta)
+  parallel_s = _median(lambda: parallel(theta, out, *args), 3)
+  result = q_iteration.serial_q_iteration(model, gamma=paper_setup.GAMMA, eps=eps)
+  return {"size": size, "sets": model.n_sets, "transitions": model.n_transitions,
+          "build_s": build, "us_per_transition": build / model.n_transitions * 1e6,
+          "serial_sweep_ms": result.solve_seconds / result.iterations * 1e3,
+          "parallel_sweep_ms": parallel_s * 1e3, "iterations_to_eps": result.iterations,
+          "converged": result.converged, "solve_s": result.solve_seconds,
+          "model_mb": model.nbytes / 2**20}
+
+
+def _growth_section(sizes: list[str], eps: float, reporter) -> list[dict]:
+  rows = []
+  for size in sizes:
+    _partition(size)  # Validate before starting a child.
+    reporter.log(f"growth: {size}")
+    wall, peak, out = _child(["-m", "fqi_mujoco.bench", size, repr(eps)])
+    row = json.loads(out)
+    row.update(wall_s=wall, peak_mb=peak)
+    rows.append(row)
+  return rows
+
+
+def _render_section(frames: int, width: int, height: int, reporter) -> dict:
+  reporter.log(f"rendering: {frames} frames at {width}x{height}")
+  env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK)
+  model = env.physics.model.ptr
+  data = mujoco.MjData(model)
+  with mujoco.Renderer(model, height, width) as renderer:
+    def render_all():
+      for k in range(frames):
+        data.qpos[:] = (np.sin(0.1 * k), np.cos(0.07 * k))
+        mujoco.mj_forward(model, data)
+        renderer.update_scene(data, camera="top")
+        renderer.render()
+    render_all()
+    seconds = _median(render_all, 3)
+  return {"backend": os.environ.get("MUJOCO_GL", ""), "width": width, "height": height,
+          "fps": frames / seconds}
+
+
+def _table(report: dict) -> str:
+  b, s, e = report["build"], report["sweep"], report["end_to_end"]
+  t = TARGETS
+  lines = [
+      f"machine: {report['machine']['cpu']}, {report['machine']['cores']} cores; "
+      f"mujoco {report['machine']['mujoco']}, numba {report['machine']['numba']}",
+      "",
+      f"model building ({b['transitions']} transitions x {b['substeps']} substeps, "
+      f"{b['threads']} threads)",
+      f"  ours {b['build_s']:.3f} s | MuJoCo floor {b['floor_s']:.3f} s "
+      f"({b['mj_step_us']:.2f} us/step) | Python loop {b['python_loop_s']:.3f} s",
+      f"  build / floor = {b['build_over_floor']:.2f} (target <= {t['build_over_floor_max']})"
+      f" | loop / build = {b['loop_over_build']:.1f} (target >= {t['loop_over_build_min']})",
+      "one sweep",
+      f"  serial {s['serial_ms']:.2f} ms | parallel {s['parallel_ms']:.2f} ms | "
+      f"scipy {s['scipy_ms']:.2f} ms",
+      f"  serial / scipy = {s['serial_over_scipy']:.2f}, parallel / scipy = "
+      f"{s['parallel_over_scipy']:.2f} (target <= {t['sweep_over_scipy_max']})",
+      f"end to end: {e['command'].strip()}",
+      f"  {e['wall_s']:.2f} s wall (median of {e['runs']}; target <= "
+      f"{t['reproduce_wall_s_max']}) | {e['peak_mb']:.0f} MB peak (target <= "
+      f"{t['reproduce_peak_mb_max']:.0f})",
+      "growth",
+      "  sets      transitions  build s  us/trans  serial ms  parallel ms  iters  "
+      "wall s   peak MB"]
+  for g in report["growth"]:
+    lines.append(f"  {g['sets']:<9} {g['transitions']:<12} {g['build_s']:<8.2f} "
+                 f"{g['us_per_transition']:<9.2f} {g['serial_sweep_ms']:<10.2f} "
+                 f"{g['parallel_sweep_ms']:<12.2f} {g['iterations_to_eps']:<6} "
+                 f"{g['wall_s']:<8.1f} {g['peak_mb']:.0f}")
+  r = report["render"]
+  lines.append(f"rendering ({r['backend']}): {r['fps']:.1f} frames/s at "
+               f"{r['width']}x{r['height']}")
+  return "\n".join(lines)
+
+
+def main(args, reporter) -> int:
+  quick = args.quick
+  repeats = args.repeats or (1 if quick else 5)
+  sizes = (args.sizes or (_QUICK_SIZES if quick else _DEFAULT_SIZES)).split(",")
+  for size in sizes:
+    _partition(size)
+  env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK)
+  acts = actions_lib.bound_levels(env.action_spec())
+  partition = (paper_setup.arm_partition(tuple(map(float, _QUICK_ANGLES.split(","))),
+                                         tuple(map(float, _QUICK_VELOCITIES.split(","))))
+               if quick else paper_setup.arm_partition())
+  build, model = _build_section(env, partition, acts, repeats, reporter)
+  report = {
+      "quick": quick,
+      "machine": _machine(),
+      "targets": TARGETS,
+      "build": build,
+      "sweep": _sweep_section(model, 5 if quick else 50, reporter),
+      "end_to_end": _end_to_end_section(quick, 1 if quick else 3, reporter),
+      "growth": _growth_section(sizes, 1e-6, reporter),
+      "render": _render_section(5 if quick else 100, 160 if quick else 640,
+                                120 if quick else 480, reporter),
+  }
+  print(_table(report))
+  if args.json is not None:
+    write_json(args.json, report)
+  return 0
+
+
+if __name__ == "__main__":
+  # A growth point in a child process: python -m fqi_mujoco.bench SIZE EPS.
+  os.environ.setdefault("MUJOCO_GL", "disable")
+  print(json.dumps(_growth_point(sys.argv[1], float(sys.argv[2]))))

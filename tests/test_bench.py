@@ -1,0 +1,45 @@
+"""`fqi-mujoco bench --quick` runs and reports every documented figure (no timing asserts)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from test_cli import _require_gl
+
+
+def test_quick_bench_reports_every_key(tmp_path):
+  _require_gl()  # It measures off-screen rendering too.
+  out = tmp_path / "bench.json"
+  result = subprocess.run([sys.executable, "-m", "fqi_mujoco", "bench", "--quick", "--json",
+                           str(out), "--sizes", "6:3,8:3"], capture_output=True, text=True,
+                          timeout=600)
+  assert result.returncode == 0, result.stderr
+  assert "build / floor" in result.stdout and "serial / scipy" in result.stdout
+  report = json.loads(out.read_text())
+  assert set(report["machine"]) >= {"cpu", "cores", "python", "mujoco", "numpy", "numba"}
+  build = report["build"]
+  for key in ("build_s", "floor_s", "python_loop_s", "mj_step_us", "build_over_floor",
+              "loop_over_build"):
+    assert build[key] > 0
+  np.testing.assert_allclose(build["build_over_floor"], build["build_s"] / build["floor_s"])
+  sweep = report["sweep"]
+  for key in ("scipy_ms", "serial_ms", "parallel_ms", "serial_over_scipy",
+              "parallel_over_scipy"):
+    assert sweep[key] > 0
+  assert report["end_to_end"]["wall_s"] > 0 and report["end_to_end"]["peak_mb"] > 0
+  growth = report["growth"]
+  assert [g["sets"] for g in growth] == [6 * 6 * 3 * 3, 8 * 8 * 3 * 3]
+  for g in growth:
+    assert g["transitions"] == 9 * g["sets"] and g["converged"]
+    assert g["iterations_to_eps"] > 0 and g["peak_mb"] > 0 and g["us_per_transition"] > 0
+  assert report["render"]["fps"] > 0
+  assert report["targets"]["sweep_over_scipy_max"] == 0.7
+
+
+def test_bad_sizes_are_a_one_line_error():
+  result = subprocess.run([sys.executable, "-m", "fqi_mujoco", "bench", "--quick", "--sizes",
+                           "12x7"], capture_output=True, text=True, timeout=120)
+  assert result.returncode == 2
+  assert len(result.stderr.strip().splitlines()) == 1 and "--sizes" in result.stderr

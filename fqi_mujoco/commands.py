@@ -83,10 +83,13 @@ def rollout(args, reporter) -> int:
   env = tasks.load(saved.domain, saved.task,
                    task_kwargs={**saved.task_kwargs, "time_limit": args.seconds})
   saved.check_matches(env)
+  if args.video is not None:
+    from fqi_mujoco import video  # pylint: disable=g-import-not-at-top
+    video.check_video_settings(env, args.video, camera=args.camera, width=args.width,
+                               height=args.height, fps=args.fps)
   trajectory = evaluation.closed_loop(env, saved.policy(args.policy), np.array(args.x0),
                                       seconds=args.seconds, gamma=saved.gamma)
   if args.video is not None:
-    from fqi_mujoco import video  # pylint: disable=g-import-not-at-top
     video.render_trajectory(env, trajectory, args.video, camera=args.camera, width=args.width,
                             height=args.height, fps=args.fps,
                             progress=lambda d, n: reporter.progress("video", d, n))

@@ -8,7 +8,7 @@ import numpy as np
 
 from fqi_mujoco.fuzzy_model import BatchTask, state_size
 
-__all__ = ["Trajectory", "closed_loop"]
+__all__ = ["Trajectory", "closed_loop", "control_steps"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -57,6 +57,15 @@ class Trajectory:
     return entry is not None and entry == self.time_to_goal_s
 
 
+def control_steps(env: control.Environment, seconds: float) -> int:
+  """The number of control steps in `seconds`, which must be a positive multiple of Ts."""
+  n_steps = seconds / env.control_timestep()
+  if not (seconds > 0 and abs(n_steps - round(n_steps)) < 1e-9 * max(n_steps, 1)):
+    raise ValueError(f"seconds must be a positive multiple of the control timestep "
+                     f"{env.control_timestep()} s, got {seconds}")
+  return int(round(n_steps))
+
+
 def closed_loop(env: control.Environment, policy: Callable[[np.ndarray], np.ndarray],
                 initial_state: np.ndarray, *, seconds: float, gamma: float) -> Trajectory:
   """Runs policy(state) -> action in env for `seconds` from initial_state.
@@ -77,13 +86,9 @@ def closed_loop(env: control.Environment, policy: Callable[[np.ndarray], np.ndar
   x0 = np.asarray(initial_state, dtype=float)
   if x0.shape != (dim,) or not np.isfinite(x0).all():
     raise ValueError(f"initial_state must be a finite array of shape ({dim},), got {x0}")
-  n_steps = seconds / env.control_timestep()
-  if not (seconds > 0 and abs(n_steps - round(n_steps)) < 1e-9 * max(n_steps, 1)):
-    raise ValueError(f"seconds must be a positive multiple of the control timestep "
-                     f"{env.control_timestep()} s, got {seconds}")
+  n_steps = control_steps(env, seconds)
   if not 0.0 <= gamma <= 1.0:
     raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
-  n_steps = int(round(n_steps))
   if isinstance(task, BatchTask):
     x0 = task.normalize_states(x0[None])[0]
   env.reset()

@@ -57,6 +57,12 @@ def run(settings: Settings, *, log: Callable[[str], None] = lambda _: None,
   env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK, task_kwargs=task_kwargs)
   partition = paper_setup.arm_partition(settings.angle_cores_deg, settings.velocity_cores_deg)
   acts = actions_lib.bound_levels(env.action_spec())
+  # Settings that would fail only at the end, checked before the slow work.
+  evaluation.control_steps(env, settings.seconds)
+  if settings.video:
+    from fqi_mujoco import video  # pylint: disable=g-import-not-at-top  # Loads GL: only here.
+    video.check_video_settings(env, out / "trajectory.mp4", camera=settings.camera,
+                               width=settings.width, height=settings.height, fps=settings.fps)
 
   solve = dict(gamma=settings.gamma, eps=settings.eps, max_iterations=settings.max_iterations)
   out.mkdir(parents=True, exist_ok=True)
@@ -109,7 +115,6 @@ def run(settings: Settings, *, log: Callable[[str], None] = lambda _: None,
   files["figure4"] = figures.convergence_figure(distance, out / "figure4_convergence.png",
                                                 eps=settings.eps)
   if settings.video:
-    from fqi_mujoco import video  # Imports the GL backend: only when rendering.
     files["video"] = video.render_trajectory(
         env, trajectory, out / "trajectory.mp4", camera=settings.camera, width=settings.width,
         height=settings.height, fps=settings.fps,

@@ -13,7 +13,7 @@ from PIL import Image, ImageDraw, ImageFont
 from fqi_mujoco.atomic import atomic_path
 from fqi_mujoco.evaluation import Trajectory
 
-__all__ = ["render_trajectory", "frame_times", "use_packaged_ffmpeg"]
+__all__ = ["render_trajectory", "check_video_settings", "use_packaged_ffmpeg"]
 
 
 def use_packaged_ffmpeg() -> str:
@@ -23,13 +23,29 @@ def use_packaged_ffmpeg() -> str:
   return path
 
 
-def frame_times(trajectory: Trajectory, fps: float, physics_timestep: float) -> np.ndarray:
-  """(F,) frame times from 0 to the end, every 1/fps s (a multiple of the physics step)."""
-  per_frame = 1.0 / (fps * physics_timestep)
-  if not (fps > 0 and abs(per_frame - round(per_frame)) < 1e-9 and round(per_frame) >= 1):
-    raise ValueError(f"fps must divide the physics rate {1 / physics_timestep:g} Hz, got {fps}")
-  n_frames = int(round(trajectory.times[-1] * fps)) + 1
-  return np.arange(n_frames) / fps
+def check_video_settings(env, path: str | os.PathLike, *, camera: str, width: int,
+                         height: int, fps: float) -> int:
+  """Raises ValueError for settings render_trajectory would fail on; before the slow work.
+
+  Returns:
+    The physics steps per frame.
+  """
+  model = env.physics.model.ptr
+  if pathlib.Path(path).suffix not in (".mp4", ".gif"):
+    raise ValueError(f"video path must end in .mp4 or .gif, got {str(path)!r}")
+  buffer = (model.vis.global_.offwidth, model.vis.global_.offheight)
+  if width % 2 or height % 2 or width < 16 or height < 16 or width > buffer[0] \
+      or height > buffer[1]:
+    raise ValueError(f"width and height must be even, >= 16 and within the model's "
+                     f"offscreen buffer {buffer[0]}x{buffer[1]}, got {width}x{height}")
+  if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
+    cameras = [model.camera(i).name for i in range(model.ncam)]
+    raise ValueError(f"camera must be one of {cameras}, got {camera!r}")
+  per_frame = 1.0 / (fps * model.opt.timestep) if fps > 0 else 0.0
+  if not (abs(per_frame - round(per_frame)) < 1e-9 and round(per_frame) >= 1):
+    raise ValueError(f"fps must divide the physics rate {1 / model.opt.timestep:g} Hz, "
+                     f"got {fps}")
+  return int(round(per_frame))
 
 
 def render_trajectory(env, trajectory: Trajectory, path: str | os.PathLike, *,
@@ -54,17 +70,12 @@ def render_trajectory(env, trajectory: Trajectory, path: str | os.PathLike, *,
   Returns:
     The path written.
   """
+  substeps_per_frame = check_video_settings(env, path, camera=camera, width=width,
+                                            height=height, fps=fps)
   model = env.physics.model.ptr
   path = pathlib.Path(path)
-  if path.suffix not in (".mp4", ".gif"):
-    raise ValueError(f"video path must end in .mp4 or .gif, got {str(path)!r}")
-  if width % 2 or height % 2 or width < 16 or height < 16:
-    raise ValueError(f"width and height must be even and >= 16, got {width}x{height}")
-  if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
-    cameras = [model.camera(i).name for i in range(model.ncam)]
-    raise ValueError(f"camera must be one of {cameras}, got {camera!r}")
   dt = model.opt.timestep
-  times = frame_times(trajectory, fps, dt)
+  n_frames = int(round(trajectory.times[-1] * fps)) + 1
   substeps_per_control = int(round(env.control_timestep() / dt))
   data = mujoco.MjData(model)
   nq = model.nq
@@ -73,8 +84,8 @@ def render_trajectory(env, trajectory: Trajectory, path: str | os.PathLike, *,
   with atomic_path(path) as tmp:
     with mujoco.Renderer(model, height, width) as renderer, mediapy.VideoWriter(
         tmp, (height, width), fps=fps, codec="gif" if path.suffix == ".gif" else "h264") as out:
-      for f, t in enumerate(times):
-        substep = int(round(t / dt))
+      for f in range(n_frames):
+        substep, t = f * substeps_per_frame, f / fps
         k, offset = divmod(substep, substeps_per_control)
         if k == len(trajectory.actions):  # The last frame: the final state.
           k, offset = k - 1, substeps_per_control
@@ -92,5 +103,5 @@ def render_trajectory(env, trajectory: Trajectory, path: str | os.PathLike, *,
         ImageDraw.Draw(image).text((10, 8), label, fill=(255, 255, 255), font=font)
         out.add_image(np.asarray(image))
         if progress is not None:
-          progress(f + 1, len(times))
+          progress(f + 1, n_frames)
   return path

@@ -9,7 +9,10 @@
   <!-- Ts = 0.05 s = 5 RK4 substeps of 0.01 s, the authors' toolbox integration; see README for
        the measured error against the analytic ODE. -->
   <option timestep="0.01" integrator="RK4">
-    <flag contact="disable"/>
+    <!-- The arm has no contacts, joint limits or equality constraints, so the constraint
+         stage only costs time: off, it changes no bit of a step (tested) and takes 7% off
+         building the fuzzy model. -->
+    <flag contact="disable" constraint="disable"/>
   </option>
 
   <visual>

@@ -130,7 +130,10 @@ def test_rollout_and_solve_and_specs(reproduced, tmp_path):
     (["reproduce", "--max-iterations", "0"], "--max-iterations"),
     (["reproduce", "--angle-cores", "a,b"], "--angle-cores"),
     (["rollout", "missing.npz", "--x0", "1,2"], "--x0"),
-    (["reproduce", "--angle-cores=10,0,-10", "--no-video"], "strictly increasing")])
+    (["reproduce", "--angle-cores=10,0,-10", "--no-video"], "strictly increasing"),
+    (["reproduce", "--seconds", "0.07", "--no-video"], "seconds"),
+    (["reproduce", "--fps", "33"], "fps"), (["reproduce", "--camera", "side"], "camera"),
+    (["reproduce", "--width", "4000"], "width")])
 def test_bad_options_give_one_line_and_nonzero_exit(args, option, tmp_path):
   if args[0] == "reproduce":
     args = args + ["--out", str(tmp_path / "out")]

@@ -67,6 +67,14 @@ def test_refined_timestep_matches_ode_to_integration_error(transitions):
   assert error <= 1e-8, error
 
 
+def test_disabled_constraint_stage_changes_nothing(transitions):
+  states, torques, _ = transitions
+  with_constraints = _model()
+  with_constraints.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+  np.testing.assert_array_equal(_one_period(with_constraints, states, torques),
+                                _one_period(_model(), states, torques))
+
+
 def test_mass_matrix_and_bias_forces_are_eqs_11_and_12():
   model = _model()
   data = mujoco.MjData(model)

@@ -15,24 +15,21 @@ __all__ = ["main"]
 # MUJOCO_GL once, when it is first imported.
 
 
-def _positive_float(text: str) -> float:
-  try:
-    value = float(text)
-  except ValueError:
-    raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-  if not (math.isfinite(value) and value > 0):
-    raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text!r}")
-  return value
+def _float_where(check, requirement: str):
+  """An argparse type: a float that satisfies check, else an error naming the requirement."""
+  def parse(text: str) -> float:
+    try:
+      value = float(text)
+    except ValueError:
+      raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not check(value):
+      raise argparse.ArgumentTypeError(f"must be {requirement}, got {text!r}")
+    return value
+  return parse
 
 
-def _gamma(text: str) -> float:
-  try:
-    value = float(text)
-  except ValueError:
-    raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-  if not 0 <= value < 1:
-    raise argparse.ArgumentTypeError(f"must satisfy 0 <= gamma < 1, got {text!r}")
-  return value
+_positive_float = _float_where(lambda v: math.isfinite(v) and v > 0, "a positive finite number")
+_gamma = _float_where(lambda v: 0 <= v < 1, "in [0, 1)")
 
 
 def _positive_int(text: str) -> int:

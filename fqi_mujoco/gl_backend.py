@@ -55,7 +55,8 @@ def select(*, rendering: bool, log=print) -> str:
     if not osmesa_ok:
       raise NoGLBackendError(f"no off-screen OpenGL backend works here (EGL: {egl_error}; "
                              f"OSMesa: {osmesa_error}); install Mesa's EGL or OSMesa "
-                             f"library, or pass --no-video")
+                             f"library, or run without rendering (reproduce --no-video, "
+                             f"rollout without --video)")
     log(f"note: EGL is not available ({egl_error}); rendering with OSMesa (slower)")
     backend = "osmesa"
   os.environ["MUJOCO_GL"] = backend

@@ -10,6 +10,7 @@ import numpy as np
 from fqi_mujoco import actions as actions_lib
 from fqi_mujoco import evaluation, fuzzy_model, paper_setup, q_iteration, reproduce as repro
 from fqi_mujoco import saved_model, tasks
+from fqi_mujoco.tasks import two_link_arm
 
 __all__ = ["reproduce", "solve", "rollout", "specs", "bench"]
 
@@ -121,7 +122,7 @@ def specs(args, reporter) -> int:
   rows += [("control timestep", f"{env.control_timestep()} s"),
            ("physics timestep", f"{env.physics.timestep()} s "
                                 f"({fuzzy_model.n_substeps(env)} substeps per control step)"),
-           ("time limit", f"{paper_setup.TIME_LIMIT} s"),
+           ("time limit", f"{two_link_arm.DEFAULT_TIME_LIMIT} s (default)"),
            ("reward", "0 in the goal box |a| <= 5 deg, |a'| <= 0.1 rad/s, else -1")]
   print(_table(rows))
   return 0

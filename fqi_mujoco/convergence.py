@@ -24,10 +24,6 @@ class StepRecorder:
     self._steps.append((theta - self._last).astype(np.float32))
     self._last[...] = theta
 
-  @property
-  def nbytes(self) -> int:
-    return sum(s.nbytes for s in self._steps)
-
   def distances_to(self, theta_star: np.ndarray) -> np.ndarray:
     """(L,) ||theta_l - theta*||_inf for l = 1..L."""
     remaining = np.asarray(theta_star, dtype=np.float64) - self._last  # theta* - theta_L.

@@ -13,7 +13,6 @@ VELOCITY_CORES_DEG = (-360, -180, -30, 0, 30, 180, 360)  # deg/s
 GAMMA = 0.98
 X0 = (-np.pi, -np.pi, 0.0, 0.0)  # Fig. 3's initial state [a1, a2, a1', a2'].
 DOMAIN, TASK = "two_link_arm", "stabilize"
-TIME_LIMIT = 10.0  # s, the stabilize task's default episode length.
 
 
 def arm_partition(angle_cores_deg=ANGLE_CORES_DEG,

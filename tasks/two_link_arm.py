@@ -12,7 +12,7 @@ import numpy as np
 from fqi_mujoco import models
 
 _CONTROL_TIMESTEP = 0.05  # s, the paper's sampling period Ts.
-_DEFAULT_TIME_LIMIT = 10  # s, enough to stabilise from any state and then hold.
+DEFAULT_TIME_LIMIT = 10  # s, enough to stabilise from any state and then hold.
 _JOINTS = ("shoulder", "elbow")
 ANGLE_TOLERANCE = np.deg2rad(5.0)  # rad, half-width of the goal box on each angle.
 VELOCITY_TOLERANCE = 0.1  # rad/s, half-width of the goal box on each velocity.
@@ -81,7 +81,7 @@ def reward(next_states: np.ndarray, *, goal_faces: str = "inside") -> np.ndarray
 
 
 @SUITE.add("benchmarking")
-def stabilize(time_limit: float = _DEFAULT_TIME_LIMIT, random=None,
+def stabilize(time_limit: float = DEFAULT_TIME_LIMIT, random=None,
               initial_state: Sequence[float] | None = None, goal_faces: str = "inside",
               environment_kwargs: dict | None = None) -> control.Environment:
   """Returns the paper's stabilisation task (see `Stabilize` for its spec)."""

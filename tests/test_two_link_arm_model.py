@@ -97,14 +97,8 @@ def test_table_i_inertias_not_toolbox_ones():
   np.testing.assert_array_equal(model.body("forearm").inertia[2], 0.043)
 
 
-def test_every_element_is_named():
+def test_named_cameras_and_sites():
+  # That every element has a name is checked for every task in test_suite_invariants.py.
   model = _model()
-  kinds = {"body": model.nbody, "joint": model.njnt, "geom": model.ngeom, "site": model.nsite,
-           "camera": model.ncam, "actuator": model.nu, "light": model.nlight,
-           "material": model.nmat, "texture": model.ntex}
-  for kind, count in kinds.items():
-    first = 1 if kind == "body" else 0  # The world body is named by MuJoCo itself.
-    for i in range(first, count):
-      assert getattr(model, kind)(i).name, f"{kind} {i} has no name"
   assert {model.camera(i).name for i in range(model.ncam)} >= {"top", "angled"}
   assert {model.site(i).name for i in range(model.nsite)} >= {"elbow", "tip"}

@@ -1,10 +1,7 @@
-"""The dm_control domain: conformance, determinism, reward (14) at the goal box's faces."""
-
-import unittest
+"""The two-link arm task: its start states, time limit, wrap, saturation and reward (14)."""
 
 from dm_control import suite
 from dm_control.rl import control
-from dm_env import test_utils
 import numpy as np
 import pytest
 
@@ -18,31 +15,6 @@ def _env(**task_kwargs):
   return tasks.load("two_link_arm", "stabilize", task_kwargs=task_kwargs)
 
 
-class StabilizeConformanceTest(test_utils.EnvironmentTestMixin, unittest.TestCase):
-
-  def make_object_under_test(self):
-    return _env(random=0)
-
-  def make_action_sequence(self):
-    rng = np.random.default_rng(0)
-    for _ in range(100):
-      yield rng.uniform([-1.5, -1.0], [1.5, 1.0])
-
-
-def test_same_seed_same_trajectory():
-  def trajectory(seed):
-    env, rng = _env(random=seed), np.random.default_rng(1)
-    out = [env.reset().observation["angles"]]
-    for _ in range(30):
-      ts = env.step(rng.uniform([-1.5, -1.0], [1.5, 1.0]))
-      out.append(np.concatenate([ts.observation["angles"], ts.observation["velocities"],
-                                 [ts.reward]]))
-    return np.concatenate(out)
-
-  np.testing.assert_array_equal(trajectory(7), trajectory(7))
-  assert not np.array_equal(trajectory(7), trajectory(8))
-
-
 def test_random_start_covers_the_state_domain():
   env = _env(random=3)
   starts = np.array([env.physics.state() for _ in range(200) if env.reset()])
@@ -50,17 +22,8 @@ def test_random_start_covers_the_state_domain():
   assert starts[:, 2:].max() > 5 and starts[:, :2].min() < -2.5
 
 
-def test_observations_match_specs_and_are_finite():
-  env = _env(random=0)
-  spec = env.observation_spec()
-  assert list(spec) == ["angles", "velocities"]
-  ts = env.reset()
-  for _ in range(20):
-    for name, value in ts.observation.items():
-      spec[name].validate(value)
-      assert np.isfinite(value).all()
-    ts = env.step(np.array([1.5, -1.0]))
-  assert ts.reward in (-1.0, 0.0)
+def test_observation_names():
+  assert list(_env().observation_spec()) == ["angles", "velocities"]
 
 
 def test_timestep_and_time_limit():

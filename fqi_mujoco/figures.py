@@ -5,7 +5,7 @@ import pathlib
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
 import numpy as np
 
 from fqi_mujoco.atomic import atomic_path
@@ -70,10 +70,10 @@ def convergence_figure(distances: dict[str, np.ndarray], path: str | os.PathLike
   # Plain tick labels: the default log formatter typesets each one with mathtext (slow).
   ax.yaxis.set_major_locator(LogLocator(base=10.0, numticks=12))
   ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"1e{np.log10(v):.0f}"))
-  ax.yaxis.set_minor_formatter(NullFormatter())
+  ax.yaxis.set_minor_locator(NullLocator())  # Minor ticks: 80 more artists, a third of the time.
   ax.set_xlabel("iteration l")
   ax.set_ylabel("‖θ_l − θ*‖∞")
   ax.set_title("Convergence of fuzzy Q-iteration (Fig. 4)")
-  ax.grid(alpha=0.3, which="both")
+  ax.grid(alpha=0.3)
   ax.legend()
   return _save(figure, path)

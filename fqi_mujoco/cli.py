@@ -217,8 +217,7 @@ def _main(argv: list[str] | None) -> int:
     for option in ("output", "video", "json"):
       target = getattr(args, option, None)
       if target is not None:
-        _writable_dir(target.parent if str(target.parent) else pathlib.Path("."),
-                      f"--{option}")
+        _writable_dir(target.parent, f"--{option}")
     return getattr(commands, args.command)(args, reporter)
   except (_UserError, ValueError, OSError) as e:
     reporter.end_line()
@@ -226,10 +225,7 @@ def _main(argv: list[str] | None) -> int:
     return 2
   except KeyboardInterrupt:
     reporter.end_line()
-    print(f"fqi-mujoco {args.command}: interrupted; every file already written is complete (all are written atomically)",
-          file=sys.stderr)
+    print(f"fqi-mujoco {args.command}: interrupted; every file already written is complete "
+          f"(all are written atomically)", file=sys.stderr)
     return 130
 
-
-if __name__ == "__main__":
-  sys.exit(main())

@@ -66,11 +66,10 @@ def solve(args, reporter) -> int:
       model, algorithm=args.algorithm, gamma=args.gamma, eps=args.eps,
       max_iterations=args.max_iterations,
       callback=lambda l, _: reporter.progress(args.algorithm, l, None))
-  saved_model.save(args.output, theta=result.theta, partition=partition, actions=acts,
-                   gamma=result.gamma, eps=result.eps, iterations=result.iterations,
-                   converged=result.converged, algorithm=result.algorithm.value,
-                   domain=paper_setup.DOMAIN, task=paper_setup.TASK,
-                   task_kwargs={"goal_faces": settings["goal_faces"]}, physics=env.physics)
+  saved_model.save_result(args.output, result, model, domain=paper_setup.DOMAIN,
+                          task=paper_setup.TASK,
+                          task_kwargs={"goal_faces": settings["goal_faces"]},
+                          physics=env.physics)
   reporter.end_line()
   print(_table([("sets x actions", f"{model.n_sets} x {model.n_actions}"),
                 (args.algorithm, f"{result.iterations} iterations, {result.status.value}, "

@@ -107,10 +107,8 @@ def run(settings: Settings, *, log: Callable[[str], None] = lambda _: None,
   distance = {"parallel": np.array(distances.distances),
               "serial": steps.distances_to(theta_star)}
   for name, r in results.items():
-    files[f"theta_{name}"] = saved_model.save(
-        out / f"theta_{name}.npz", theta=r.theta, partition=partition, actions=acts,
-        gamma=r.gamma, eps=r.eps, iterations=r.iterations, converged=r.converged,
-        algorithm=r.algorithm.value, domain=paper_setup.DOMAIN, task=paper_setup.TASK,
+    files[f"theta_{name}"] = saved_model.save_result(
+        out / f"theta_{name}.npz", r, model, domain=paper_setup.DOMAIN, task=paper_setup.TASK,
         task_kwargs={"goal_faces": settings.goal_faces}, physics=env.physics)
   files["figure4"] = figures.convergence_figure(distance, out / "figure4_convergence.png",
                                                 eps=settings.eps)

@@ -13,7 +13,7 @@ from fqi_mujoco.atomic import atomic_path
 from fqi_mujoco.partition import ProductPartition, TriangularPartition
 from fqi_mujoco.policy import GreedyPolicy, InterpolatedPolicy
 
-__all__ = ["SavedModel", "save", "load", "model_fingerprint"]
+__all__ = ["SavedModel", "save", "save_result", "load", "model_fingerprint"]
 
 FORMAT_VERSION = 1
 _KEYS = ("format_version", "theta", "cores", "actions", "gamma", "eps", "iterations",
@@ -88,6 +88,15 @@ def save(path: str | os.PathLike, *, theta: np.ndarray, partition: ProductPartit
   with atomic_path(path) as tmp:
     np.savez(tmp, **arrays)
   return path
+
+
+def save_result(path: str | os.PathLike, result, model, *, domain: str, task: str,
+                task_kwargs: dict, physics) -> pathlib.Path:
+  """`save` for a `q_iteration.QIterationResult` solved on a `fuzzy_model.FuzzyModel`."""
+  return save(path, theta=result.theta, partition=model.partition, actions=model.actions,
+              gamma=result.gamma, eps=result.eps, iterations=result.iterations,
+              converged=result.converged, algorithm=result.algorithm.value, domain=domain,
+              task=task, task_kwargs=task_kwargs, physics=physics)
 
 
 def load(path: str | os.PathLike) -> SavedModel:

@@ -4,6 +4,7 @@ from types import ModuleType
 
 from dm_control.rl import control
 
+from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.tasks import two_link_arm
 
 __all__ = ["DOMAINS", "load", "register_with_dm_control_suite"]
@@ -13,7 +14,7 @@ DOMAINS: dict[str, ModuleType] = {"two_link_arm": two_link_arm}
 
 def _domain(domain_name: str) -> ModuleType:
   if domain_name not in DOMAINS:
-    raise ValueError(f"domain_name must be one of {sorted(DOMAINS)}, got {domain_name!r}")
+    raise ValidationError(f"domain_name must be one of {sorted(DOMAINS)}, got {domain_name!r}")
   return DOMAINS[domain_name]
 
 
@@ -28,11 +29,11 @@ def load(domain_name: str, task_name: str, task_kwargs: dict | None = None,
   """Returns an environment of one of our domains, exactly as `dm_control.suite.load` would.
 
   Raises:
-    ValueError: unknown domain_name or task_name (the message lists the known ones).
+    ValidationError: unknown domain_name or task_name (the message lists the known ones).
   """
   domain = _domain(domain_name)
   if task_name not in domain.SUITE:
-    raise ValueError(f"task_name of domain {domain_name!r} must be one of "
+    raise ValidationError(f"task_name of domain {domain_name!r} must be one of "
                      f"{task_names(domain_name)}, got {task_name!r}")
   task_kwargs = dict(task_kwargs or {})
   if environment_kwargs is not None:

@@ -2,6 +2,8 @@
 
 import collections
 from collections.abc import Sequence
+import enum
+from typing import Any
 
 from dm_control import mujoco
 from dm_control.rl import control
@@ -10,6 +12,7 @@ from dm_control.utils import containers
 import numpy as np
 
 from fqi_mujoco import models
+from fqi_mujoco.errors import ValidationError
 
 _CONTROL_TIMESTEP = 0.05  # s, the paper's sampling period Ts.
 DEFAULT_TIME_LIMIT = 10  # s, enough to stabilise from any state and then hold.
@@ -17,7 +20,23 @@ _JOINTS = ("shoulder", "elbow")
 ANGLE_TOLERANCE = np.deg2rad(5.0)  # rad, half-width of the goal box on each angle.
 VELOCITY_TOLERANCE = 0.1  # rad/s, half-width of the goal box on each velocity.
 MAX_VELOCITY = 2 * np.pi  # rad/s, the paper's alpha'_max: velocities saturate here.
-GOAL_FACES = ("inside", "outside")
+
+
+class GoalFaces(enum.Enum):
+  """Whether a state exactly on a face of the goal box counts as inside it."""
+  INSIDE = "inside"  # |a| <= 5 deg, |a'| <= 0.1 rad/s: what the authors' computation did.
+  OUTSIDE = "outside"  # |a| < 5 deg, |a'| < 0.1 rad/s: eq. (14) read literally.
+
+
+GOAL_FACES = tuple(g.value for g in GoalFaces)
+
+
+def goal_faces_of(value: "GoalFaces | str") -> GoalFaces:
+  """The GoalFaces named by value, or ValidationError listing the choices."""
+  try:
+    return GoalFaces(value)
+  except ValueError:
+    raise ValidationError(f"goal_faces must be one of {GOAL_FACES}, got {value!r}") from None
 
 SUITE = containers.TaggedTasks()
 
@@ -54,7 +73,7 @@ def normalize_states(states: np.ndarray) -> np.ndarray:
                          np.clip(states[..., 2:], -MAX_VELOCITY, MAX_VELOCITY)], -1)
 
 
-def in_goal(states: np.ndarray, *, goal_faces: str = "inside") -> np.ndarray:
+def in_goal(states: np.ndarray, *, goal_faces: GoalFaces | str = GoalFaces.INSIDE) -> np.ndarray:
   """Whether states lie in the goal box |a_p| < 5 deg, |a'_p| < 0.1 rad/s, p = 1, 2.
 
   Args:
@@ -67,23 +86,22 @@ def in_goal(states: np.ndarray, *, goal_faces: str = "inside") -> np.ndarray:
   """
   states = np.asarray(states, dtype=float)
   if states.shape[-1:] != (4,):
-    raise ValueError(f"states must have shape (..., 4), got {states.shape}")
-  if goal_faces not in GOAL_FACES:
-    raise ValueError(f"goal_faces must be one of {GOAL_FACES}, got {goal_faces!r}")
-  within = np.less_equal if goal_faces == "inside" else np.less
+    raise ValidationError(f"states must have shape (..., 4), got {states.shape}")
+  within = np.less_equal if goal_faces_of(goal_faces) is GoalFaces.INSIDE else np.less
   return (within(np.abs(states[..., :2]), ANGLE_TOLERANCE).all(-1)
           & within(np.abs(states[..., 2:]), VELOCITY_TOLERANCE).all(-1))
 
 
-def reward(next_states: np.ndarray, *, goal_faces: str = "inside") -> np.ndarray:
+def reward(next_states: np.ndarray, *, goal_faces: GoalFaces | str = GoalFaces.INSIDE) -> np.ndarray:
   """Eq. (14): 0 for a next state in the goal box, -1 elsewhere. (...) float."""
   return np.where(in_goal(next_states, goal_faces=goal_faces), 0.0, -1.0)
 
 
 @SUITE.add("benchmarking")
-def stabilize(time_limit: float = DEFAULT_TIME_LIMIT, random=None,
-              initial_state: Sequence[float] | None = None, goal_faces: str = "inside",
-              environment_kwargs: dict | None = None) -> control.Environment:
+def stabilize(time_limit: float = DEFAULT_TIME_LIMIT, random: Any = None,
+              initial_state: Sequence[float] | None = None,
+              goal_faces: GoalFaces | str = GoalFaces.INSIDE,
+              environment_kwargs: dict[str, Any] | None = None) -> control.Environment:
   """Returns the paper's stabilisation task (see `Stabilize` for its spec)."""
   physics = Physics.from_xml_string(*get_model_and_assets())
   task = Stabilize(initial_state=initial_state, goal_faces=goal_faces, random=random)
@@ -150,7 +168,7 @@ class Stabilize(base.Task):
   """
 
   def __init__(self, initial_state: Sequence[float] | None = None,
-               goal_faces: str = "inside", random=None):
+               goal_faces: GoalFaces | str = GoalFaces.INSIDE, random: Any = None):
     """Initialises the task.
 
     Args:
@@ -163,19 +181,18 @@ class Stabilize(base.Task):
     Raises:
       ValueError: a bad initial_state or goal_faces.
     """
-    if goal_faces not in GOAL_FACES:
-      raise ValueError(f"goal_faces must be one of {GOAL_FACES}, got {goal_faces!r}")
+    goal_faces = goal_faces_of(goal_faces)
     if initial_state is not None:
       initial_state = np.array(initial_state, dtype=float)
       if initial_state.shape != (4,):
-        raise ValueError(f"initial_state must have shape (4,), got {initial_state.shape}")
+        raise ValidationError(f"initial_state must have shape (4,), got {initial_state.shape}")
       if not np.isfinite(initial_state).all():
-        raise ValueError(f"initial_state must be finite, got {initial_state}")
+        raise ValidationError(f"initial_state must be finite, got {initial_state}")
       if np.any(np.abs(initial_state[2:]) > MAX_VELOCITY):
-        raise ValueError(f"initial_state velocities must lie in [-2 pi, 2 pi], "
+        raise ValidationError(f"initial_state velocities must lie in [-2 pi, 2 pi], "
                          f"got {initial_state[2:]}")
       initial_state = normalize_states(initial_state)
-    self._initial_state = initial_state
+    self._initial_state: np.ndarray | None = initial_state
     self.goal_faces = goal_faces
     super().__init__(random=random)
 
@@ -190,17 +207,17 @@ class Stabilize(base.Task):
     physics.named.data.qvel[list(_JOINTS)] = state[2:]
     super().initialize_episode(physics)
 
-  def before_step(self, action, physics: Physics) -> None:
+  def before_step(self, action: Any, physics: Physics) -> None:
     action = np.asarray(action, dtype=float)
     spec = self.action_spec(physics)
     if action.shape != spec.shape:
-      raise ValueError(f"action must have shape {spec.shape}, got {action.shape}")
+      raise ValidationError(f"action must have shape {spec.shape}, got {action.shape}")
     if not np.isfinite(action).all():
-      raise ValueError(f"action must be finite, got {action}")
+      raise ValidationError(f"action must be finite, got {action}")
     # A convex combination of bound values may exceed the bound by an ulp; more is a bug.
     slack = 1e-9 * (spec.maximum - spec.minimum)
     if np.any(action < spec.minimum - slack) or np.any(action > spec.maximum + slack):
-      raise ValueError(f"action must lie in [{spec.minimum}, {spec.maximum}] N m, "
+      raise ValidationError(f"action must lie in [{spec.minimum}, {spec.maximum}] N m, "
                        f"got {action}")
     super().before_step(action, physics)
 

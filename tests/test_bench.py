@@ -6,11 +6,11 @@ import sys
 
 import numpy as np
 
-from test_cli import _require_gl
+from support.cli import require_gl
 
 
 def test_quick_bench_reports_every_key(tmp_path):
-  _require_gl()  # It measures off-screen rendering too.
+  require_gl()  # It measures off-screen rendering too.
   out = tmp_path / "bench.json"
   result = subprocess.run([sys.executable, "-m", "fqi_mujoco", "bench", "--quick", "--json",
                            str(out), "--sizes", "6:3,8:3"], capture_output=True, text=True,

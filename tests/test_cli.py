@@ -6,53 +6,24 @@ import pathlib
 import subprocess
 import sys
 
-import imageio_ffmpeg
 import numpy as np
 from PIL import Image
 import pytest
 
-from fqi_mujoco import gl_backend, saved_model
-from fqi_mujoco.figures import DPI, FIGURE3_SIZE, FIGURE4_SIZE
+from fqi_mujoco.rendering import gl_backend
+from fqi_mujoco.rendering.figures import DPI, FIGURE3_SIZE, FIGURE4_SIZE
+from fqi_mujoco.storage import saved_model
+from support.cli import decode_mp4, require_gl, run
 
 _COARSE = ["--angle-cores=-180,-90,-30,-5,0,5,30,90", "--velocity-cores=-360,-30,0,30,360"]
 _SECONDS, _FPS, _WIDTH, _HEIGHT = 2.0, 10.0, 160, 120
 
 
-def _run(*args, check=True):
-  result = subprocess.run([sys.executable, "-m", "fqi_mujoco", *args], capture_output=True,
-                          text=True, timeout=300)
-  if check and result.returncode != 0:
-    raise AssertionError(f"exit {result.returncode}:\n{result.stderr}")
-  return result
-
-
-
-
-def _decode_mp4(path) -> tuple[np.ndarray, float]:
-  """(frames, fps) through the packaged ffmpeg (mediapy's reader passes an option that
-  ffmpeg 9 removed)."""
-  reader = imageio_ffmpeg.read_frames(str(path))
-  meta = next(reader)
-  width, height = meta["size"]
-  frames = [np.frombuffer(f, np.uint8).reshape(height, width, 3) for f in reader]
-  return np.array(frames), meta["fps"]
-
-
-def _require_gl():
-  """Rendering tests skip only where no GL backend loads at all; under CI they must run."""
-  for backend in ("egl", "osmesa"):
-    if gl_backend._works(backend)[0]:  # pylint: disable=protected-access
-      return
-  if os.environ.get("CI"):
-    pytest.fail("no OpenGL backend (EGL or OSMesa) loads on this CI machine")
-  pytest.skip("no OpenGL backend (EGL or OSMesa) loads on this machine")
-
-
 @pytest.fixture(scope="module")
 def reproduced(tmp_path_factory):
-  _require_gl()
+  require_gl()
   out = tmp_path_factory.mktemp("reproduce")
-  result = _run("reproduce", "--out", str(out), "--seconds", str(_SECONDS), "--fps", str(_FPS),
+  result = run("reproduce", "--out", str(out), "--seconds", str(_SECONDS), "--fps", str(_FPS),
                 "--width", str(_WIDTH), "--height", str(_HEIGHT), *_COARSE)
   return out, result
 
@@ -65,13 +36,18 @@ def test_reproduce_writes_the_contract(reproduced):
               "closed_loop"):
     assert key in results
   assert results["n_sets"] == 8 * 8 * 5 * 5 and results["n_actions"] == 9
-  assert results["gamma"] == 0.98 and results["eps"] == 1e-6 and results["build_seconds"] > 0
+  assert results["gamma"] == 0.98 and results["eps"] == 1e-7 and results["build_seconds"] > 0
   for name in ("parallel", "serial"):
     r = results[name]
     assert r["converged"] and r["iterations"] == len(r["delta"]) == len(r["distance_to_optimum"])
     assert r["delta"][-1] <= results["eps"] and r["solve_seconds"] > 0
     assert np.all(np.diff(r["distance_to_optimum"]) <= 1e-9)  # A contraction: monotone.
-  assert results["serial"]["distance_to_optimum"][-1] == 0.0  # theta* is the serial result.
+  assert results["theta_star_residual"] <= 1e-9
+  for name in ("parallel", "serial"):
+    d = np.array(results[name]["distance_to_optimum"])
+    assert d.min() > 0  # theta* is the fixed point itself, not either solver's last iterate.
+    first = results[name]["iterations_to_tolerance"]
+    assert d[first - 1] <= 1e-5 and (first == 1 or d[first - 2] > 1e-5)
   assert results["serial"]["iterations"] <= results["parallel"]["iterations"]
   loop = results["closed_loop"]
   assert loop["x0"] == [-np.pi, -np.pi, 0.0, 0.0]
@@ -100,7 +76,7 @@ def test_reproduce_figures_are_pngs_of_the_expected_size(reproduced):
 
 def test_reproduce_video_decodes(reproduced):
   out, _ = reproduced
-  video, fps = _decode_mp4(out / "trajectory.mp4")
+  video, fps = decode_mp4(out / "trajectory.mp4")
   assert video.shape == (int(_SECONDS * _FPS) + 1, _HEIGHT, _WIDTH, 3)
   assert fps == pytest.approx(_FPS)
   assert video.std() > 5  # Not a blank image: the arm, the floor and the text are there.
@@ -110,7 +86,7 @@ def test_reproduce_video_decodes(reproduced):
 def test_rollout_and_solve_and_specs(reproduced, tmp_path):
   out, _ = reproduced
   trajectory = tmp_path / "rollout.json"
-  _run("rollout", str(out / "theta_serial.npz"), "--x0", "0.5,-0.5,0,0", "--seconds", "1",
+  run("rollout", str(out / "theta_serial.npz"), "--x0", "0.5,-0.5,0,0", "--seconds", "1",
        "--json", str(trajectory), "--video", str(tmp_path / "r.gif"), "--width", "64",
        "--height", "48", "--fps", "10")
   data = json.loads(trajectory.read_text())
@@ -118,11 +94,11 @@ def test_rollout_and_solve_and_specs(reproduced, tmp_path):
   with Image.open(tmp_path / "r.gif") as gif:
     assert gif.n_frames == 11 and gif.size == (64, 48)
   solved = tmp_path / "solved.npz"
-  result = _run("solve", "--output", str(solved), "--algorithm", "parallel", *_COARSE,
+  result = run("solve", "--output", str(solved), "--algorithm", "parallel", *_COARSE,
                 "--quiet")
   assert "parallel" in result.stdout
   assert saved_model.load(solved).algorithm == "parallel"
-  assert "control timestep" in _run("specs").stdout
+  assert "control timestep" in run("specs").stdout
 
 
 @pytest.mark.parametrize("args, option", [
@@ -137,7 +113,7 @@ def test_rollout_and_solve_and_specs(reproduced, tmp_path):
 def test_bad_options_give_one_line_and_nonzero_exit(args, option, tmp_path):
   if args[0] == "reproduce":
     args = args + ["--out", str(tmp_path / "out")]
-  result = _run(*args, check=False)
+  result = run(*args, check=False)
   assert result.returncode == 2
   lines = result.stderr.strip().splitlines()
   assert len(lines) == 1 and option in lines[0], result.stderr
@@ -147,14 +123,14 @@ def test_bad_options_give_one_line_and_nonzero_exit(args, option, tmp_path):
 def test_unwritable_out_directory(tmp_path):
   blocker = tmp_path / "a_file"
   blocker.write_text("not a directory")
-  result = _run("reproduce", "--out", str(blocker / "out"), "--no-video", check=False)
+  result = run("reproduce", "--out", str(blocker / "out"), "--no-video", check=False)
   assert result.returncode == 2
   lines = result.stderr.strip().splitlines()
   assert len(lines) == 1 and "--out" in lines[0] and "writable" in lines[0]
 
 
 def test_missing_model_file_is_a_one_line_error(tmp_path):
-  result = _run("rollout", str(tmp_path / "none.npz"), check=False)
+  result = run("rollout", str(tmp_path / "none.npz"), check=False)
   assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
 
 

@@ -7,9 +7,12 @@ from dm_control.suite import base
 import numpy as np
 import pytest
 
-from fqi_mujoco import actions, fuzzy_model, paper_setup, reference
-from fqi_mujoco.partition import ProductPartition, TriangularPartition
-from arm_problems import arm_env, paper_model, small_model, small_partition
+from fqi_mujoco.algorithm import actions, fuzzy_model
+from fqi_mujoco.algorithm.batch_task import BatchTask
+from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
+from fqi_mujoco.experiments import paper_setup
+from support import reference
+from support.problems import arm_env, paper_model, small_model, small_partition
 
 _DIVERGING_SLIDER = """
 <mujoco model="diverging_slider">
@@ -56,7 +59,7 @@ def test_arm_model_equals_environment_steps():
 def test_generic_suite_task_without_batch_interface():
   # dm_control's own pendulum: rewards come from its get_reward, state from (qpos, qvel).
   env = suite.load("pendulum", "swingup")
-  assert not isinstance(env.task, fuzzy_model.BatchTask)
+  assert not isinstance(env.task, BatchTask)
   partition = ProductPartition([TriangularPartition(np.linspace(-np.pi, np.pi, 5, False),
                                                     2 * np.pi, "angle"),
                                 TriangularPartition([-8.0, 0.0, 8.0], None, "velocity")])

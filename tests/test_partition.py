@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from fqi_mujoco import paper_setup, reference
-from fqi_mujoco.partition import ProductPartition, TriangularPartition
+from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
+from fqi_mujoco.experiments import paper_setup
+from support import reference
 
 
 def _small_partition():

@@ -3,9 +3,13 @@
 import numpy as np
 import pytest
 
-from fqi_mujoco import evaluation, paper_setup, q_iteration, saved_model
-from fqi_mujoco.policy import GreedyPolicy, InterpolatedPolicy
-from arm_problems import arm_env, paper_model, small_model
+from fqi_mujoco.algorithm import closed_loop as evaluation
+from fqi_mujoco.algorithm import q_iteration
+from fqi_mujoco.algorithm.policy import GreedyPolicy, InterpolatedPolicy
+from fqi_mujoco.experiments import paper_setup
+from fqi_mujoco.storage import saved_model
+from support import reference
+from support.problems import arm_env, paper_model, small_model
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +41,6 @@ def test_interpolated_policy_is_the_papers_formula(paper_theta):
   np.testing.assert_array_equal(at_cores, model.actions[np.argmax(paper_theta[:50], 1)])
   rng = np.random.default_rng(0)
   x = np.array([rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-6, 6), rng.uniform(-6, 6)])
-  from fqi_mujoco import reference
   mu = reference.dense_memberships(model.partition, x)[0]
   expected = mu @ model.actions[np.argmax(paper_theta, 1)]
   np.testing.assert_allclose(policy(x), expected, rtol=0, atol=1e-12)
@@ -74,7 +77,7 @@ def _save(path, model, theta, env):
   return saved_model.save(path, theta=theta, partition=model.partition, actions=model.actions,
                           gamma=0.98, eps=1e-6, iterations=12, converged=True,
                           algorithm="serial", domain="two_link_arm", task="stabilize",
-                          task_kwargs={"goal_faces": "inside"}, physics=env.physics)
+                          task_kwargs={"goal_faces": "inside"}, env=env)
 
 
 def test_save_load_round_trip(tmp_path):

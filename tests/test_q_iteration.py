@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from fqi_mujoco import q_iteration, reference, sweeps
-from fqi_mujoco.fuzzy_model import FuzzyModel, compress_memberships
-from fqi_mujoco.partition import ProductPartition, TriangularPartition
-from arm_problems import paper_model, small_model
+from fqi_mujoco.algorithm import q_iteration, sweeps
+from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel, compress_memberships
+from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
+from support import reference
+from support.problems import paper_model, small_model
 
 _GAMMA = 0.98
 

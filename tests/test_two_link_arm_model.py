@@ -9,7 +9,7 @@ import pytest
 
 from fqi_mujoco import models
 from fqi_mujoco.tasks import two_link_arm_ode
-from conftest import integrate_arm_ode
+from support.ode import integrate_arm_ode
 
 _TS = 0.05  # s
 _CORNER_TORQUES = np.array(list(itertools.product((-1.5, 0.0, 1.5), (-1.0, 0.0, 1.0))))

@@ -1,19 +1,23 @@
 """Off-screen video of a controlled trajectory: MuJoCo's renderer, mediapy, packaged ffmpeg."""
 
 from collections.abc import Callable
+import dataclasses
 import os
 import pathlib
 
+from dm_control.rl import control
 import imageio_ffmpeg
 import mediapy
 import mujoco
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from fqi_mujoco.atomic import atomic_path
-from fqi_mujoco.evaluation import Trajectory
+from fqi_mujoco.algorithm import state
+from fqi_mujoco.algorithm.closed_loop import Trajectory
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.storage.atomic import atomic_path
 
-__all__ = ["render_trajectory", "check_video_settings", "use_packaged_ffmpeg"]
+__all__ = ["VideoSettings", "render_trajectory", "check_video_settings", "use_packaged_ffmpeg"]
 
 
 def use_packaged_ffmpeg() -> str:
@@ -23,35 +27,51 @@ def use_packaged_ffmpeg() -> str:
   return path
 
 
-def check_video_settings(env, path: str | os.PathLike, *, camera: str, width: int,
-                         height: int, fps: float) -> int:
-  """Raises ValueError for settings render_trajectory would fail on; before the slow work.
+@dataclasses.dataclass(frozen=True)
+class VideoSettings:
+  """How a trajectory is filmed; the one home of these defaults.
+
+  Attributes:
+    camera: a camera name of the model.
+    width, height: even frame size in pixels, within the model's offscreen buffer.
+    fps: frames per second; 1 / fps must be a multiple of the physics timestep.
+  """
+  camera: str = "top"
+  width: int = 640
+  height: int = 480
+  fps: float = 50.0
+
+
+def check_video_settings(env: control.Environment, path: str | os.PathLike[str],
+                         settings: VideoSettings) -> int:
+  """Raises ValidationError for settings render_trajectory would fail on, before slow work.
 
   Returns:
     The physics steps per frame.
   """
-  model = env.physics.model.ptr
+  model = state.raw_model(env.physics.model)
   if pathlib.Path(path).suffix not in (".mp4", ".gif"):
-    raise ValueError(f"video path must end in .mp4 or .gif, got {str(path)!r}")
+    raise ValidationError(f"video path must end in .mp4 or .gif, got {str(path)!r}")
   buffer = (model.vis.global_.offwidth, model.vis.global_.offheight)
+  width, height = settings.width, settings.height
   if width % 2 or height % 2 or width < 16 or height < 16 or width > buffer[0] \
       or height > buffer[1]:
-    raise ValueError(f"width and height must be even, >= 16 and within the model's "
-                     f"offscreen buffer {buffer[0]}x{buffer[1]}, got {width}x{height}")
-  if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
+    raise ValidationError(f"width and height must be even, >= 16 and within the model's "
+                          f"offscreen buffer {buffer[0]}x{buffer[1]}, got {width}x{height}")
+  if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, settings.camera) < 0:
     cameras = [model.camera(i).name for i in range(model.ncam)]
-    raise ValueError(f"camera must be one of {cameras}, got {camera!r}")
-  per_frame = 1.0 / (fps * model.opt.timestep) if fps > 0 else 0.0
-  if not (abs(per_frame - round(per_frame)) < 1e-9 and round(per_frame) >= 1):
-    raise ValueError(f"fps must divide the physics rate {1 / model.opt.timestep:g} Hz, "
-                     f"got {fps}")
-  return int(round(per_frame))
+    raise ValidationError(f"camera must be one of {cameras}, got {settings.camera!r}")
+  if not settings.fps > 0:
+    raise ValidationError(f"fps must be positive, got {settings.fps}")
+  return state.whole_steps(1.0 / settings.fps, model.opt.timestep,
+                           message=f"fps must divide the physics rate "
+                                   f"{1 / model.opt.timestep:g} Hz", got=settings.fps)
 
 
-def render_trajectory(env, trajectory: Trajectory, path: str | os.PathLike, *,
-                      camera: str = "top", width: int = 640, height: int = 480,
-                      fps: float = 50.0,
-                      progress: Callable[[int, int], None] | None = None) -> pathlib.Path:
+def render_trajectory(env: control.Environment, trajectory: Trajectory,
+                      path: str | os.PathLike[str],
+                      settings: VideoSettings = VideoSettings(), *,
+                      progress: Callable[[int, int], object] | None = None) -> pathlib.Path:
   """Renders the trajectory to a video file (.mp4 or .gif), written atomically.
 
   Between control steps the motion is re-simulated at the physics rate from the recorded
@@ -62,23 +82,20 @@ def render_trajectory(env, trajectory: Trajectory, path: str | os.PathLike, *,
     env: the environment the trajectory came from (its model is rendered).
     trajectory: from `evaluation.closed_loop`.
     path: output file; its suffix picks the container.
-    camera: a camera name of the model.
-    width, height: even frame size in pixels, within the model's offscreen buffer.
-    fps: frames per second; 1/fps must be a multiple of the physics timestep.
+    settings: camera, frame size and rate.
     progress: called as progress(frames_done, n_frames).
 
   Returns:
     The path written.
   """
-  substeps_per_frame = check_video_settings(env, path, camera=camera, width=width,
-                                            height=height, fps=fps)
-  model = env.physics.model.ptr
+  substeps_per_frame = check_video_settings(env, path, settings)
+  camera, width, height, fps = settings.camera, settings.width, settings.height, settings.fps
+  model = state.raw_model(env.physics.model)
   path = pathlib.Path(path)
   dt = model.opt.timestep
   n_frames = int(round(trajectory.times[-1] * fps)) + 1
   substeps_per_control = int(round(env.control_timestep() / dt))
   data = mujoco.MjData(model)
-  nq = model.nq
   font = ImageFont.load_default(size=max(12, height // 24))
   use_packaged_ffmpeg()
   with atomic_path(path) as tmp:
@@ -89,7 +106,7 @@ def render_trajectory(env, trajectory: Trajectory, path: str | os.PathLike, *,
         k, offset = divmod(substep, substeps_per_control)
         if k == len(trajectory.actions):  # The last frame: the final state.
           k, offset = k - 1, substeps_per_control
-        data.qpos[:], data.qvel[:] = trajectory.states[k][:nq], trajectory.states[k][nq:]
+        state.set_state(model, data, trajectory.states[k])
         data.ctrl[:] = trajectory.actions[k]
         data.time = trajectory.times[k]
         mujoco.mj_forward(model, data)

@@ -6,25 +6,31 @@ measured side by side, so they hold on a noisy machine. Tests never assert timin
 runs `--quick` so that this command cannot rot.
 """
 
+from collections.abc import Callable
 import json
 import os
-import pathlib
-import platform
 import subprocess
 import sys
 import tempfile
 import time
+from typing import Any
 
+from dm_control.rl import control
 import mujoco
 import numpy as np
-import scipy
 import scipy.sparse
 
-from fqi_mujoco import actions as actions_lib
-from fqi_mujoco import fuzzy_model, paper_setup, q_iteration, sweeps, tasks
-from fqi_mujoco.reproduce import write_json
+from fqi_mujoco import tasks
+from fqi_mujoco.algorithm import actions as actions_lib
+from fqi_mujoco.algorithm import fuzzy_model, q_iteration, state, sweeps
+from fqi_mujoco.algorithm.partition import ProductPartition
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.experiments import paper_setup
+from fqi_mujoco.storage import provenance
 
-__all__ = ["main", "TARGETS"]
+__all__ = ["run", "format_table", "TARGETS"]
+
+Log = Callable[[str], object]
 
 # The targets of the benchmark issue, for this 2-core machine.
 TARGETS = {"build_over_floor_max": 1.3, "loop_over_build_min": 4.0,
@@ -37,7 +43,7 @@ _QUICK_ANGLES = "-180,-90,-5,0,5,90"  # 6 x 6 x 3 x 3 = 324 sets.
 _QUICK_VELOCITIES = "-360,0,360"
 
 
-def _median(fn, repeats: int) -> float:
+def _median(fn: Callable[[], object], repeats: int) -> float:
   times = []
   for _ in range(repeats):
     start = time.perf_counter()
@@ -61,64 +67,51 @@ def _child(args: list[str]) -> tuple[float, float, str]:
     return wall, usage.ru_maxrss / 1024.0, out.read()
 
 
-def _partition(size: str):
+def _partition(size: str, option: str = "sizes") -> ProductPartition:
   if size == "paper":
     return paper_setup.arm_partition()
   try:
     n_angle, n_velocity = (int(v) for v in size.split(":"))
   except ValueError:
-    raise ValueError(f"--sizes entries must be 'paper' or NA:NV, got {size!r}") from None
+    raise ValidationError(f"{option} entries must be 'paper' or NA:NV, got {size!r}") from None
   return paper_setup.scaled_arm_partition(n_angle, n_velocity)
 
 
-def _machine() -> dict:
-  import numba  # pylint: disable=g-import-not-at-top
-  cpu = platform.processor()
-  try:
-    with open("/proc/cpuinfo") as f:
-      cpu = next(l.split(":", 1)[1].strip() for l in f if l.startswith("model name"))
-  except (OSError, StopIteration):
-    pass
-  return {"cpu": cpu, "cores": len(os.sched_getaffinity(0)),
-          "python": platform.python_version(), "mujoco": mujoco.__version__,
-          "numpy": np.__version__, "numba": numba.__version__, "scipy": scipy.__version__}
-
-
-def _python_loop(env, partition, acts) -> np.ndarray:
+def _python_loop(env: control.Environment, partition: ProductPartition,
+                 acts: np.ndarray) -> np.ndarray:
   """The first-draft builder: one reset, set, step and read per transition."""
-  model = env.physics.model.ptr
+  model = state.raw_model(env.physics.model)
   data = mujoco.MjData(model)
-  nq, nstep = model.nq, fuzzy_model.n_substeps(env)
+  nstep = state.n_substeps(env)
   out = np.empty((partition.n_sets * len(acts), partition.ndim))
   r = 0
   for core in partition.cores:
     for action in acts:
       mujoco.mj_resetData(model, data)
-      data.qpos[:] = core[:nq]
-      data.qvel[:] = core[nq:]
+      state.set_state(model, data, core)
       data.ctrl[:] = action
       mujoco.mj_step(model, data, nstep)
-      out[r, :nq] = data.qpos
-      out[r, nq:] = data.qvel
+      out[r] = state.get_state(model, data)
       r += 1
   return out
 
 
-def _step_cost(env, n: int) -> float:
+def _step_cost(env: control.Environment, n: int) -> float:
   """Seconds per mj_step of the model, stepping one MjData in C."""
-  model = env.physics.model.ptr
+  model = state.raw_model(env.physics.model)
   data = mujoco.MjData(model)
   data.qvel[:] = 1.0
   mujoco.mj_step(model, data, 1000)
   return _median(lambda: mujoco.mj_step(model, data, n), 3) / n
 
 
-def _build_section(env, partition, acts, repeats, reporter) -> tuple[dict, object]:
-  reporter.log(f"model building: {partition.n_sets} sets x {len(acts)} actions")
+def _build_section(env: control.Environment, partition: ProductPartition, acts: np.ndarray,
+                   repeats: int, log: Log) -> tuple[dict[str, Any], fuzzy_model.FuzzyModel]:
+  log(f"model building: {partition.n_sets} sets x {len(acts)} actions")
   n_threads = len(os.sched_getaffinity(0))
   model = fuzzy_model.build_model(env, partition, acts)  # Warm-up.
   build = _median(lambda: fuzzy_model.build_model(env, partition, acts), repeats)
-  substeps = fuzzy_model.n_substeps(env)
+  substeps = state.n_substeps(env)
   step = _step_cost(env, 200_000 if repeats > 1 else 20_000)
   floor = model.n_transitions * substeps * step / n_threads
   loop = _median(lambda: _python_loop(env, partition, acts), 1)
@@ -128,8 +121,8 @@ def _build_section(env, partition, acts, repeats, reporter) -> tuple[dict, objec
           "loop_over_build": loop / build}, model
 
 
-def _sweep_section(model, repeats, reporter) -> dict:
-  reporter.log("sweeps: serial, parallel and the scipy formulation")
+def _sweep_section(model: fuzzy_model.FuzzyModel, repeats: int, log: Log) -> dict[str, Any]:
+  log("sweeps: serial, parallel and the scipy formulation")
   n, m = model.n_sets, model.n_actions
   gamma = paper_setup.GAMMA
   serial, parallel = sweeps.kernels(m)
@@ -152,12 +145,13 @@ def _sweep_section(model, repeats, reporter) -> dict:
           "parallel_over_scipy": parallel_s / scipy_s}
 
 
-def _end_to_end_section(quick: bool, repeats: int, reporter) -> dict:
-  reporter.log("end to end: fqi-mujoco reproduce --no-video (child processes)")
+def _end_to_end_section(quick: bool, repeats: int, log: Log) -> dict[str, Any]:
+  log("end to end: fqi-mujoco reproduce --no-video (child processes)")
   extra = ([f"--angle-cores={_QUICK_ANGLES}", f"--velocity-cores={_QUICK_VELOCITIES}",
             "--seconds", "2"] if quick else [])
   runs = []
-  with tempfile.TemporaryDirectory() as out:
+  with tempfile.TemporaryDirectory() as folder:
+    out = os.path.join(folder, "results")
     args = ["-m", "fqi_mujoco", "reproduce", "--no-video", "--quiet", "--out", out, *extra]
     _child(args)  # Warms numba's cache, as a first run after installing does.
     for _ in range(repeats):
@@ -169,7 +163,7 @@ def _end_to_end_section(quick: bool, repeats: int, reporter) -> dict:
           "runs": len(runs)}
 
 
-def _growth_point(size: str, eps: float) -> dict:
+def _growth_point(size: str, eps: float) -> dict[str, Any]:
   """One growth point, in its own process: build, one sweep of each, serial to eps."""
   env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK)
   partition = _partition(size)
@@ -191,22 +185,21 @@ def _growth_point(size: str, eps: float) -> dict:
           "model_mb": model.nbytes / 2**20}
 
 
-def _growth_section(sizes: list[str], eps: float, reporter) -> list[dict]:
+def _growth_section(sizes: list[str], eps: float, log: Log) -> list[dict[str, Any]]:
   rows = []
   for size in sizes:
-    _partition(size)  # Validate before starting a child.
-    reporter.log(f"growth: {size}")
-    wall, peak, out = _child(["-m", "fqi_mujoco.bench", size, repr(eps)])
+    log(f"growth: {size}")
+    wall, peak, out = _child(["-m", "fqi_mujoco.app.bench", size, repr(eps)])
     row = json.loads(out)
     row.update(wall_s=wall, peak_mb=peak)
     rows.append(row)
   return rows
 
 
-def _render_section(frames: int, width: int, height: int, reporter) -> dict:
-  reporter.log(f"rendering: {frames} frames at {width}x{height}")
+def _render_section(frames: int, width: int, height: int, log: Log) -> dict[str, Any]:
+  log(f"rendering: {frames} frames at {width}x{height}")
   env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK)
-  model = env.physics.model.ptr
+  model = state.raw_model(env.physics.model)
   data = mujoco.MjData(model)
   with mujoco.Renderer(model, height, width) as renderer:
     def render_all():
@@ -221,7 +214,8 @@ def _render_section(frames: int, width: int, height: int, reporter) -> dict:
           "fps": frames / seconds}
 
 
-def _table(report: dict) -> str:
+def format_table(report: dict[str, Any]) -> str:
+  """The report as the plain-text table the command prints."""
   b, s, e = report["build"], report["sweep"], report["end_to_end"]
   t = TARGETS
   lines = [
@@ -257,36 +251,44 @@ def _table(report: dict) -> str:
   return "\n".join(lines)
 
 
-def main(args, reporter) -> int:
-  quick = args.quick
-  repeats = args.repeats or (1 if quick else 5)
-  sizes = (args.sizes or (_QUICK_SIZES if quick else _DEFAULT_SIZES)).split(",")
+def run(*, quick: bool = False, sizes: list[str] | None = None, repeats: int | None = None,
+        log: Log = lambda _: None, option: str = "sizes") -> dict[str, Any]:
+  """Runs every section of the benchmark; returns the report (the keys of `--json`).
+
+  Args:
+    quick: a seconds-long smoke run at small sizes.
+    sizes: growth points, "paper" or "NA:NV" (angle and velocity cores per dimension).
+    repeats: repetitions per timing (default 5, 1 when quick).
+    log: where progress notes go.
+    option: how errors name `sizes`.
+
+  Raises:
+    ValidationError: a bad size, before anything is timed.
+  """
+  repeats = repeats or (1 if quick else 5)
+  sizes = sizes or (_QUICK_SIZES if quick else _DEFAULT_SIZES).split(",")
   for size in sizes:
-    _partition(size)
+    _partition(size, option)
   env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK)
   acts = actions_lib.bound_levels(env.action_spec())
   partition = (paper_setup.arm_partition(tuple(map(float, _QUICK_ANGLES.split(","))),
                                          tuple(map(float, _QUICK_VELOCITIES.split(","))))
                if quick else paper_setup.arm_partition())
-  build, model = _build_section(env, partition, acts, repeats, reporter)
-  report = {
+  build, model = _build_section(env, partition, acts, repeats, log)
+  return {
       "quick": quick,
-      "machine": _machine(),
+      "machine": provenance.machine(),
       "targets": TARGETS,
       "build": build,
-      "sweep": _sweep_section(model, 5 if quick else 50, reporter),
-      "end_to_end": _end_to_end_section(quick, 1 if quick else 3, reporter),
-      "growth": _growth_section(sizes, 1e-6, reporter),
+      "sweep": _sweep_section(model, 5 if quick else 50, log),
+      "end_to_end": _end_to_end_section(quick, 1 if quick else 3, log),
+      "growth": _growth_section(sizes, q_iteration.DEFAULT_EPS, log),
       "render": _render_section(5 if quick else 100, 160 if quick else 640,
-                                120 if quick else 480, reporter),
+                                120 if quick else 480, log),
   }
-  print(_table(report))
-  if args.json is not None:
-    write_json(args.json, report)
-  return 0
 
 
 if __name__ == "__main__":
-  # A growth point in a child process: python -m fqi_mujoco.bench SIZE EPS.
-  os.environ.setdefault("MUJOCO_GL", "disable")
+  # A growth point in a child process: python -m fqi_mujoco.app.bench SIZE EPS.
+  os.environ["MUJOCO_GL"] = "disable"
   print(json.dumps(_growth_point(sys.argv[1], float(sys.argv[2]))))

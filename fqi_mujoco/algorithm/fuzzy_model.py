@@ -9,35 +9,20 @@ normalisation and reward through the optional `BatchTask` methods.
 from collections.abc import Callable
 import dataclasses
 import os
-from typing import Protocol, runtime_checkable
+from typing import Any
 
 from dm_control.rl import control
 import mujoco
 from mujoco import rollout
 import numpy as np
 
-from fqi_mujoco import actions as actions_lib
-from fqi_mujoco.partition import ProductPartition
+from fqi_mujoco.algorithm import actions as actions_lib
+from fqi_mujoco.algorithm import memory, state
+from fqi_mujoco.algorithm.batch_task import BatchTask
+from fqi_mujoco.algorithm.partition import ProductPartition
+from fqi_mujoco.errors import ValidationError
 
-__all__ = ["BatchTask", "FuzzyModel", "build_model", "n_substeps", "state_size",
-           "compress_memberships"]
-
-_UNSUPPORTED_JOINTS = (mujoco.mjtJoint.mjJNT_FREE, mujoco.mjtJoint.mjJNT_BALL)
-
-
-@runtime_checkable
-class BatchTask(Protocol):
-  """What a task may offer so that the model is built without a Python loop per transition.
-
-  States are MuJoCo's (qpos, qvel) concatenated: (n, nq + nv).
-  """
-
-  def normalize_states(self, states: np.ndarray) -> np.ndarray:
-    """(n, D) raw states after a step -> (n, D), exactly what the task's after_step does."""
-
-  def transition_rewards(self, states: np.ndarray, actions: np.ndarray,
-                         next_states: np.ndarray) -> np.ndarray:
-    """(n,) the task's get_reward for each transition, given normalised next states."""
+__all__ = ["FuzzyModel", "build_model", "compress_memberships"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -84,27 +69,8 @@ class FuzzyModel:
                                   self.degrees))
 
 
-def n_substeps(env: control.Environment) -> int:
-  """Physics steps in one control period of env (what control.Environment itself uses)."""
-  ratio = env.control_timestep() / env.physics.timestep()
-  if abs(ratio - round(ratio)) > 1e-9 * ratio:
-    raise ValueError(f"env's control timestep {env.control_timestep()} s is not a multiple "
-                     f"of its physics timestep {env.physics.timestep()} s")
-  return int(round(ratio))
-
-
-def state_size(physics) -> int:
-  """D = nq + nv for a model whose state (qpos, qvel) can be partitioned coordinate-wise."""
-  model = physics.model
-  bad = [model.joint(i).name or str(i) for i in range(model.njnt)
-         if model.jnt_type[i] in _UNSUPPORTED_JOINTS]
-  if bad:
-    raise ValueError(f"the model's state must be coordinates a partition can cover; "
-                     f"free and ball joints are not: {bad}")
-  return model.nq + model.nv
-
-
-def compress_memberships(indices: np.ndarray, degrees: np.ndarray):
+def compress_memberships(indices: np.ndarray,
+                         degrees: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
   """Drops zero degrees of (n, K) sparse memberships: returns indptr, indices, degrees (CSR)."""
   keep = degrees != 0.0
   indptr = np.zeros(len(degrees) + 1, dtype=np.int64)
@@ -132,29 +98,26 @@ def build_model(env: control.Environment, partition: ProductPartition, actions: 
     left as is and rewards come from the task's get_reward, one transition at a time.
 
   Raises:
-    ValueError: bad arguments, or a non-finite next state (naming the core and action).
+    ValidationError: bad arguments, a model too large for this machine's memory, or a
+      non-finite next state (naming the core and action).
   """
   physics, task = env.physics, env.task
-  dim = state_size(physics)
+  dim = state.state_size(physics.model)
   if partition.ndim != dim:
-    raise ValueError(f"partition must cover the {dim} state dimensions (nq + nv), "
-                     f"got {partition.ndim}")
+    raise ValidationError(f"partition must cover the {dim} state dimensions (nq + nv), "
+                          f"got {partition.ndim}")
   actions = actions_lib.check_actions(actions, env.action_spec())
   n_threads = n_threads or len(os.sched_getaffinity(0))
   if not isinstance(chunk_size, int) or chunk_size < 1:
-    raise ValueError(f"chunk_size must be a positive integer, got {chunk_size!r}")
-  nstep = n_substeps(env)
+    raise ValidationError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+  memory.check_fits(memory.model_bytes(partition.n_sets, len(actions), dim),
+                    what=f"a model of {partition.n_sets:,} sets x {len(actions)} actions")
+  nstep = state.n_substeps(env)
   period = nstep * physics.timestep()
-  model = physics.model.ptr
-  nq, n_sets, n_actions = model.nq, partition.n_sets, len(actions)
+  model = state.raw_model(physics.model)
+  n_sets, n_actions = partition.n_sets, len(actions)
   total = n_sets * n_actions
-
-  # A template full state from a reset MjData: time 0, activations, mocap as at reset.
-  scratch = mujoco.MjData(model)
-  full = mujoco.mjtState.mjSTATE_FULLPHYSICS
-  template = np.empty(mujoco.mj_stateSize(model, full))
-  mujoco.mj_getState(model, scratch, template, full)
-  qpos_at = 1  # FULLPHYSICS is [time, qpos, qvel, act, ...].
+  time_slice = state.component_slice(model, state.FULL_PHYSICS, int(mujoco.mjtState.mjSTATE_TIME))
 
   rewards = np.empty(total)
   next_states = np.empty((total, dim))
@@ -166,38 +129,39 @@ def build_model(env: control.Environment, partition: ProductPartition, actions: 
       rows = np.arange(start, min(start + chunk_size, total))
       states = partition.cores[rows // n_actions]
       controls = actions[rows % n_actions]
-      initial = np.tile(template, (len(rows), 1))
-      initial[:, qpos_at:qpos_at + dim] = states
+      initial = state.full_states(model, states)
       out, _ = pool.rollout(model, datas, initial, controls[:, None, :], nstep=nstep)
-      raw = out[:, -1, qpos_at:qpos_at + dim]
+      raw = state.qpos_qvel_of(model, out[:, -1])
       # MuJoCo resets a diverging simulation (bad qacc) to its initial state, time 0: a
       # trajectory whose clock did not advance over the whole period diverged.
-      elapsed = out[:, -1, 0]
+      elapsed = out[:, -1, time_slice][:, 0]
       bad = ~np.isfinite(raw).all(axis=1) | (np.abs(elapsed - period) > 1e-9 * period)
       if bad.any():
         r = int(rows[np.argmax(bad)])
-        raise ValueError(f"diverged (non-finite or reset by MuJoCo) next state from core "
-                         f"{r // n_actions} "
-                         f"{partition.cores[r // n_actions]} under action {r % n_actions} "
-                         f"{actions[r % n_actions]}: {raw[np.argmax(bad)]}")
+        raise ValidationError(
+            f"diverged (non-finite or reset by MuJoCo) next state from core {r // n_actions} "
+            f"{partition.cores[r // n_actions]} under action {r % n_actions} "
+            f"{actions[r % n_actions]}: {raw[np.argmax(bad)]}")
       if batch:
         nxt = np.asarray(task.normalize_states(raw), dtype=float)
         rewards[rows] = task.transition_rewards(states, controls, nxt)
       else:
         nxt = raw
-        rewards[rows] = _rewards_one_by_one(physics, task, controls, nxt, nq)
+        rewards[rows] = _rewards_one_by_one(physics, task, controls, nxt)
       next_states[rows] = nxt
       memberships = partition.memberships(nxt)
       parts.append(compress_memberships(memberships.indices, memberships.degrees))
       if progress is not None:
         progress(int(rows[-1]) + 1, total)
   indptr, indices, degrees = _concatenate_compressed(parts)
-  return FuzzyModel(partition=partition, actions=actions, rewards=rewards.reshape(
-      n_sets, n_actions), next_states=next_states, indptr=indptr, indices=indices,
-                    degrees=degrees, n_substeps=nstep)
+  return FuzzyModel(partition=partition, actions=actions,
+                    rewards=rewards.reshape(n_sets, n_actions), next_states=next_states,
+                    indptr=indptr, indices=indices, degrees=degrees, n_substeps=nstep)
 
 
-def _concatenate_compressed(parts):
+def _concatenate_compressed(
+    parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
   """One CSR from the chunks' CSRs."""
   counts = np.concatenate([np.diff(p[0]) for p in parts])
   indptr = np.zeros(len(counts) + 1, dtype=np.int64)
@@ -205,13 +169,13 @@ def _concatenate_compressed(parts):
   return indptr, np.concatenate([p[1] for p in parts]), np.concatenate([p[2] for p in parts])
 
 
-def _rewards_one_by_one(physics, task, controls, next_states, nq) -> np.ndarray:
+def _rewards_one_by_one(physics: Any, task: Any, controls: np.ndarray,
+                        next_states: np.ndarray) -> np.ndarray:
   """The task's own get_reward at each next state, with the control that led there."""
   out = np.empty(len(next_states))
   for k, (u, x) in enumerate(zip(controls, next_states)):
     with physics.reset_context():
-      physics.data.qpos[:] = x[:nq]
-      physics.data.qvel[:] = x[nq:]
+      state.set_state(physics.model, physics.data, x)
       physics.data.ctrl[:] = u
     out[k] = task.get_reward(physics)
   return out

@@ -5,6 +5,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from fqi_mujoco.errors import ValidationError
+
 __all__ = ["TriangularPartition", "ProductPartition", "Memberships"]
 
 
@@ -31,18 +33,18 @@ class TriangularPartition:
     cores = np.array(self.cores, dtype=float)
     where = f"{self.name}: cores"
     if cores.ndim != 1 or cores.size < 2:
-      raise ValueError(f"{where} must be a 1-D array of at least two values, got shape "
+      raise ValidationError(f"{where} must be a 1-D array of at least two values, got shape "
                        f"{cores.shape}")
     if not np.isfinite(cores).all():
-      raise ValueError(f"{where} must be finite, got {cores}")
+      raise ValidationError(f"{where} must be finite, got {cores}")
     if np.any(np.diff(cores) <= 0):
-      raise ValueError(f"{where} must be strictly increasing, got {cores}")
+      raise ValidationError(f"{where} must be strictly increasing, got {cores}")
     if self.period is not None:
       if not (np.isfinite(self.period) and self.period > 0):
-        raise ValueError(f"{self.name}: period must be a positive finite number, "
+        raise ValidationError(f"{self.name}: period must be a positive finite number, "
                          f"got {self.period}")
       if not cores[-1] < cores[0] + self.period:
-        raise ValueError(f"{where} of a cyclic dimension must fit in one period "
+        raise ValidationError(f"{where} of a cyclic dimension must fit in one period "
                          f"[{cores[0]}, {cores[0] + self.period}), got {cores}")
     cores.setflags(write=False)
     object.__setattr__(self, "cores", cores)
@@ -110,7 +112,7 @@ class ProductPartition:
     """Args: dimensions: one `TriangularPartition` per state dimension (D >= 1)."""
     dimensions = tuple(dimensions)
     if not dimensions or not all(isinstance(d, TriangularPartition) for d in dimensions):
-      raise ValueError("dimensions must be a non-empty sequence of TriangularPartition, got "
+      raise ValidationError("dimensions must be a non-empty sequence of TriangularPartition, got "
                        f"{dimensions!r}")
     self.dimensions = dimensions
     self.shape = tuple(d.size for d in dimensions)
@@ -136,10 +138,10 @@ class ProductPartition:
   def _check_states(self, states: np.ndarray) -> np.ndarray:
     states = np.asarray(states, dtype=float)
     if states.ndim != 2 or states.shape[1] != self.ndim:
-      raise ValueError(f"states must have shape (n, {self.ndim}), got {states.shape}")
+      raise ValidationError(f"states must have shape (n, {self.ndim}), got {states.shape}")
     if not np.isfinite(states).all():
       bad = np.argwhere(~np.isfinite(states))[0]
-      raise ValueError(f"states must be finite; state {bad[0]} has "
+      raise ValidationError(f"states must be finite; state {bad[0]} has "
                        f"{self.dimensions[bad[1]].name} = {states[tuple(bad)]}")
     return states
 

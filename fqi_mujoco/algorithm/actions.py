@@ -6,6 +6,8 @@ import itertools
 from dm_env import specs
 import numpy as np
 
+from fqi_mujoco.errors import ValidationError
+
 __all__ = ["action_grid", "bound_levels", "check_actions"]
 
 
@@ -20,7 +22,7 @@ def action_grid(levels: Sequence[Sequence[float]]) -> np.ndarray:
   """
   levels = [np.asarray(l, dtype=float) for l in levels]
   if not levels or any(l.ndim != 1 or l.size == 0 for l in levels):
-    raise ValueError(f"levels must be one non-empty 1-D sequence per actuator, got {levels}")
+    raise ValidationError(f"levels must be one non-empty 1-D sequence per actuator, got {levels}")
   return np.array(list(itertools.product(*levels)), dtype=float)
 
 
@@ -31,11 +33,11 @@ def bound_levels(action_spec: specs.BoundedArray, n_levels: int = 3) -> np.ndarr
   Returns (n_levels**n_actuators, n_actuators).
   """
   if not isinstance(n_levels, int) or n_levels < 2:
-    raise ValueError(f"n_levels must be an integer >= 2, got {n_levels!r}")
+    raise ValidationError(f"n_levels must be an integer >= 2, got {n_levels!r}")
   low = np.broadcast_to(action_spec.minimum, action_spec.shape)
   high = np.broadcast_to(action_spec.maximum, action_spec.shape)
   if not (np.isfinite(low).all() and np.isfinite(high).all()):
-    raise ValueError(f"action_spec bounds must be finite, got [{low}, {high}]")
+    raise ValidationError(f"action_spec bounds must be finite, got [{low}, {high}]")
   return action_grid([np.linspace(lo, hi, n_levels) for lo, hi in zip(low, high)])
 
 
@@ -43,16 +45,16 @@ def check_actions(actions: np.ndarray, action_spec: specs.BoundedArray) -> np.nd
   """Returns actions as a (M, n_actuators) float array, or raises a ValueError saying why."""
   actions = np.asarray(actions, dtype=float)
   if actions.ndim != 2 or actions.shape[1:] != action_spec.shape or len(actions) == 0:
-    raise ValueError(f"actions must have shape (M, {action_spec.shape[0]}) with M >= 1, "
+    raise ValidationError(f"actions must have shape (M, {action_spec.shape[0]}) with M >= 1, "
                      f"got {actions.shape}")
   if not np.isfinite(actions).all():
-    raise ValueError("actions must be finite")
+    raise ValidationError("actions must be finite")
   low, high = action_spec.minimum, action_spec.maximum
   outside = np.any((actions < low) | (actions > high), axis=1)
   if outside.any():
     j = int(np.argmax(outside))
-    raise ValueError(f"actions must lie within the action spec's bounds [{low}, {high}]; "
+    raise ValidationError(f"actions must lie within the action spec's bounds [{low}, {high}]; "
                      f"action {j} is {actions[j]}")
   if len(np.unique(actions, axis=0)) != len(actions):
-    raise ValueError("actions must be distinct")
+    raise ValidationError("actions must be distinct")
   return actions

@@ -1,10 +1,15 @@
-"""Slow, obviously correct twins of the fast paths, for tests to assert equality against."""
+"""Slow, obviously correct twins of the fast paths, for tests to assert equality against.
+
+Test support, not part of the installed library: each twin writes out a definition from
+the paper in the plainest form (a triangle per set, a loop per transition, the env's own
+step machinery) so that the fast path's result can be asserted equal to it.
+"""
 
 import numpy as np
 
-from fqi_mujoco import actions as actions_lib
-from fqi_mujoco.fuzzy_model import FuzzyModel, n_substeps
-from fqi_mujoco.partition import ProductPartition, TriangularPartition
+from fqi_mujoco.algorithm import actions as actions_lib
+from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
+from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
 
 __all__ = ["triangle", "dense_memberships", "transitions", "serial_sweep", "parallel_sweep"]
 
@@ -57,7 +62,10 @@ def transitions(env, partition: ProductPartition, actions: np.ndarray):
   """
   physics, task = env.physics, env.task
   actions = actions_lib.check_actions(actions, env.action_spec())
-  nq, nstep = physics.model.nq, n_substeps(env)
+  nq = physics.model.nq
+  ratio = env.control_timestep() / physics.timestep()
+  nstep = int(round(ratio))
+  assert abs(ratio - nstep) < 1e-9
   next_states = np.empty((partition.n_sets * len(actions), partition.ndim))
   rewards = np.empty((partition.n_sets, len(actions)))
   for i, core in enumerate(partition.cores):

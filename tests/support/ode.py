@@ -1,7 +1,6 @@
-"""Shared fixtures: the arm's environment and the high-accuracy ODE integration."""
+"""The analytic arm, eqs. (10)-(13), integrated to high accuracy: the reference for MuJoCo."""
 
 import numpy as np
-import pytest
 from scipy.integrate import solve_ivp
 
 from fqi_mujoco.tasks import two_link_arm_ode

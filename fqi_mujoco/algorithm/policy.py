@@ -1,13 +1,21 @@
 """Policies from theta: the paper's interpolated policy and the greedy discrete one."""
 
 from collections.abc import Mapping
+import enum
+from typing import Any
 
 import dm_env
 import numpy as np
 
-from fqi_mujoco.partition import ProductPartition
+from fqi_mujoco.algorithm.partition import ProductPartition
+from fqi_mujoco.errors import ValidationError
 
-__all__ = ["InterpolatedPolicy", "GreedyPolicy"]
+__all__ = ["InterpolatedPolicy", "GreedyPolicy", "PolicyKind"]
+
+
+class PolicyKind(enum.Enum):
+  INTERPOLATED = "interpolated"  # The paper's heuristic: memberships times core actions.
+  GREEDY = "greedy"  # The best discrete action of the interpolated Q-function.
 
 
 class _Policy:
@@ -16,13 +24,13 @@ class _Policy:
   def __init__(self, partition: ProductPartition, theta: np.ndarray, actions: np.ndarray):
     theta, actions = np.asarray(theta, dtype=float), np.asarray(actions, dtype=float)
     if theta.shape != (partition.n_sets, len(actions)):
-      raise ValueError(f"theta must have shape ({partition.n_sets}, {len(actions)}) "
+      raise ValidationError(f"theta must have shape ({partition.n_sets}, {len(actions)}) "
                        f"(sets x actions), got {theta.shape}")
     if actions.ndim != 2:
-      raise ValueError(f"actions must have shape (M, n_actuators), got {actions.shape}")
+      raise ValidationError(f"actions must have shape (M, n_actuators), got {actions.shape}")
     self.partition, self.theta, self.actions = partition, theta, actions
 
-  def _states(self, x) -> tuple[np.ndarray, bool]:
+  def _states(self, x: Any) -> tuple[np.ndarray, bool]:
     if isinstance(x, dm_env.TimeStep):
       x = x.observation
     if isinstance(x, Mapping):
@@ -32,7 +40,7 @@ class _Policy:
     single = x.ndim == 1
     return np.atleast_2d(x), single
 
-  def __call__(self, x) -> np.ndarray:
+  def __call__(self, x: Any) -> np.ndarray:
     """(D,) or (n, D) states, an observation dict or a TimeStep -> (n_act,) or (n, n_act)."""
     states, single = self._states(x)
     out = self._actions(states)
@@ -48,11 +56,11 @@ class InterpolatedPolicy(_Policy):
   A convex combination of discrete actions, so continuous and within their bounds.
   """
 
-  def __init__(self, partition, theta, actions):
+  def __init__(self, partition: ProductPartition, theta: np.ndarray, actions: np.ndarray):
     super().__init__(partition, theta, actions)
     self.core_actions = self.actions[np.argmax(self.theta, axis=1)]  # Ties: lowest index.
 
-  def _actions(self, states):
+  def _actions(self, states: np.ndarray) -> np.ndarray:
     m = self.partition.memberships(states)
     return np.einsum("nk,nka->na", m.degrees, self.core_actions[m.indices])
 
@@ -60,10 +68,10 @@ class InterpolatedPolicy(_Policy):
 class GreedyPolicy(_Policy):
   """u(x) = u_j with j = argmax_j sum_i mu_i(x) theta[i, j] (ties: lowest index)."""
 
-  def q_values(self, states) -> np.ndarray:
+  def q_values(self, states: np.ndarray) -> np.ndarray:
     """(n, M) interpolated Q(x, u_j) of (n, D) states."""
     m = self.partition.memberships(np.atleast_2d(states))
     return np.einsum("nk,nkm->nm", m.degrees, self.theta[m.indices])
 
-  def _actions(self, states):
+  def _actions(self, states: np.ndarray) -> np.ndarray:
     return self.actions[np.argmax(self.q_values(states), axis=1)]

@@ -8,8 +8,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
 import numpy as np
 
-from fqi_mujoco.atomic import atomic_path
-from fqi_mujoco.evaluation import Trajectory
+from fqi_mujoco.algorithm.closed_loop import Trajectory
+from fqi_mujoco.storage.atomic import atomic_path
 
 __all__ = ["trajectory_figure", "convergence_figure", "FIGURE3_SIZE", "FIGURE4_SIZE", "DPI"]
 
@@ -18,14 +18,14 @@ FIGURE3_SIZE = (8.0, 9.0)  # inches: 800 x 900 px.
 FIGURE4_SIZE = (8.0, 5.0)  # inches: 800 x 500 px.
 
 
-def _save(figure: Figure, path: str | os.PathLike) -> pathlib.Path:
+def _save(figure: Figure, path: str | os.PathLike[str]) -> pathlib.Path:
   FigureCanvasAgg(figure)
   with atomic_path(path) as tmp:
     figure.savefig(tmp, format="png", dpi=DPI)
   return pathlib.Path(path)
 
 
-def trajectory_figure(trajectory: Trajectory, path: str | os.PathLike, *,
+def trajectory_figure(trajectory: Trajectory, path: str | os.PathLike[str], *,
                       title: str = "") -> pathlib.Path:
   """Fig. 3: link angles, link velocities, torques and reward against time."""
   figure = Figure(figsize=FIGURE3_SIZE)
@@ -52,11 +52,13 @@ def trajectory_figure(trajectory: Trajectory, path: str | os.PathLike, *,
   return _save(figure, path)
 
 
-def convergence_figure(distances: dict[str, np.ndarray], path: str | os.PathLike, *,
-                       eps: float | None = None) -> pathlib.Path:
+def convergence_figure(distances: dict[str, np.ndarray], path: str | os.PathLike[str], *,
+                       tolerance: float,
+                       iterations_to_tolerance: dict[str, int | None]) -> pathlib.Path:
   """Fig. 4: ||theta_l - theta*||_inf against iteration l, log scale, one line per algorithm.
 
-  Exact zeros (theta* itself) cannot be drawn on a log scale and are left out.
+  The tolerance is drawn as a line, and each algorithm's first iteration within it is
+  marked. theta* is the certified fixed point, so no curve reaches exactly 0.
   """
   figure = Figure(figsize=FIGURE4_SIZE)
   figure.subplots_adjust(left=0.1, right=0.97, top=0.92, bottom=0.11)
@@ -64,13 +66,16 @@ def convergence_figure(distances: dict[str, np.ndarray], path: str | os.PathLike
   for name, d in distances.items():
     d = np.asarray(d, dtype=float)
     l = np.arange(1, len(d) + 1)
-    ax.semilogy(l[d > 0], d[d > 0], label=f"{name} ({len(d)} iterations)")
-  if eps is not None:
-    ax.axhline(eps, color="gray", ls="--", lw=1, label=f"eps = {eps:g}")
+    crossing = iterations_to_tolerance.get(name)
+    where = "not reached" if crossing is None else f"within tolerance at l = {crossing}"
+    (line,) = ax.semilogy(l[d > 0], d[d > 0], label=f"{name} ({where})")
+    if crossing is not None:
+      ax.plot([crossing], [d[crossing - 1]], "o", color=line.get_color(), ms=6)
+  ax.axhline(tolerance, color="gray", ls="--", lw=1, label=f"tolerance {tolerance:g}")
   # Plain tick labels: the default log formatter typesets each one with mathtext (slow).
   ax.yaxis.set_major_locator(LogLocator(base=10.0, numticks=12))
   ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"1e{np.log10(v):.0f}"))
-  ax.yaxis.set_minor_locator(NullLocator())  # Minor ticks: 80 more artists, a third of the time.
+  ax.yaxis.set_minor_locator(NullLocator())  # Minor ticks: many more artists to draw.
   ax.set_xlabel("iteration l")
   ax.set_ylabel("‖θ_l − θ*‖∞")
   ax.set_title("Convergence of fuzzy Q-iteration (Fig. 4)")

@@ -1,4 +1,4 @@
-"""Closed-loop evaluation of a policy in a dm_control environment from a given state."""
+"""A policy in closed loop with a dm_control environment, from a given state: a Trajectory."""
 
 from collections.abc import Callable
 import dataclasses
@@ -6,9 +6,11 @@ import dataclasses
 from dm_control.rl import control
 import numpy as np
 
-from fqi_mujoco.fuzzy_model import BatchTask, state_size
+from fqi_mujoco.algorithm import memory, state
+from fqi_mujoco.algorithm.batch_task import BatchTask
+from fqi_mujoco.errors import ValidationError
 
-__all__ = ["Trajectory", "closed_loop", "control_steps"]
+__all__ = ["Trajectory", "closed_loop", "control_steps", "trajectory_bytes"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -59,11 +61,14 @@ class Trajectory:
 
 def control_steps(env: control.Environment, seconds: float) -> int:
   """The number of control steps in `seconds`, which must be a positive multiple of Ts."""
-  n_steps = seconds / env.control_timestep()
-  if not (seconds > 0 and abs(n_steps - round(n_steps)) < 1e-9 * max(n_steps, 1)):
-    raise ValueError(f"seconds must be a positive multiple of the control timestep "
-                     f"{env.control_timestep()} s, got {seconds}")
-  return int(round(n_steps))
+  return state.whole_steps(seconds, env.control_timestep(),
+                           message=f"seconds must be a positive multiple of the control "
+                                   f"timestep {env.control_timestep()} s")
+
+
+def trajectory_bytes(n_steps: int, n_dims: int, n_actuators: int) -> int:
+  """Bytes a trajectory of n_steps keeps: states, actions, rewards and times, float64."""
+  return 8 * (n_steps + 1) * (n_dims + n_actuators + 3)
 
 
 def closed_loop(env: control.Environment, policy: Callable[[np.ndarray], np.ndarray],
@@ -79,31 +84,31 @@ def closed_loop(env: control.Environment, policy: Callable[[np.ndarray], np.ndar
     gamma: discount for the return, 0 <= gamma <= 1.
 
   Raises:
-    ValueError: a bad argument, or an episode that ends before `seconds`.
+    ValidationError: a bad argument, or an episode that ends before `seconds`.
   """
   physics, task = env.physics, env.task
-  dim, nq = state_size(physics), physics.model.nq
+  dim = state.state_size(physics.model)
   x0 = np.asarray(initial_state, dtype=float)
   if x0.shape != (dim,) or not np.isfinite(x0).all():
-    raise ValueError(f"initial_state must be a finite array of shape ({dim},), got {x0}")
+    raise ValidationError(f"initial_state must be a finite array of shape ({dim},), got {x0}")
   n_steps = control_steps(env, seconds)
+  memory.check_fits(trajectory_bytes(n_steps, dim, env.action_spec().shape[0]),
+                    what=f"a trajectory of {n_steps:,} control steps (seconds={seconds:g})")
   if not 0.0 <= gamma <= 1.0:
-    raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
+    raise ValidationError(f"gamma must lie in [0, 1], got {gamma}")
   if isinstance(task, BatchTask):
     x0 = task.normalize_states(x0[None])[0]
   env.reset()
-  with physics.reset_context():
-    physics.data.qpos[:], physics.data.qvel[:] = x0[:nq], x0[nq:]
-  state = lambda: np.concatenate([physics.data.qpos, physics.data.qvel])
-  states, actions, rewards = [state()], [], []
+  state.set_physics_state(physics, x0)
+  states, actions, rewards = [state.physics_state(physics)], [], []
   for k in range(n_steps):
     action = np.asarray(policy(states[-1]), dtype=float)
     time_step = env.step(action)
     actions.append(action)
     rewards.append(time_step.reward)
-    states.append(state())
+    states.append(state.physics_state(physics))
     if time_step.last() and k < n_steps - 1:
-      raise ValueError(f"the episode ended after {k + 1} steps, before seconds={seconds}; "
+      raise ValidationError(f"the episode ended after {k + 1} steps, before seconds={seconds}; "
                        f"make the environment's time limit at least that long")
   states = np.array(states)
   goal = getattr(task, "in_goal", None)

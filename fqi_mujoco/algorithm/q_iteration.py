@@ -4,14 +4,25 @@ from collections.abc import Callable
 import dataclasses
 import enum
 import time
+from typing import Any
 
 import numpy as np
 
-from fqi_mujoco import sweeps
-from fqi_mujoco.fuzzy_model import FuzzyModel
+from fqi_mujoco.algorithm import sweeps
+from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
+from fqi_mujoco.errors import ValidationError
 
 __all__ = ["Algorithm", "Status", "IterationLog", "QIterationResult", "q_iteration",
-           "parallel_q_iteration", "serial_q_iteration"]
+           "parallel_q_iteration", "serial_q_iteration", "DEFAULT_EPS",
+           "DEFAULT_MAX_ITERATIONS", "Callback"]
+
+# The one home of the solver's defaults (the command line and the experiments read them).
+# eps = 1e-7: once ||theta_l+1 - theta_l||_inf <= eps, ||theta_l+1 - theta*||_inf <=
+# gamma eps / (1 - gamma), which at the paper's gamma = 0.98 is 4.9e-6, inside Fig. 4's 1e-5.
+DEFAULT_EPS = 1e-7
+DEFAULT_MAX_ITERATIONS = 10_000
+
+Callback = Callable[[int, np.ndarray], object]
 
 
 class Algorithm(enum.Enum):
@@ -66,9 +77,9 @@ class QIterationResult:
 
 
 def q_iteration(model: FuzzyModel, *, algorithm: Algorithm | str, gamma: float,
-                eps: float = 1e-8, max_iterations: int = 10_000,
+                eps: float = DEFAULT_EPS, max_iterations: int = DEFAULT_MAX_ITERATIONS,
                 theta0: np.ndarray | None = None,
-                callback: Callable[[int, np.ndarray], None] | None = None) -> QIterationResult:
+                callback: Callback | None = None) -> QIterationResult:
   """Runs fuzzy Q-iteration until ||theta_{l+1} - theta_l||_inf <= eps.
 
   Args:
@@ -84,26 +95,30 @@ def q_iteration(model: FuzzyModel, *, algorithm: Algorithm | str, gamma: float,
     The result; not converging within max_iterations is its status, not an exception.
 
   Raises:
-    ValueError: a bad argument, naming it.
+    ValidationError: a bad argument, naming it.
   """
-  algorithm = Algorithm(algorithm)
+  try:
+    algorithm = Algorithm(algorithm)
+  except ValueError:
+    raise ValidationError(f"algorithm must be one of {[a.value for a in Algorithm]}, "
+                          f"got {algorithm!r}") from None
   gamma, eps = float(gamma), float(eps)
   if not 0.0 <= gamma < 1.0:
-    raise ValueError(f"gamma must satisfy 0 <= gamma < 1, got {gamma}")
+    raise ValidationError(f"gamma must satisfy 0 <= gamma < 1, got {gamma}")
   if not (np.isfinite(eps) and eps > 0):
-    raise ValueError(f"eps must be a positive finite number, got {eps}")
+    raise ValidationError(f"eps must be a positive finite number, got {eps}")
   if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)) \
       or max_iterations < 1:
-    raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
+    raise ValidationError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
   shape = (model.n_sets, model.n_actions)
   if theta0 is None:
     theta = np.zeros(shape)
   else:
     theta = np.array(theta0, dtype=np.float64, order="C")
     if theta.shape != shape:
-      raise ValueError(f"theta0 must have shape {shape}, got {theta.shape}")
+      raise ValidationError(f"theta0 must have shape {shape}, got {theta.shape}")
     if not np.isfinite(theta).all():
-      raise ValueError("theta0 must be finite")
+      raise ValidationError("theta0 must be finite")
   serial_sweep, parallel_sweep = sweeps.kernels(model.n_actions)
   spare = np.empty_like(theta)
   args = (model.rewards, gamma, model.indptr, model.indices, model.degrees)
@@ -128,11 +143,11 @@ def q_iteration(model: FuzzyModel, *, algorithm: Algorithm | str, gamma: float,
                           iterations=len(log), log=tuple(log), gamma=gamma, eps=eps)
 
 
-def parallel_q_iteration(model: FuzzyModel, **kwargs) -> QIterationResult:
+def parallel_q_iteration(model: FuzzyModel, **kwargs: Any) -> QIterationResult:
   """Algorithm 1; keyword arguments as `q_iteration`."""
   return q_iteration(model, algorithm=Algorithm.PARALLEL, **kwargs)
 
 
-def serial_q_iteration(model: FuzzyModel, **kwargs) -> QIterationResult:
+def serial_q_iteration(model: FuzzyModel, **kwargs: Any) -> QIterationResult:
   """Algorithm 2; keyword arguments as `q_iteration`."""
   return q_iteration(model, algorithm=Algorithm.SERIAL, **kwargs)

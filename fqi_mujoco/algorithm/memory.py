@@ -1,0 +1,41 @@
+"""Up-front memory estimates, so that a request too large for this machine is refused in
+one line before it allocates, instead of swapping or being killed part-way through."""
+
+import os
+
+from fqi_mujoco.errors import ValidationError
+
+__all__ = ["available_bytes", "model_bytes", "check_fits"]
+
+
+def available_bytes() -> int:
+  """Memory this process can still allocate: MemAvailable, else the physical memory."""
+  try:
+    with open("/proc/meminfo") as f:
+      for line in f:
+        if line.startswith("MemAvailable:"):
+          return int(line.split()[1]) * 1024
+  except OSError:
+    pass
+  return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def model_bytes(n_sets: int, n_actions: int, n_dims: int) -> int:
+  """Bytes a built model and its solve need, at most.
+
+  Per transition: its reward and next state (8 + 8 D), its CSR row pointer (8) and at most
+  2**D memberships (int32 index + float64 degree); per set and action, two float64 thetas
+  (the parallel sweep writes into a second array).
+  """
+  transitions = n_sets * n_actions
+  per_transition = 8 + 8 * n_dims + 8 + 12 * 2**n_dims
+  return transitions * per_transition + 2 * 8 * transitions
+
+
+def check_fits(n_bytes: int, *, what: str) -> None:
+  """Raises ValidationError, naming `what` and both sizes, unless n_bytes fits in memory."""
+  free = available_bytes()
+  if n_bytes > free:
+    raise ValidationError(f"{what} needs about {n_bytes / 2**30:,.1f} GiB of memory, but "
+                          f"only {free / 2**30:,.1f} GiB is available; use fewer cores or "
+                          f"actions")

@@ -1,0 +1,1 @@
+"""The application: start-up, the command line, its subcommands and the benchmark."""

@@ -1,0 +1,73 @@
+"""The process's start-up, in one named step: everything done once, before a command runs.
+
+The steps, in order, and why each is here rather than in the code that benefits:
+1. Garbage collection waits until the start-up imports are done, then they are frozen:
+   the imports allocate about a million long-lived objects, and collecting among them
+   is wasted work (the benchmark's end-to-end figure shows the start-up's share).
+2. The OpenGL backend is chosen, before mujoco is imported (it reads MUJOCO_GL once).
+3. The umask is read, once, before any thread writes a file (see `storage.atomic`).
+4. SIGTERM is made to act as Ctrl-C, so a terminated run cleans up the same way.
+5. The heavy modules are imported.
+6. A second thread loads numba's machine code for the sweeps and imports matplotlib, while
+   the main thread builds the model with the GIL released.
+"""
+
+from collections.abc import Callable
+import gc
+import importlib
+import signal
+import threading
+from types import FrameType
+
+__all__ = ["prepare"]
+
+
+def _terminate_as_interrupt(signum: int, frame: FrameType | None) -> None:
+  del signum, frame
+  raise KeyboardInterrupt
+
+
+def _warm_up_reproduce() -> None:
+  """What `reproduce` needs after the model build: the sweep kernels and matplotlib."""
+  from fqi_mujoco.algorithm import sweeps  # noqa: PLC0415
+  from fqi_mujoco.experiments import paper_setup  # noqa: PLC0415
+
+  try:
+    sweeps.kernels(paper_setup.N_ACTIONS)
+  except Exception:  # noqa: BLE001, S110  # The main thread's own call reports it.
+    pass
+  importlib.import_module("fqi_mujoco.rendering.figures")
+
+
+_WARM_UPS: dict[str, Callable[[], None]] = {"reproduce": _warm_up_reproduce}
+
+
+def prepare(*, command: str, rendering: bool, log: Callable[[str], object]) -> None:
+  """Runs the start-up steps for `command`.
+
+  Args:
+    command: the subcommand's name (decides what the second thread prepares).
+    rendering: whether the command renders (decides the GL backend).
+    log: where notes go (a GL fallback).
+
+  Raises:
+    NoGLBackendError: (a ValidationError) no usable GL backend for a rendering command, or
+      a MUJOCO_GL that names none.
+  """
+  gc.disable()
+  try:
+    from fqi_mujoco.rendering import gl_backend  # noqa: PLC0415  # Before mujoco loads.
+
+    gl_backend.select(rendering=rendering, log=log)
+    from fqi_mujoco.storage import atomic  # noqa: PLC0415
+
+    atomic.file_mode()
+    signal.signal(signal.SIGTERM, _terminate_as_interrupt)
+    importlib.import_module("fqi_mujoco.app.commands")
+    warm_up = _WARM_UPS.get(command)
+    if warm_up is not None:
+      # A daemon: a usage error then exits at once instead of waiting for it.
+      threading.Thread(target=warm_up, name="fqi-warm-up", daemon=True).start()
+    gc.freeze()
+  finally:
+    gc.enable()

@@ -1,0 +1,1 @@
+"""Files on disk: atomic writes, JSON, saved models, provenance and results directories."""

@@ -1,0 +1,1 @@
+"""Test support shared by the test modules: reference twins, problems, ODE, CLI helpers."""

@@ -1,0 +1,41 @@
+"""Running the command line in a child process, decoding its videos, and requiring GL."""
+
+import os
+import subprocess
+import sys
+
+import imageio_ffmpeg
+import numpy as np
+import pytest
+
+from fqi_mujoco.rendering import gl_backend
+
+
+def run(*args, check=True):
+  result = subprocess.run([sys.executable, "-m", "fqi_mujoco", *args], capture_output=True,
+                          text=True, timeout=300)
+  if check and result.returncode != 0:
+    raise AssertionError(f"exit {result.returncode}:\n{result.stderr}")
+  return result
+
+
+
+
+def decode_mp4(path) -> tuple[np.ndarray, float]:
+  """(frames, fps) through the packaged ffmpeg (mediapy's reader passes an option that
+  ffmpeg 9 removed)."""
+  reader = imageio_ffmpeg.read_frames(str(path))
+  meta = next(reader)
+  width, height = meta["size"]
+  frames = [np.frombuffer(f, np.uint8).reshape(height, width, 3) for f in reader]
+  return np.array(frames), meta["fps"]
+
+
+def require_gl():
+  """Rendering tests skip only where no GL backend loads at all; under CI they must run."""
+  for backend in ("egl", "osmesa"):
+    if gl_backend.works(backend)[0]:
+      return
+  if os.environ.get("CI"):
+    pytest.fail("no OpenGL backend (EGL or OSMesa) loads on this CI machine")
+  pytest.skip("no OpenGL backend (EGL or OSMesa) loads on this machine")

@@ -23,9 +23,13 @@ def task_names(domain_name: str) -> tuple[str, ...]:
   return tuple(sorted(_domain(domain_name).SUITE))
 
 
-def load(domain_name: str, task_name: str, task_kwargs: dict | None = None,
-         environment_kwargs: dict | None = None,
-         visualize_reward: bool = False) -> control.Environment:
+def load(
+  domain_name: str,
+  task_name: str,
+  task_kwargs: dict | None = None,
+  environment_kwargs: dict | None = None,
+  visualize_reward: bool = False,
+) -> control.Environment:
   """Returns an environment of one of our domains, exactly as `dm_control.suite.load` would.
 
   Raises:
@@ -33,8 +37,10 @@ def load(domain_name: str, task_name: str, task_kwargs: dict | None = None,
   """
   domain = _domain(domain_name)
   if task_name not in domain.SUITE:
-    raise ValidationError(f"task_name of domain {domain_name!r} must be one of "
-                     f"{task_names(domain_name)}, got {task_name!r}")
+    raise ValidationError(
+      f"task_name of domain {domain_name!r} must be one of "
+      f"{task_names(domain_name)}, got {task_name!r}"
+    )
   task_kwargs = dict(task_kwargs or {})
   if environment_kwargs is not None:
     task_kwargs["environment_kwargs"] = environment_kwargs
@@ -49,12 +55,14 @@ def register_with_dm_control_suite() -> None:
   The suite has no public registry: this adds our domains to its private `_DOMAINS` dict,
   which `suite.load` reads. A test guards that this still works with the installed suite.
   """
-  from dm_control import suite  # pylint: disable=g-import-not-at-top
+  from dm_control import suite  # noqa: PLC0415  # Imports every suite domain: only on opt-in.
 
   registry = getattr(suite, "_DOMAINS", None)
   if not isinstance(registry, dict):
-    raise RuntimeError("dm_control.suite no longer has the private _DOMAINS dict this "
-                       "registration relies on; use fqi_mujoco.tasks.load instead")
+    raise RuntimeError(
+      "dm_control.suite no longer has the private _DOMAINS dict this "
+      "registration relies on; use fqi_mujoco.tasks.load instead"
+    )
   for name, module in DOMAINS.items():
     existing = registry.get(name)
     if existing is not None and existing is not module:

@@ -24,6 +24,7 @@ MAX_VELOCITY = 2 * np.pi  # rad/s, the paper's alpha'_max: velocities saturate h
 
 class GoalFaces(enum.Enum):
   """Whether a state exactly on a face of the goal box counts as inside it."""
+
   INSIDE = "inside"  # |a| <= 5 deg, |a'| <= 0.1 rad/s: what the authors' computation did.
   OUTSIDE = "outside"  # |a| < 5 deg, |a'| < 0.1 rad/s: eq. (14) read literally.
 
@@ -37,6 +38,7 @@ def goal_faces_of(value: "GoalFaces | str") -> GoalFaces:
     return GoalFaces(value)
   except ValueError:
     raise ValidationError(f"goal_faces must be one of {GOAL_FACES}, got {value!r}") from None
+
 
 SUITE = containers.TaggedTasks()
 
@@ -69,8 +71,9 @@ def normalize_states(states: np.ndarray) -> np.ndarray:
     (..., 4) angles in [-pi, pi), velocities in [-2 pi, 2 pi].
   """
   states = np.asarray(states, dtype=float)
-  return np.concatenate([wrap_angles(states[..., :2]),
-                         np.clip(states[..., 2:], -MAX_VELOCITY, MAX_VELOCITY)], -1)
+  return np.concatenate(
+    [wrap_angles(states[..., :2]), np.clip(states[..., 2:], -MAX_VELOCITY, MAX_VELOCITY)], -1
+  )
 
 
 def in_goal(states: np.ndarray, *, goal_faces: GoalFaces | str = GoalFaces.INSIDE) -> np.ndarray:
@@ -88,26 +91,33 @@ def in_goal(states: np.ndarray, *, goal_faces: GoalFaces | str = GoalFaces.INSID
   if states.shape[-1:] != (4,):
     raise ValidationError(f"states must have shape (..., 4), got {states.shape}")
   within = np.less_equal if goal_faces_of(goal_faces) is GoalFaces.INSIDE else np.less
-  return (within(np.abs(states[..., :2]), ANGLE_TOLERANCE).all(-1)
-          & within(np.abs(states[..., 2:]), VELOCITY_TOLERANCE).all(-1))
+  return within(np.abs(states[..., :2]), ANGLE_TOLERANCE).all(-1) & within(
+    np.abs(states[..., 2:]), VELOCITY_TOLERANCE
+  ).all(-1)
 
 
-def reward(next_states: np.ndarray, *, goal_faces: GoalFaces | str = GoalFaces.INSIDE) -> np.ndarray:
+def reward(
+  next_states: np.ndarray, *, goal_faces: GoalFaces | str = GoalFaces.INSIDE
+) -> np.ndarray:
   """Eq. (14): 0 for a next state in the goal box, -1 elsewhere. (...) float."""
   return np.where(in_goal(next_states, goal_faces=goal_faces), 0.0, -1.0)
 
 
 @SUITE.add("benchmarking")
-def stabilize(time_limit: float = DEFAULT_TIME_LIMIT, random: Any = None,
-              initial_state: Sequence[float] | None = None,
-              goal_faces: GoalFaces | str = GoalFaces.INSIDE,
-              environment_kwargs: dict[str, Any] | None = None) -> control.Environment:
+def stabilize(
+  time_limit: float = DEFAULT_TIME_LIMIT,
+  random: Any = None,
+  initial_state: Sequence[float] | None = None,
+  goal_faces: GoalFaces | str = GoalFaces.INSIDE,
+  environment_kwargs: dict[str, Any] | None = None,
+) -> control.Environment:
   """Returns the paper's stabilisation task (see `Stabilize` for its spec)."""
   physics = Physics.from_xml_string(*get_model_and_assets())
   task = Stabilize(initial_state=initial_state, goal_faces=goal_faces, random=random)
   environment_kwargs = environment_kwargs or {}
-  return control.Environment(physics, task, time_limit=time_limit,
-                             control_timestep=_CONTROL_TIMESTEP, **environment_kwargs)
+  return control.Environment(
+    physics, task, time_limit=time_limit, control_timestep=_CONTROL_TIMESTEP, **environment_kwargs
+  )
 
 
 class Physics(mujoco.Physics):
@@ -167,8 +177,12 @@ class Stabilize(base.Task):
   `dm_control.rl.control.PhysicsError`.
   """
 
-  def __init__(self, initial_state: Sequence[float] | None = None,
-               goal_faces: GoalFaces | str = GoalFaces.INSIDE, random: Any = None):
+  def __init__(
+    self,
+    initial_state: Sequence[float] | None = None,
+    goal_faces: GoalFaces | str = GoalFaces.INSIDE,
+    random: Any = None,
+  ):
     """Initialises the task.
 
     Args:
@@ -179,27 +193,29 @@ class Stabilize(base.Task):
       random: a seed, `np.random.RandomState` or None.
 
     Raises:
-      ValueError: a bad initial_state or goal_faces.
+      ValidationError: a bad initial_state or goal_faces.
     """
     goal_faces = goal_faces_of(goal_faces)
+    self._initial_state: np.ndarray | None = None
     if initial_state is not None:
-      initial_state = np.array(initial_state, dtype=float)
-      if initial_state.shape != (4,):
-        raise ValidationError(f"initial_state must have shape (4,), got {initial_state.shape}")
-      if not np.isfinite(initial_state).all():
-        raise ValidationError(f"initial_state must be finite, got {initial_state}")
-      if np.any(np.abs(initial_state[2:]) > MAX_VELOCITY):
-        raise ValidationError(f"initial_state velocities must lie in [-2 pi, 2 pi], "
-                         f"got {initial_state[2:]}")
-      initial_state = normalize_states(initial_state)
-    self._initial_state: np.ndarray | None = initial_state
+      x0 = np.array(initial_state, dtype=float)
+      if x0.shape != (4,):
+        raise ValidationError(f"initial_state must have shape (4,), got {x0.shape}")
+      if not np.isfinite(x0).all():
+        raise ValidationError(f"initial_state must be finite, got {x0}")
+      if np.any(np.abs(x0[2:]) > MAX_VELOCITY):
+        raise ValidationError(
+          f"initial_state velocities must lie in [-2 pi, 2 pi] rad/s, got {x0[2:]}"
+        )
+      self._initial_state = normalize_states(x0)
     self.goal_faces = goal_faces
     super().__init__(random=random)
 
   def initialize_episode(self, physics: Physics) -> None:
     if self._initial_state is None:
-      state = np.concatenate([self.random.uniform(-np.pi, np.pi, 2),
-                              self.random.uniform(-MAX_VELOCITY, MAX_VELOCITY, 2)])
+      state = np.concatenate(
+        [self.random.uniform(-np.pi, np.pi, 2), self.random.uniform(-MAX_VELOCITY, MAX_VELOCITY, 2)]
+      )
       state[:2] = wrap_angles(state[:2])
     else:
       state = self._initial_state
@@ -217,16 +233,16 @@ class Stabilize(base.Task):
     # A convex combination of bound values may exceed the bound by an ulp; more is a bug.
     slack = 1e-9 * (spec.maximum - spec.minimum)
     if np.any(action < spec.minimum - slack) or np.any(action > spec.maximum + slack):
-      raise ValidationError(f"action must lie in [{spec.minimum}, {spec.maximum}] N m, "
-                       f"got {action}")
+      raise ValidationError(
+        f"action must lie in [{spec.minimum}, {spec.maximum}] N m, got {action}"
+      )
     super().before_step(action, physics)
 
   def after_step(self, physics: Physics) -> None:
     qpos = physics.named.data.qpos[list(_JOINTS)]
     qvel = physics.named.data.qvel[list(_JOINTS)]
     if not (np.isfinite(qpos).all() and np.isfinite(qvel).all()):
-      raise control.PhysicsError(
-          f"non-finite arm state after a step: qpos={qpos}, qvel={qvel}")
+      raise control.PhysicsError(f"non-finite arm state after a step: qpos={qpos}, qvel={qvel}")
     state = normalize_states(np.concatenate([qpos, qvel]))
     physics.named.data.qpos[list(_JOINTS)] = state[:2]
     physics.named.data.qvel[list(_JOINTS)] = state[2:]
@@ -250,8 +266,9 @@ class Stabilize(base.Task):
     """(n, 4) MuJoCo states (qpos, qvel) after a step -> (n, 4) normalised as after_step."""
     return normalize_states(states)
 
-  def transition_rewards(self, states: np.ndarray, actions: np.ndarray,
-                         next_states: np.ndarray) -> np.ndarray:
+  def transition_rewards(
+    self, states: np.ndarray, actions: np.ndarray, next_states: np.ndarray
+  ) -> np.ndarray:
     """(n,) rewards of (n, 4) states under (n, 2) actions with (n, 4) normalised next states."""
     del states, actions  # Eq. (14) depends on the next state only.
     return reward(next_states, goal_faces=self.goal_faces)

@@ -8,22 +8,29 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["ArmParameters", "TABLE_I", "inertia_matrix", "coriolis_damping_matrix",
-           "accelerations", "state_derivative"]
+__all__ = [
+  "ArmParameters",
+  "TABLE_I",
+  "inertia_matrix",
+  "coriolis_damping_matrix",
+  "accelerations",
+  "state_derivative",
+]
 
 
 @dataclasses.dataclass(frozen=True)
 class ArmParameters:
   """Physical parameters of the two-link arm (Table I of the paper), SI units."""
-  l1: float = 0.4      # m, length of link 1
-  m1: float = 1.25     # kg
-  m2: float = 0.8      # kg
-  i1: float = 0.066    # kg m^2, link 1 about its centre of mass
-  i2: float = 0.043    # kg m^2, link 2 about its centre of mass
-  c1: float = 0.2      # m, joint 1 to the centre of mass of link 1
-  c2: float = 0.2      # m, joint 2 to the centre of mass of link 2
-  b1: float = 0.08     # kg/s, viscous damping of joint 1
-  b2: float = 0.02     # kg/s, viscous damping of joint 2
+
+  l1: float = 0.4  # m, length of link 1
+  m1: float = 1.25  # kg
+  m2: float = 0.8  # kg
+  i1: float = 0.066  # kg m^2, link 1 about its centre of mass
+  i2: float = 0.043  # kg m^2, link 2 about its centre of mass
+  c1: float = 0.2  # m, joint 1 to the centre of mass of link 1
+  c2: float = 0.2  # m, joint 2 to the centre of mass of link 2
+  b1: float = 0.08  # kg/s, viscous damping of joint 1
+  b2: float = 0.02  # kg/s, viscous damping of joint 2
 
   @property
   def p1(self) -> float:
@@ -50,8 +57,9 @@ def inertia_matrix(a2: np.ndarray, params: ArmParameters = TABLE_I) -> np.ndarra
   return np.stack([np.stack([m11, m12], -1), np.stack([m12, m22], -1)], -2)
 
 
-def coriolis_damping_matrix(a2: np.ndarray, velocities: np.ndarray,
-                            params: ArmParameters = TABLE_I) -> np.ndarray:
+def coriolis_damping_matrix(
+  a2: np.ndarray, velocities: np.ndarray, params: ArmParameters = TABLE_I
+) -> np.ndarray:
   """C(a, a') of eq. (12), damping included. velocities: (..., 2) rad/s. Returns (..., 2, 2)."""
   s = np.sin(np.asarray(a2, dtype=float))
   w1, w2 = np.moveaxis(np.asarray(velocities, dtype=float), -1, 0)
@@ -62,8 +70,9 @@ def coriolis_damping_matrix(a2: np.ndarray, velocities: np.ndarray,
   return np.stack([np.stack([c11, c12], -1), np.stack([c21, c22], -1)], -2)
 
 
-def accelerations(state: np.ndarray, torque: np.ndarray,
-                  params: ArmParameters = TABLE_I) -> np.ndarray:
+def accelerations(
+  state: np.ndarray, torque: np.ndarray, params: ArmParameters = TABLE_I
+) -> np.ndarray:
   """a'' = M(a)^-1 (tau - C(a, a') a') of eq. (10) with G = 0.
 
   Args:
@@ -76,12 +85,14 @@ def accelerations(state: np.ndarray, torque: np.ndarray,
   state = np.asarray(state, dtype=float)
   a2, velocities = state[..., 1], state[..., 2:]
   rhs = np.asarray(torque, dtype=float) - np.einsum(
-      "...ij,...j->...i", coriolis_damping_matrix(a2, velocities, params), velocities)
+    "...ij,...j->...i", coriolis_damping_matrix(a2, velocities, params), velocities
+  )
   return np.linalg.solve(inertia_matrix(a2, params), rhs[..., None])[..., 0]
 
 
-def state_derivative(state: np.ndarray, torque: np.ndarray,
-                     params: ArmParameters = TABLE_I) -> np.ndarray:
+def state_derivative(
+  state: np.ndarray, torque: np.ndarray, params: ArmParameters = TABLE_I
+) -> np.ndarray:
   """dx/dt for x = [a1, a2, a1', a2']: (..., 4)."""
   state = np.asarray(state, dtype=float)
   return np.concatenate([state[..., 2:], accelerations(state, torque, params)], -1)

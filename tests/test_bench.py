@@ -12,21 +12,39 @@ from support.cli import require_gl
 def test_quick_bench_reports_every_key(tmp_path):
   require_gl()  # It measures off-screen rendering too.
   out = tmp_path / "bench.json"
-  result = subprocess.run([sys.executable, "-m", "fqi_mujoco", "bench", "--quick", "--json",
-                           str(out), "--sizes", "6:3,8:3"], capture_output=True, text=True,
-                          timeout=600)
+  result = subprocess.run(
+    [
+      sys.executable,
+      "-m",
+      "fqi_mujoco",
+      "bench",
+      "--quick",
+      "--json",
+      str(out),
+      "--sizes",
+      "6:3,8:3",
+    ],
+    capture_output=True,
+    text=True,
+    timeout=600,
+  )
   assert result.returncode == 0, result.stderr
   assert "build / floor" in result.stdout and "serial / scipy" in result.stdout
   report = json.loads(out.read_text())
   assert set(report["machine"]) >= {"cpu", "cores", "python", "mujoco", "numpy", "numba"}
   build = report["build"]
-  for key in ("build_s", "floor_s", "python_loop_s", "mj_step_us", "build_over_floor",
-              "loop_over_build"):
+  for key in (
+    "build_s",
+    "floor_s",
+    "python_loop_s",
+    "mj_step_us",
+    "build_over_floor",
+    "loop_over_build",
+  ):
     assert build[key] > 0
   np.testing.assert_allclose(build["build_over_floor"], build["build_s"] / build["floor_s"])
   sweep = report["sweep"]
-  for key in ("scipy_ms", "serial_ms", "parallel_ms", "serial_over_scipy",
-              "parallel_over_scipy"):
+  for key in ("scipy_ms", "serial_ms", "parallel_ms", "serial_over_scipy", "parallel_over_scipy"):
     assert sweep[key] > 0
   assert report["end_to_end"]["wall_s"] > 0 and report["end_to_end"]["peak_mb"] > 0
   growth = report["growth"]
@@ -39,7 +57,11 @@ def test_quick_bench_reports_every_key(tmp_path):
 
 
 def test_bad_sizes_are_a_one_line_error():
-  result = subprocess.run([sys.executable, "-m", "fqi_mujoco", "bench", "--quick", "--sizes",
-                           "12x7"], capture_output=True, text=True, timeout=120)
+  result = subprocess.run(
+    [sys.executable, "-m", "fqi_mujoco", "bench", "--quick", "--sizes", "12x7"],
+    capture_output=True,
+    text=True,
+    timeout=120,
+  )
   assert result.returncode == 2
   assert len(result.stderr.strip().splitlines()) == 1 and "--sizes" in result.stderr

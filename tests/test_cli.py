@@ -2,9 +2,6 @@
 
 import json
 import os
-import pathlib
-import subprocess
-import sys
 
 import numpy as np
 from PIL import Image
@@ -23,8 +20,20 @@ _SECONDS, _FPS, _WIDTH, _HEIGHT = 2.0, 10.0, 160, 120
 def reproduced(tmp_path_factory):
   require_gl()
   out = tmp_path_factory.mktemp("reproduce")
-  result = run("reproduce", "--out", str(out), "--seconds", str(_SECONDS), "--fps", str(_FPS),
-                "--width", str(_WIDTH), "--height", str(_HEIGHT), *_COARSE)
+  result = run(
+    "reproduce",
+    "--out",
+    str(out),
+    "--seconds",
+    str(_SECONDS),
+    "--fps",
+    str(_FPS),
+    "--width",
+    str(_WIDTH),
+    "--height",
+    str(_HEIGHT),
+    *_COARSE,
+  )
   return out, result
 
 
@@ -32,8 +41,16 @@ def test_reproduce_writes_the_contract(reproduced):
   out, result = reproduced
   assert "sets x actions" in result.stdout and "1600 x 9" in result.stdout
   results = json.loads((out / "results.json").read_text())
-  for key in ("n_sets", "n_actions", "gamma", "eps", "build_seconds", "parallel", "serial",
-              "closed_loop"):
+  for key in (
+    "n_sets",
+    "n_actions",
+    "gamma",
+    "eps",
+    "build_seconds",
+    "parallel",
+    "serial",
+    "closed_loop",
+  ):
     assert key in results
   assert results["n_sets"] == 8 * 8 * 5 * 5 and results["n_actions"] == 9
   assert results["gamma"] == 0.98 and results["eps"] == 1e-7 and results["build_seconds"] > 0
@@ -67,8 +84,10 @@ def test_reproduce_npz_files_load_into_policies(reproduced):
 
 def test_reproduce_figures_are_pngs_of_the_expected_size(reproduced):
   out, _ = reproduced
-  for name, size in (("figure3_trajectory.png", FIGURE3_SIZE),
-                     ("figure4_convergence.png", FIGURE4_SIZE)):
+  for name, size in (
+    ("figure3_trajectory.png", FIGURE3_SIZE),
+    ("figure4_convergence.png", FIGURE4_SIZE),
+  ):
     with Image.open(out / name) as image:
       assert image.format == "PNG"
       assert image.size == (int(size[0] * DPI), int(size[1] * DPI))
@@ -86,30 +105,50 @@ def test_reproduce_video_decodes(reproduced):
 def test_rollout_and_solve_and_specs(reproduced, tmp_path):
   out, _ = reproduced
   trajectory = tmp_path / "rollout.json"
-  run("rollout", str(out / "theta_serial.npz"), "--x0", "0.5,-0.5,0,0", "--seconds", "1",
-       "--json", str(trajectory), "--video", str(tmp_path / "r.gif"), "--width", "64",
-       "--height", "48", "--fps", "10")
+  run(
+    "rollout",
+    str(out / "theta_serial.npz"),
+    "--x0",
+    "0.5,-0.5,0,0",
+    "--seconds",
+    "1",
+    "--json",
+    str(trajectory),
+    "--video",
+    str(tmp_path / "r.gif"),
+    "--width",
+    "64",
+    "--height",
+    "48",
+    "--fps",
+    "10",
+  )
   data = json.loads(trajectory.read_text())
   assert len(data["times"]) == 21 and np.array(data["states"]).shape == (21, 4)
   with Image.open(tmp_path / "r.gif") as gif:
     assert gif.n_frames == 11 and gif.size == (64, 48)
   solved = tmp_path / "solved.npz"
-  result = run("solve", "--output", str(solved), "--algorithm", "parallel", *_COARSE,
-                "--quiet")
+  result = run("solve", "--output", str(solved), "--algorithm", "parallel", *_COARSE, "--quiet")
   assert "parallel" in result.stdout
   assert saved_model.load(solved).algorithm == "parallel"
   assert "control timestep" in run("specs").stdout
 
 
-@pytest.mark.parametrize("args, option", [
-    (["reproduce", "--eps", "-1"], "--eps"), (["reproduce", "--gamma", "1.0"], "--gamma"),
+@pytest.mark.parametrize(
+  "args, option",
+  [
+    (["reproduce", "--eps", "-1"], "--eps"),
+    (["reproduce", "--gamma", "1.0"], "--gamma"),
     (["reproduce", "--max-iterations", "0"], "--max-iterations"),
     (["reproduce", "--angle-cores", "a,b"], "--angle-cores"),
     (["rollout", "missing.npz", "--x0", "1,2"], "--x0"),
     (["reproduce", "--angle-cores=10,0,-10", "--no-video"], "strictly increasing"),
     (["reproduce", "--seconds", "0.07", "--no-video"], "seconds"),
-    (["reproduce", "--fps", "33"], "fps"), (["reproduce", "--camera", "side"], "camera"),
-    (["reproduce", "--width", "4000"], "width")])
+    (["reproduce", "--fps", "33"], "fps"),
+    (["reproduce", "--camera", "side"], "camera"),
+    (["reproduce", "--width", "4000"], "width"),
+  ],
+)
 def test_bad_options_give_one_line_and_nonzero_exit(args, option, tmp_path):
   if args[0] == "reproduce":
     args = args + ["--out", str(tmp_path / "out")]

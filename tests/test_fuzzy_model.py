@@ -1,7 +1,6 @@
 """The model builder: batched MuJoCo transitions equal the environment's own steps."""
 
-from dm_control import mujoco
-from dm_control import suite
+from dm_control import mujoco, suite
 from dm_control.rl import control
 from dm_control.suite import base
 import numpy as np
@@ -12,7 +11,7 @@ from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
 from fqi_mujoco.experiments import paper_setup
 from support import reference
-from support.problems import arm_env, paper_model, small_model, small_partition
+from support.problems import arm_env, paper_model, small_partition
 
 _DIVERGING_SLIDER = """
 <mujoco model="diverging_slider">
@@ -60,9 +59,12 @@ def test_generic_suite_task_without_batch_interface():
   # dm_control's own pendulum: rewards come from its get_reward, state from (qpos, qvel).
   env = suite.load("pendulum", "swingup")
   assert not isinstance(env.task, BatchTask)
-  partition = ProductPartition([TriangularPartition(np.linspace(-np.pi, np.pi, 5, False),
-                                                    2 * np.pi, "angle"),
-                                TriangularPartition([-8.0, 0.0, 8.0], None, "velocity")])
+  partition = ProductPartition(
+    [
+      TriangularPartition(np.linspace(-np.pi, np.pi, 5, False), 2 * np.pi, "angle"),
+      TriangularPartition([-8.0, 0.0, 8.0], None, "velocity"),
+    ]
+  )
   _compare_to_reference(env, partition, np.array([[-1.0], [0.0], [1.0]]))
 
 
@@ -87,17 +89,25 @@ def test_strict_goal_faces_leave_one_goal_pair():
 
 
 def test_diverging_transition_names_core_and_action():
-  env = control.Environment(mujoco.Physics.from_xml_string(_DIVERGING_SLIDER), _PlainTask(),
-                            control_timestep=0.05)
-  partition = ProductPartition([TriangularPartition([-1.0, 1.0], None, "x"),
-                                TriangularPartition([-1.0, 1.0], None, "v")])
+  env = control.Environment(
+    mujoco.Physics.from_xml_string(_DIVERGING_SLIDER), _PlainTask(), control_timestep=0.05
+  )
+  partition = ProductPartition(
+    [TriangularPartition([-1.0, 1.0], None, "x"), TriangularPartition([-1.0, 1.0], None, "v")]
+  )
   with pytest.raises(ValueError, match=r"core 0 .* action 0"):
     fuzzy_model.build_model(env, partition, np.array([[1.0], [-1.0]]))
 
 
-@pytest.mark.parametrize("acts, match", [
-    (np.zeros((2, 3)), "shape"), (np.array([[2.0, 0.0]]), "bounds"),
-    (np.array([[0.0, 0.0], [0.0, 0.0]]), "distinct"), (np.array([[np.nan, 0.0]]), "finite")])
+@pytest.mark.parametrize(
+  "acts, match",
+  [
+    (np.zeros((2, 3)), "shape"),
+    (np.array([[2.0, 0.0]]), "bounds"),
+    (np.array([[0.0, 0.0], [0.0, 0.0]]), "distinct"),
+    (np.array([[np.nan, 0.0]]), "finite"),
+  ],
+)
 def test_bad_actions(acts, match):
   with pytest.raises(ValueError, match=match):
     fuzzy_model.build_model(arm_env(), small_partition(), acts)
@@ -112,5 +122,6 @@ def test_partition_must_cover_the_state():
 def test_action_grid_is_the_papers_nine():
   acts = actions.bound_levels(arm_env().action_spec())
   assert acts.shape == (9, 2)
-  assert {tuple(a) for a in acts} == {(t1, t2) for t1 in (-1.5, 0.0, 1.5)
-                                      for t2 in (-1.0, 0.0, 1.0)}
+  assert {tuple(a) for a in acts} == {
+    (t1, t2) for t1 in (-1.5, 0.0, 1.5) for t2 in (-1.0, 0.0, 1.0)
+  }

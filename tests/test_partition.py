@@ -9,10 +9,13 @@ from support import reference
 
 
 def _small_partition():
-  return ProductPartition([
+  return ProductPartition(
+    [
       TriangularPartition(np.deg2rad([-180, -60, 0, 5, 90]), 2 * np.pi, "angle"),
       TriangularPartition([-2.0, 0.0, 0.5, 3.0], None, "velocity"),
-      TriangularPartition([-1.0, 1.0], None, "z")])
+      TriangularPartition([-1.0, 1.0], None, "z"),
+    ]
+  )
 
 
 def _random_states(partition, n, seed):
@@ -25,12 +28,14 @@ def test_paper_partition_has_7056_sets_and_documented_order():
   assert partition.n_sets == 12 * 12 * 7 * 7 == 7056
   assert partition.cores.shape == (7056, 4)
   # First dimension fastest.
-  np.testing.assert_allclose(partition.cores[1] - partition.cores[0],
-                             [np.deg2rad(50), 0, 0, 0], rtol=0, atol=1e-15)
+  np.testing.assert_allclose(
+    partition.cores[1] - partition.cores[0], [np.deg2rad(50), 0, 0, 0], rtol=0, atol=1e-15
+  )
   multi = (3, 5, 2, 6)
   np.testing.assert_array_equal(
-      partition.cores[partition.set_index(multi)],
-      [partition.dimensions[d].cores[k] for d, k in enumerate(multi)])
+    partition.cores[partition.set_index(multi)],
+    [partition.dimensions[d].cores[k] for d, k in enumerate(multi)],
+  )
 
 
 def test_normalized_and_normal():
@@ -47,8 +52,13 @@ def test_normalized_and_normal():
 
 def test_sparse_equals_dense_eq_15():
   partition = _small_partition()
-  states = np.concatenate([_random_states(partition, 300, 1), partition.cores,
-                           [[np.pi, -2.0, -1.0], [-np.pi - 0.1, 3.5, 2.0], [7.0, 0.5, 0.0]]])
+  states = np.concatenate(
+    [
+      _random_states(partition, 300, 1),
+      partition.cores,
+      [[np.pi, -2.0, -1.0], [-np.pi - 0.1, 3.5, 2.0], [7.0, 0.5, 0.0]],
+    ]
+  )
   dense = reference.dense_memberships(partition, states)
   m = partition.memberships(states)
   sparse = np.zeros_like(dense)
@@ -68,11 +78,17 @@ def test_cyclic_wraps_and_bounded_saturates():
   assert deg[0][idx[0] == 0].sum() == 1.0 and deg[1][idx[1] == 2].sum() == 1.0
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(cores=[1.0]), "at least two"), (dict(cores=[0.0, 0.0, 1.0]), "strictly increasing"),
-    (dict(cores=[0.0, np.nan]), "finite"), (dict(cores=[[0.0, 1.0]]), "1-D"),
+@pytest.mark.parametrize(
+  "kwargs, match",
+  [
+    (dict(cores=[1.0]), "at least two"),
+    (dict(cores=[0.0, 0.0, 1.0]), "strictly increasing"),
+    (dict(cores=[0.0, np.nan]), "finite"),
+    (dict(cores=[[0.0, 1.0]]), "1-D"),
     (dict(cores=[0.0, 7.0], period=2 * np.pi), "one period"),
-    (dict(cores=[0.0, 1.0], period=-1.0), "period")])
+    (dict(cores=[0.0, 1.0], period=-1.0), "period"),
+  ],
+)
 def test_bad_partitions_name_the_dimension(kwargs, match):
   with pytest.raises(ValueError, match=match) as error:
     TriangularPartition(name="a2", **kwargs)

@@ -20,8 +20,9 @@ def paper_theta():
 def test_interpolated_policy_stabilises_the_arm_from_x0(paper_theta):
   model = paper_model()
   policy = InterpolatedPolicy(model.partition, paper_theta, model.actions)
-  trajectory = evaluation.closed_loop(arm_env(), policy, np.array(paper_setup.X0), seconds=10,
-                                      gamma=paper_setup.GAMMA)
+  trajectory = evaluation.closed_loop(
+    arm_env(), policy, np.array(paper_setup.X0), seconds=10, gamma=paper_setup.GAMMA
+  )
   assert trajectory.time_to_goal_s is not None and trajectory.time_to_goal_s < 5
   assert trajectory.stays_in_goal
   assert trajectory.states.shape == (201, 4) and trajectory.actions.shape == (200, 2)
@@ -29,9 +30,10 @@ def test_interpolated_policy_stabilises_the_arm_from_x0(paper_theta):
   # The return counts exactly the -1s before the goal was reached for good.
   k = int(round(trajectory.time_to_goal_s / 0.05))
   np.testing.assert_array_equal(trajectory.rewards[k:], 0.0)
-  np.testing.assert_allclose(trajectory.discounted_return,
-                             sum(paper_setup.GAMMA ** n * r
-                                 for n, r in enumerate(trajectory.rewards)))
+  np.testing.assert_allclose(
+    trajectory.discounted_return,
+    sum(paper_setup.GAMMA**n * r for n, r in enumerate(trajectory.rewards)),
+  )
 
 
 def test_interpolated_policy_is_the_papers_formula(paper_theta):
@@ -74,10 +76,21 @@ def test_evaluation_bad_arguments():
 
 
 def _save(path, model, theta, env):
-  return saved_model.save(path, theta=theta, partition=model.partition, actions=model.actions,
-                          gamma=0.98, eps=1e-6, iterations=12, converged=True,
-                          algorithm="serial", domain="two_link_arm", task="stabilize",
-                          task_kwargs={"goal_faces": "inside"}, env=env)
+  return saved_model.save(
+    path,
+    theta=theta,
+    partition=model.partition,
+    actions=model.actions,
+    gamma=0.98,
+    eps=1e-6,
+    iterations=12,
+    converged=True,
+    algorithm="serial",
+    domain="two_link_arm",
+    task="stabilize",
+    task_kwargs={"goal_faces": "inside"},
+    env=env,
+  )
 
 
 def test_save_load_round_trip(tmp_path):
@@ -88,13 +101,15 @@ def test_save_load_round_trip(tmp_path):
   np.testing.assert_array_equal(loaded.partition.cores, model.partition.cores)
   np.testing.assert_array_equal(loaded.actions, model.actions)
   assert [d.period for d in loaded.partition.dimensions] == [
-      d.period for d in model.partition.dimensions]
+    d.period for d in model.partition.dimensions
+  ]
   assert (loaded.gamma, loaded.eps, loaded.iterations, loaded.converged) == (0.98, 1e-6, 12, True)
   assert loaded.task_kwargs == {"goal_faces": "inside"}
   loaded.check_matches(env)
   states = model.next_states[:30]
-  np.testing.assert_array_equal(loaded.policy()(states),
-                                InterpolatedPolicy(model.partition, theta, model.actions)(states))
+  np.testing.assert_array_equal(
+    loaded.policy()(states), InterpolatedPolicy(model.partition, theta, model.actions)(states)
+  )
   assert not list(tmp_path.glob("*.tmp"))  # Written atomically, nothing left behind.
 
 

@@ -24,8 +24,16 @@ def _chain_model(n: int = 9, goal: int = 4) -> FuzzyModel:
   m = partition.memberships(next_states.astype(float))
   indptr, indices, degrees = compress_memberships(m.indices, m.degrees)
   rewards = np.where(next_states.reshape(n, 3) == goal, 0.0, -1.0)
-  return FuzzyModel(partition, moves[:, None].astype(float), rewards,
-                    next_states.astype(float), indptr, indices, degrees, 1)
+  return FuzzyModel(
+    partition,
+    moves[:, None].astype(float),
+    rewards,
+    next_states.astype(float),
+    indptr,
+    indices,
+    degrees,
+    1,
+  )
 
 
 def _chain_q_star(n: int = 9, goal: int = 4) -> np.ndarray:
@@ -92,8 +100,11 @@ def test_serial_uses_new_values_within_the_sweep():
 def paper_results():
   model = paper_model()
   eps = 1e-6
-  return (eps, q_iteration.parallel_q_iteration(model, gamma=_GAMMA, eps=eps),
-          q_iteration.serial_q_iteration(model, gamma=_GAMMA, eps=eps))
+  return (
+    eps,
+    q_iteration.parallel_q_iteration(model, gamma=_GAMMA, eps=eps),
+    q_iteration.serial_q_iteration(model, gamma=_GAMMA, eps=eps),
+  )
 
 
 def test_parallel_and_serial_reach_the_same_fixed_point(paper_results):
@@ -111,15 +122,14 @@ def test_bit_identical_reruns(paper_results):
   _, parallel, serial = paper_results
   model = paper_model()
   kwargs = dict(gamma=_GAMMA, eps=1e-6)
-  np.testing.assert_array_equal(q_iteration.serial_q_iteration(model, **kwargs).theta,
-                                serial.theta)
-  np.testing.assert_array_equal(q_iteration.parallel_q_iteration(model, **kwargs).theta,
-                                parallel.theta)
+  np.testing.assert_array_equal(q_iteration.serial_q_iteration(model, **kwargs).theta, serial.theta)
+  np.testing.assert_array_equal(
+    q_iteration.parallel_q_iteration(model, **kwargs).theta, parallel.theta
+  )
 
 
 def test_not_converging_is_reported():
-  result = q_iteration.serial_q_iteration(_chain_model(), gamma=_GAMMA, eps=1e-12,
-                                          max_iterations=3)
+  result = q_iteration.serial_q_iteration(_chain_model(), gamma=_GAMMA, eps=1e-12, max_iterations=3)
   assert result.status is q_iteration.Status.MAX_ITERATIONS and not result.converged
   assert result.iterations == 3
 
@@ -128,18 +138,29 @@ def test_initial_theta_and_callback():
   model = _chain_model()
   seen = []
   theta0 = np.full((9, 3), -10.0)
-  result = q_iteration.parallel_q_iteration(model, gamma=_GAMMA, eps=1e-10, theta0=theta0,
-                                            callback=lambda l, th: seen.append((l, th.copy())))
+  result = q_iteration.parallel_q_iteration(
+    model,
+    gamma=_GAMMA,
+    eps=1e-10,
+    theta0=theta0,
+    callback=lambda l, th: seen.append((l, th.copy())),
+  )
   assert [l for l, _ in seen] == list(range(1, result.iterations + 1))
   np.testing.assert_array_equal(seen[-1][1], result.theta)
   np.testing.assert_array_equal(theta0, -10.0)  # Not modified.
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(gamma=1.0), "gamma"), (dict(gamma=-0.1), "gamma"), (dict(gamma=0.9, eps=0), "eps"),
+@pytest.mark.parametrize(
+  "kwargs, match",
+  [
+    (dict(gamma=1.0), "gamma"),
+    (dict(gamma=-0.1), "gamma"),
+    (dict(gamma=0.9, eps=0), "eps"),
     (dict(gamma=0.9, max_iterations=0), "max_iterations"),
     (dict(gamma=0.9, theta0=np.zeros((2, 2))), "theta0"),
-    (dict(gamma=0.9, algorithm="async"), "async")])
+    (dict(gamma=0.9, algorithm="async"), "async"),
+  ],
+)
 def test_bad_arguments(kwargs, match):
   kwargs.setdefault("algorithm", "serial")
   with pytest.raises(ValueError, match=match):

@@ -18,7 +18,6 @@ def _random_actions(env, rng, n):
 
 def _conformance_class(domain, task):
   class Conformance(test_utils.EnvironmentTestMixin, unittest.TestCase):
-
     def make_object_under_test(self):
       return tasks.load(domain, task, task_kwargs={"random": 0})
 
@@ -42,8 +41,9 @@ def test_same_seed_same_trajectory(domain, task):
     out = [np.concatenate([np.ravel(v) for v in time_step.observation.values()])]
     for action in _random_actions(env, np.random.default_rng(1), 30):
       time_step = env.step(action)
-      out.append(np.concatenate([np.ravel(v) for v in time_step.observation.values()]
-                                + [[time_step.reward]]))
+      out.append(
+        np.concatenate([np.ravel(v) for v in time_step.observation.values()] + [[time_step.reward]])
+      )
     return np.concatenate(out)
 
   np.testing.assert_array_equal(trajectory(7), trajectory(7))
@@ -74,9 +74,17 @@ def test_control_timestep_is_a_multiple_of_the_physics_timestep(domain, task):
 @pytest.mark.parametrize("domain, task", _ALL_TASKS)
 def test_every_model_element_is_named(domain, task):
   model = tasks.load(domain, task).physics.model.ptr
-  kinds = {"body": model.nbody, "joint": model.njnt, "geom": model.ngeom, "site": model.nsite,
-           "camera": model.ncam, "actuator": model.nu, "light": model.nlight,
-           "material": model.nmat, "texture": model.ntex}
+  kinds = {
+    "body": model.nbody,
+    "joint": model.njnt,
+    "geom": model.ngeom,
+    "site": model.nsite,
+    "camera": model.ncam,
+    "actuator": model.nu,
+    "light": model.nlight,
+    "material": model.nmat,
+    "texture": model.ntex,
+  }
   for kind, count in kinds.items():
     for i in range(1 if kind == "body" else 0, count):  # Body 0 is MuJoCo's world.
       assert getattr(model, kind)(i).name, f"{domain}: {kind} {i} has no name"

@@ -24,8 +24,9 @@ def _model(timestep: float | None = None) -> mujoco.MjModel:
 
 def _random_states(n: int, seed: int) -> np.ndarray:
   rng = np.random.default_rng(seed)
-  return np.concatenate([rng.uniform(-np.pi, np.pi, (n, 2)),
-                         rng.uniform(-2 * np.pi, 2 * np.pi, (n, 2))], 1)
+  return np.concatenate(
+    [rng.uniform(-np.pi, np.pi, (n, 2)), rng.uniform(-2 * np.pi, 2 * np.pi, (n, 2))], 1
+  )
 
 
 def _one_period(model: mujoco.MjModel, states: np.ndarray, torques: np.ndarray) -> np.ndarray:
@@ -71,8 +72,9 @@ def test_disabled_constraint_stage_changes_nothing(transitions):
   states, torques, _ = transitions
   with_constraints = _model()
   with_constraints.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
-  np.testing.assert_array_equal(_one_period(with_constraints, states, torques),
-                                _one_period(_model(), states, torques))
+  np.testing.assert_array_equal(
+    _one_period(with_constraints, states, torques), _one_period(_model(), states, torques)
+  )
 
 
 def test_mass_matrix_and_bias_forces_are_eqs_11_and_12():
@@ -83,11 +85,11 @@ def test_mass_matrix_and_bias_forces_are_eqs_11_and_12():
     data.qpos[:], data.qvel[:] = state[:2], state[2:]
     mujoco.mj_forward(model, data)
     mujoco.mj_fullM(model, data, full)
-    np.testing.assert_allclose(full, two_link_arm_ode.inertia_matrix(state[1]), rtol=0,
-                               atol=1e-10)
+    np.testing.assert_allclose(full, two_link_arm_ode.inertia_matrix(state[1]), rtol=0, atol=1e-10)
     c_times_velocity = two_link_arm_ode.coriolis_damping_matrix(state[1], state[2:]) @ state[2:]
-    np.testing.assert_allclose(data.qfrc_bias - data.qfrc_passive, c_times_velocity, rtol=0,
-                               atol=1e-10)
+    np.testing.assert_allclose(
+      data.qfrc_bias - data.qfrc_passive, c_times_velocity, rtol=0, atol=1e-10
+    )
 
 
 def test_table_i_inertias_not_toolbox_ones():

@@ -70,8 +70,7 @@ def test_reward_is_one_definition_for_batches_and_the_environment():
     rewards.append(env.step(np.array([0.0, 1.0])).reward)
     states.append(env.physics.state())
   np.testing.assert_array_equal(two_link_arm.reward(np.array(states)), rewards)
-  np.testing.assert_array_equal(
-      env.task.transition_rewards(None, None, np.array(states)), rewards)
+  np.testing.assert_array_equal(env.task.transition_rewards(None, None, np.array(states)), rewards)
 
 
 def test_wrap_and_saturation():
@@ -99,15 +98,22 @@ def test_environment_applies_wrap_and_saturation():
   env.reset()
   ts = env.step(action)
   np.testing.assert_array_equal(ts.observation["angles"], two_link_arm.wrap_angles(raw_state[:2]))
-  np.testing.assert_array_equal(ts.observation["velocities"],
-                                np.clip(raw_state[2:], -2 * np.pi, 2 * np.pi))
+  np.testing.assert_array_equal(
+    ts.observation["velocities"], np.clip(raw_state[2:], -2 * np.pi, 2 * np.pi)
+  )
   np.testing.assert_array_equal(env.physics.data.qvel, ts.observation["velocities"])
 
 
-@pytest.mark.parametrize("action, match", [
-    (np.zeros(3), "shape"), (np.array([np.nan, 0.0]), "finite"),
-    (np.array([0.0, np.inf]), "finite"), (np.array([1.6, 0.0]), "lie in"),
-    (np.array([0.0, -1.01]), "lie in")])
+@pytest.mark.parametrize(
+  "action, match",
+  [
+    (np.zeros(3), "shape"),
+    (np.array([np.nan, 0.0]), "finite"),
+    (np.array([0.0, np.inf]), "finite"),
+    (np.array([1.6, 0.0]), "lie in"),
+    (np.array([0.0, -1.01]), "lie in"),
+  ],
+)
 def test_bad_action_raises_before_physics_moves(action, match):
   env = _env(random=0)
   env.reset()
@@ -125,9 +131,15 @@ def test_non_finite_physics_state_raises():
     env.step(np.zeros(2))
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"initial_state": [0, 0, 0]}, "shape"), ({"initial_state": [0, 0, 7.0, 0]}, "velocities"),
-    ({"initial_state": [np.nan, 0, 0, 0]}, "finite"), ({"goal_faces": "on"}, "goal_faces")])
+@pytest.mark.parametrize(
+  "kwargs, match",
+  [
+    ({"initial_state": [0, 0, 0]}, "shape"),
+    ({"initial_state": [0, 0, 7.0, 0]}, "velocities"),
+    ({"initial_state": [np.nan, 0, 0, 0]}, "finite"),
+    ({"goal_faces": "on"}, "goal_faces"),
+  ],
+)
 def test_bad_task_arguments(kwargs, match):
   with pytest.raises(ValueError, match=match):
     _env(**kwargs)
@@ -141,8 +153,9 @@ def test_unknown_names_list_the_known_ones():
 
 
 def test_visualize_reward_colours_the_goal():
-  env = tasks.load("two_link_arm", "stabilize", task_kwargs={"initial_state": [0, 0, 0, 0]},
-                   visualize_reward=True)
+  env = tasks.load(
+    "two_link_arm", "stabilize", task_kwargs={"initial_state": [0, 0, 0, 0]}, visualize_reward=True
+  )
   env.reset()
   env.step(np.zeros(2))
   in_goal = env.physics.named.model.mat_rgba["goal"].copy()

@@ -11,7 +11,7 @@ from fqi_mujoco.errors import ValidationError
 __all__ = ["action_grid", "bound_levels", "check_actions"]
 
 
-def action_grid(levels: Sequence[Sequence[float]]) -> np.ndarray:
+def action_grid(levels: Sequence[Sequence[float] | np.ndarray]) -> np.ndarray:
   """The Cartesian product of per-actuator levels.
 
   Args:
@@ -20,10 +20,10 @@ def action_grid(levels: Sequence[Sequence[float]]) -> np.ndarray:
   Returns:
     (M, n_actuators) actions, M = prod(len(l)); the last actuator varies fastest.
   """
-  levels = [np.asarray(l, dtype=float) for l in levels]
-  if not levels or any(l.ndim != 1 or l.size == 0 for l in levels):
-    raise ValidationError(f"levels must be one non-empty 1-D sequence per actuator, got {levels}")
-  return np.array(list(itertools.product(*levels)), dtype=float)
+  arrays = [np.asarray(l, dtype=float) for l in levels]
+  if not arrays or any(a.ndim != 1 or a.size == 0 for a in arrays):
+    raise ValidationError(f"levels must be one non-empty 1-D sequence per actuator, got {arrays}")
+  return np.array(list(itertools.product(*arrays)), dtype=float)
 
 
 def bound_levels(action_spec: specs.BoundedArray, n_levels: int = 3) -> np.ndarray:
@@ -42,19 +42,22 @@ def bound_levels(action_spec: specs.BoundedArray, n_levels: int = 3) -> np.ndarr
 
 
 def check_actions(actions: np.ndarray, action_spec: specs.BoundedArray) -> np.ndarray:
-  """Returns actions as a (M, n_actuators) float array, or raises a ValueError saying why."""
+  """Returns actions as a (M, n_actuators) float array, or raises a ValidationError saying why."""
   actions = np.asarray(actions, dtype=float)
   if actions.ndim != 2 or actions.shape[1:] != action_spec.shape or len(actions) == 0:
-    raise ValidationError(f"actions must have shape (M, {action_spec.shape[0]}) with M >= 1, "
-                     f"got {actions.shape}")
+    raise ValidationError(
+      f"actions must have shape (M, {action_spec.shape[0]}) with M >= 1, got {actions.shape}"
+    )
   if not np.isfinite(actions).all():
     raise ValidationError("actions must be finite")
   low, high = action_spec.minimum, action_spec.maximum
   outside = np.any((actions < low) | (actions > high), axis=1)
   if outside.any():
     j = int(np.argmax(outside))
-    raise ValidationError(f"actions must lie within the action spec's bounds [{low}, {high}]; "
-                     f"action {j} is {actions[j]}")
+    raise ValidationError(
+      f"actions must lie within the action spec's bounds [{low}, {high}]; "
+      f"action {j} is {actions[j]}"
+    )
   if len(np.unique(actions, axis=0)) != len(actions):
     raise ValidationError("actions must be distinct")
   return actions

@@ -18,7 +18,8 @@ class BatchTask(Protocol):
     """(n, D) raw states after a step -> (n, D), exactly what the task's after_step does."""
     ...
 
-  def transition_rewards(self, states: np.ndarray, actions: np.ndarray,
-                         next_states: np.ndarray) -> np.ndarray:
+  def transition_rewards(
+    self, states: np.ndarray, actions: np.ndarray, next_states: np.ndarray
+  ) -> np.ndarray:
     """(n,) the task's get_reward for each transition, given normalised next states."""
     ...

@@ -25,6 +25,7 @@ class Trajectory:
     in_goal: (T + 1,) bool, or None when the task has no `in_goal`.
     gamma: the discount of `discounted_return`.
   """
+
   times: np.ndarray
   states: np.ndarray
   actions: np.ndarray
@@ -61,9 +62,12 @@ class Trajectory:
 
 def control_steps(env: control.Environment, seconds: float) -> int:
   """The number of control steps in `seconds`, which must be a positive multiple of Ts."""
-  return state.whole_steps(seconds, env.control_timestep(),
-                           message=f"seconds must be a positive multiple of the control "
-                                   f"timestep {env.control_timestep()} s")
+  return state.whole_steps(
+    seconds,
+    env.control_timestep(),
+    message=f"seconds must be a positive multiple of the control "
+    f"timestep {env.control_timestep()} s",
+  )
 
 
 def trajectory_bytes(n_steps: int, n_dims: int, n_actuators: int) -> int:
@@ -71,8 +75,14 @@ def trajectory_bytes(n_steps: int, n_dims: int, n_actuators: int) -> int:
   return 8 * (n_steps + 1) * (n_dims + n_actuators + 3)
 
 
-def closed_loop(env: control.Environment, policy: Callable[[np.ndarray], np.ndarray],
-                initial_state: np.ndarray, *, seconds: float, gamma: float) -> Trajectory:
+def closed_loop(
+  env: control.Environment,
+  policy: Callable[[np.ndarray], np.ndarray],
+  initial_state: np.ndarray,
+  *,
+  seconds: float,
+  gamma: float,
+) -> Trajectory:
   """Runs policy(state) -> action in env for `seconds` from initial_state.
 
   Args:
@@ -92,8 +102,10 @@ def closed_loop(env: control.Environment, policy: Callable[[np.ndarray], np.ndar
   if x0.shape != (dim,) or not np.isfinite(x0).all():
     raise ValidationError(f"initial_state must be a finite array of shape ({dim},), got {x0}")
   n_steps = control_steps(env, seconds)
-  memory.check_fits(trajectory_bytes(n_steps, dim, env.action_spec().shape[0]),
-                    what=f"a trajectory of {n_steps:,} control steps (seconds={seconds:g})")
+  memory.check_fits(
+    trajectory_bytes(n_steps, dim, env.action_spec().shape[0]),
+    what=f"a trajectory of {n_steps:,} control steps (seconds={seconds:g})",
+  )
   if not 0.0 <= gamma <= 1.0:
     raise ValidationError(f"gamma must lie in [0, 1], got {gamma}")
   if isinstance(task, BatchTask):
@@ -108,13 +120,19 @@ def closed_loop(env: control.Environment, policy: Callable[[np.ndarray], np.ndar
     rewards.append(time_step.reward)
     states.append(state.physics_state(physics))
     if time_step.last() and k < n_steps - 1:
-      raise ValidationError(f"the episode ended after {k + 1} steps, before seconds={seconds}; "
-                       f"make the environment's time limit at least that long")
-  states = np.array(states)
+      raise ValidationError(
+        f"the episode ended after {k + 1} steps, before seconds={seconds}; "
+        f"make the environment's time limit at least that long"
+      )
+  visited = np.array(states)
   goal = getattr(task, "in_goal", None)
   # k * Ts rounded to the nanosecond, so that 53 * 0.05 reads 2.65, not 2.6500000000000004.
   times = np.round(np.arange(n_steps + 1) * env.control_timestep(), 9)
-  return Trajectory(times=times, states=states,
-                    actions=np.array(actions), rewards=np.array(rewards, dtype=float),
-                    in_goal=None if goal is None else np.asarray(goal(states), dtype=bool),
-                    gamma=float(gamma))
+  return Trajectory(
+    times=times,
+    states=visited,
+    actions=np.array(actions),
+    rewards=np.array(rewards, dtype=float),
+    in_goal=None if goal is None else np.asarray(goal(visited), dtype=bool),
+    gamma=float(gamma),
+  )

@@ -16,8 +16,13 @@ from fqi_mujoco.algorithm import sweeps
 from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["FixedPoint", "FixedPointError", "fixed_point", "bellman_residual",
-           "DEFAULT_RESIDUAL_TOL"]
+__all__ = [
+  "FixedPoint",
+  "FixedPointError",
+  "fixed_point",
+  "bellman_residual",
+  "DEFAULT_RESIDUAL_TOL",
+]
 
 DEFAULT_RESIDUAL_TOL = 1e-9
 _STALL_SWEEPS = 50  # Sweeps without a smaller step: floating point's floor is reached.
@@ -37,6 +42,7 @@ class FixedPoint:
     sweeps: serial sweeps made from theta0.
     distance_bound: residual / (1 - gamma), a bound on ||theta - theta*_exact||_inf.
   """
+
   theta: np.ndarray
   residual: float
   sweeps: int
@@ -47,13 +53,21 @@ def bellman_residual(model: FuzzyModel, theta: np.ndarray, *, gamma: float) -> f
   """||T(theta) - theta||_inf, T the parallel mapping (Algorithm 1's sweep)."""
   _, parallel_sweep = sweeps.kernels(model.n_actions)
   theta = np.ascontiguousarray(theta, dtype=np.float64)
-  return float(parallel_sweep(theta, np.empty_like(theta), model.rewards, gamma, model.indptr,
-                              model.indices, model.degrees))
+  return float(
+    parallel_sweep(
+      theta, np.empty_like(theta), model.rewards, gamma, model.indptr, model.indices, model.degrees
+    )
+  )
 
 
-def fixed_point(model: FuzzyModel, *, gamma: float, theta0: np.ndarray | None = None,
-                residual_tol: float = DEFAULT_RESIDUAL_TOL,
-                max_sweeps: int = 1_000_000) -> FixedPoint:
+def fixed_point(
+  model: FuzzyModel,
+  *,
+  gamma: float,
+  theta0: np.ndarray | None = None,
+  residual_tol: float = DEFAULT_RESIDUAL_TOL,
+  max_sweeps: int = 1_000_000,
+) -> FixedPoint:
   """theta* by serial sweeps from theta0 (default zeros) to a Bellman residual <= residual_tol.
 
   The start only changes how many sweeps it takes: a nearly converged solver result is a
@@ -85,10 +99,16 @@ def fixed_point(model: FuzzyModel, *, gamma: float, theta0: np.ndarray | None = 
     if delta <= check_below or stalled:
       residual = bellman_residual(model, theta, gamma=gamma)
       if residual <= residual_tol:
-        return FixedPoint(theta=theta, residual=residual, sweeps=n,
-                          distance_bound=residual / (1 - gamma) if gamma < 1 else np.inf)
+        return FixedPoint(
+          theta=theta,
+          residual=residual,
+          sweeps=n,
+          distance_bound=residual / (1 - gamma) if gamma < 1 else np.inf,
+        )
       if stalled:
         break
       check_below = delta / 10
-  raise FixedPointError(f"the Bellman residual stalled at {residual:.3g} > residual_tol "
-                        f"{residual_tol:g} after {n} serial sweeps")
+  raise FixedPointError(
+    f"the Bellman residual stalled at {residual:.3g} > residual_tol "
+    f"{residual_tol:g} after {n} serial sweeps"
+  )

@@ -42,6 +42,7 @@ class FuzzyModel:
     degrees: (nnz,) float64 membership degrees mu_i'(f(x_i, u_j)).
     n_substeps: physics steps per control period used to build it.
   """
+
   partition: ProductPartition
   actions: np.ndarray
   rewards: np.ndarray
@@ -65,12 +66,14 @@ class FuzzyModel:
 
   @property
   def nbytes(self) -> int:
-    return sum(a.nbytes for a in (self.rewards, self.next_states, self.indptr, self.indices,
-                                  self.degrees))
+    return sum(
+      a.nbytes for a in (self.rewards, self.next_states, self.indptr, self.indices, self.degrees)
+    )
 
 
-def compress_memberships(indices: np.ndarray,
-                         degrees: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def compress_memberships(
+  indices: np.ndarray, degrees: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
   """Drops zero degrees of (n, K) sparse memberships: returns indptr, indices, degrees (CSR)."""
   keep = degrees != 0.0
   indptr = np.zeros(len(degrees) + 1, dtype=np.int64)
@@ -78,9 +81,15 @@ def compress_memberships(indices: np.ndarray,
   return indptr, indices[keep].astype(np.int32), degrees[keep]
 
 
-def build_model(env: control.Environment, partition: ProductPartition, actions: np.ndarray,
-                *, n_threads: int | None = None, chunk_size: int = 1 << 16,
-                progress: Callable[[int, int], None] | None = None) -> FuzzyModel:
+def build_model(
+  env: control.Environment,
+  partition: ProductPartition,
+  actions: np.ndarray,
+  *,
+  n_threads: int | None = None,
+  chunk_size: int = 1 << 16,
+  progress: Callable[[int, int], object] | None = None,
+) -> FuzzyModel:
   """Builds the fuzzy Q-iteration model of a dm_control environment.
 
   Args:
@@ -104,14 +113,17 @@ def build_model(env: control.Environment, partition: ProductPartition, actions: 
   physics, task = env.physics, env.task
   dim = state.state_size(physics.model)
   if partition.ndim != dim:
-    raise ValidationError(f"partition must cover the {dim} state dimensions (nq + nv), "
-                          f"got {partition.ndim}")
+    raise ValidationError(
+      f"partition must cover the {dim} state dimensions (nq + nv), got {partition.ndim}"
+    )
   actions = actions_lib.check_actions(actions, env.action_spec())
   n_threads = n_threads or len(os.sched_getaffinity(0))
   if not isinstance(chunk_size, int) or chunk_size < 1:
     raise ValidationError(f"chunk_size must be a positive integer, got {chunk_size!r}")
-  memory.check_fits(memory.model_bytes(partition.n_sets, len(actions), dim),
-                    what=f"a model of {partition.n_sets:,} sets x {len(actions)} actions")
+  memory.check_fits(
+    memory.model_bytes(partition.n_sets, len(actions), dim),
+    what=f"a model of {partition.n_sets:,} sets x {len(actions)} actions",
+  )
   nstep = state.n_substeps(env)
   period = nstep * physics.timestep()
   model = state.raw_model(physics.model)
@@ -139,9 +151,10 @@ def build_model(env: control.Environment, partition: ProductPartition, actions: 
       if bad.any():
         r = int(rows[np.argmax(bad)])
         raise ValidationError(
-            f"diverged (non-finite or reset by MuJoCo) next state from core {r // n_actions} "
-            f"{partition.cores[r // n_actions]} under action {r % n_actions} "
-            f"{actions[r % n_actions]}: {raw[np.argmax(bad)]}")
+          f"diverged (non-finite or reset by MuJoCo) next state from core {r // n_actions} "
+          f"{partition.cores[r // n_actions]} under action {r % n_actions} "
+          f"{actions[r % n_actions]}: {raw[np.argmax(bad)]}"
+        )
       if batch:
         nxt = np.asarray(task.normalize_states(raw), dtype=float)
         rewards[rows] = task.transition_rewards(states, controls, nxt)
@@ -154,13 +167,20 @@ def build_model(env: control.Environment, partition: ProductPartition, actions: 
       if progress is not None:
         progress(int(rows[-1]) + 1, total)
   indptr, indices, degrees = _concatenate_compressed(parts)
-  return FuzzyModel(partition=partition, actions=actions,
-                    rewards=rewards.reshape(n_sets, n_actions), next_states=next_states,
-                    indptr=indptr, indices=indices, degrees=degrees, n_substeps=nstep)
+  return FuzzyModel(
+    partition=partition,
+    actions=actions,
+    rewards=rewards.reshape(n_sets, n_actions),
+    next_states=next_states,
+    indptr=indptr,
+    indices=indices,
+    degrees=degrees,
+    n_substeps=nstep,
+  )
 
 
 def _concatenate_compressed(
-    parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+  parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
   """One CSR from the chunks' CSRs."""
   counts = np.concatenate([np.diff(p[0]) for p in parts])
@@ -169,8 +189,9 @@ def _concatenate_compressed(
   return indptr, np.concatenate([p[1] for p in parts]), np.concatenate([p[2] for p in parts])
 
 
-def _rewards_one_by_one(physics: Any, task: Any, controls: np.ndarray,
-                        next_states: np.ndarray) -> np.ndarray:
+def _rewards_one_by_one(
+  physics: Any, task: Any, controls: np.ndarray, next_states: np.ndarray
+) -> np.ndarray:
   """The task's own get_reward at each next state, with the control that led there."""
   out = np.empty(len(next_states))
   for k, (u, x) in enumerate(zip(controls, next_states)):

@@ -36,6 +36,8 @@ def check_fits(n_bytes: int, *, what: str) -> None:
   """Raises ValidationError, naming `what` and both sizes, unless n_bytes fits in memory."""
   free = available_bytes()
   if n_bytes > free:
-    raise ValidationError(f"{what} needs about {n_bytes / 2**30:,.1f} GiB of memory, but "
-                          f"only {free / 2**30:,.1f} GiB is available; use fewer cores or "
-                          f"actions")
+    raise ValidationError(
+      f"{what} needs about {n_bytes / 2**30:,.1f} GiB of memory, but "
+      f"only {free / 2**30:,.1f} GiB is available; use fewer cores or "
+      f"actions"
+    )

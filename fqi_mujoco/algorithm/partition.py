@@ -1,7 +1,7 @@
 """Triangular fuzzy partitions: 1-D ones from core coordinates, and their products (eq. 15)."""
 
-import dataclasses
 from collections.abc import Sequence
+import dataclasses
 
 import numpy as np
 
@@ -25,27 +25,32 @@ class TriangularPartition:
       then fit in one period: cores[-1] < cores[0] + period.
     name: used in error messages.
   """
+
   cores: np.ndarray
   period: float | None = None
   name: str = "dimension"
 
-  def __post_init__(self):
+  def __post_init__(self) -> None:
     cores = np.array(self.cores, dtype=float)
     where = f"{self.name}: cores"
     if cores.ndim != 1 or cores.size < 2:
-      raise ValidationError(f"{where} must be a 1-D array of at least two values, got shape "
-                       f"{cores.shape}")
+      raise ValidationError(
+        f"{where} must be a 1-D array of at least two values, got shape {cores.shape}"
+      )
     if not np.isfinite(cores).all():
       raise ValidationError(f"{where} must be finite, got {cores}")
     if np.any(np.diff(cores) <= 0):
       raise ValidationError(f"{where} must be strictly increasing, got {cores}")
     if self.period is not None:
       if not (np.isfinite(self.period) and self.period > 0):
-        raise ValidationError(f"{self.name}: period must be a positive finite number, "
-                         f"got {self.period}")
+        raise ValidationError(
+          f"{self.name}: period must be a positive finite number, got {self.period}"
+        )
       if not cores[-1] < cores[0] + self.period:
-        raise ValidationError(f"{where} of a cyclic dimension must fit in one period "
-                         f"[{cores[0]}, {cores[0] + self.period}), got {cores}")
+        raise ValidationError(
+          f"{where} of a cyclic dimension must fit in one period "
+          f"[{cores[0]}, {cores[0] + self.period}), got {cores}"
+        )
     cores.setflags(write=False)
     object.__setattr__(self, "cores", cores)
 
@@ -70,7 +75,7 @@ class TriangularPartition:
     """
     x = np.asarray(x, dtype=float)
     cores, n = self.cores, self.size
-    if self.cyclic:
+    if self.period is not None:
       start, end = cores[0], cores[0] + self.period
       outside = (x < start) | (x >= end)
       # Only points outside one period are shifted, so a point on a core stays on it.
@@ -96,6 +101,7 @@ class Memberships:
     indices: (n, 2**D) int64 set indices.
     degrees: (n, 2**D) float degrees; entries that are 0 may be present, each row sums to 1.
   """
+
   indices: np.ndarray
   degrees: np.ndarray
 
@@ -112,8 +118,9 @@ class ProductPartition:
     """Args: dimensions: one `TriangularPartition` per state dimension (D >= 1)."""
     dimensions = tuple(dimensions)
     if not dimensions or not all(isinstance(d, TriangularPartition) for d in dimensions):
-      raise ValidationError("dimensions must be a non-empty sequence of TriangularPartition, got "
-                       f"{dimensions!r}")
+      raise ValidationError(
+        f"dimensions must be a non-empty sequence of TriangularPartition, got {dimensions!r}"
+      )
     self.dimensions = dimensions
     self.shape = tuple(d.size for d in dimensions)
     self.strides = np.cumprod((1,) + self.shape[:-1]).astype(np.int64)
@@ -131,8 +138,7 @@ class ProductPartition:
     return int(np.prod(self.shape))
 
   def __repr__(self) -> str:
-    dims = ", ".join(f"{d.name}: {d.size}{' cyclic' if d.cyclic else ''}"
-                     for d in self.dimensions)
+    dims = ", ".join(f"{d.name}: {d.size}{' cyclic' if d.cyclic else ''}" for d in self.dimensions)
     return f"ProductPartition({dims}; {self.n_sets} sets)"
 
   def _check_states(self, states: np.ndarray) -> np.ndarray:
@@ -141,8 +147,10 @@ class ProductPartition:
       raise ValidationError(f"states must have shape (n, {self.ndim}), got {states.shape}")
     if not np.isfinite(states).all():
       bad = np.argwhere(~np.isfinite(states))[0]
-      raise ValidationError(f"states must be finite; state {bad[0]} has "
-                       f"{self.dimensions[bad[1]].name} = {states[tuple(bad)]}")
+      raise ValidationError(
+        f"states must be finite; state {bad[0]} has "
+        f"{self.dimensions[bad[1]].name} = {states[tuple(bad)]}"
+      )
     return states
 
   def memberships(self, states: np.ndarray) -> Memberships:

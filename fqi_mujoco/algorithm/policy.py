@@ -24,8 +24,10 @@ class _Policy:
   def __init__(self, partition: ProductPartition, theta: np.ndarray, actions: np.ndarray):
     theta, actions = np.asarray(theta, dtype=float), np.asarray(actions, dtype=float)
     if theta.shape != (partition.n_sets, len(actions)):
-      raise ValidationError(f"theta must have shape ({partition.n_sets}, {len(actions)}) "
-                       f"(sets x actions), got {theta.shape}")
+      raise ValidationError(
+        f"theta must have shape ({partition.n_sets}, {len(actions)}) "
+        f"(sets x actions), got {theta.shape}"
+      )
     if actions.ndim != 2:
       raise ValidationError(f"actions must have shape (M, n_actuators), got {actions.shape}")
     self.partition, self.theta, self.actions = partition, theta, actions

@@ -12,9 +12,18 @@ from fqi_mujoco.algorithm import sweeps
 from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["Algorithm", "Status", "IterationLog", "QIterationResult", "q_iteration",
-           "parallel_q_iteration", "serial_q_iteration", "DEFAULT_EPS",
-           "DEFAULT_MAX_ITERATIONS", "Callback"]
+__all__ = [
+  "Algorithm",
+  "Status",
+  "IterationLog",
+  "QIterationResult",
+  "q_iteration",
+  "parallel_q_iteration",
+  "serial_q_iteration",
+  "DEFAULT_EPS",
+  "DEFAULT_MAX_ITERATIONS",
+  "Callback",
+]
 
 # The one home of the solver's defaults (the command line and the experiments read them).
 # eps = 1e-7: once ||theta_l+1 - theta_l||_inf <= eps, ||theta_l+1 - theta*||_inf <=
@@ -38,6 +47,7 @@ class Status(enum.Enum):
 @dataclasses.dataclass(frozen=True)
 class IterationLog:
   """One sweep: its number l (1-based), ||theta_l - theta_{l-1}||_inf, seconds since start."""
+
   iteration: int
   delta: float
   elapsed_s: float
@@ -55,6 +65,7 @@ class QIterationResult:
     log: one IterationLog per sweep.
     gamma, eps: the settings used.
   """
+
   theta: np.ndarray
   algorithm: Algorithm
   status: Status
@@ -76,10 +87,16 @@ class QIterationResult:
     return self.log[-1].elapsed_s if self.log else 0.0
 
 
-def q_iteration(model: FuzzyModel, *, algorithm: Algorithm | str, gamma: float,
-                eps: float = DEFAULT_EPS, max_iterations: int = DEFAULT_MAX_ITERATIONS,
-                theta0: np.ndarray | None = None,
-                callback: Callback | None = None) -> QIterationResult:
+def q_iteration(
+  model: FuzzyModel,
+  *,
+  algorithm: Algorithm | str,
+  gamma: float,
+  eps: float = DEFAULT_EPS,
+  max_iterations: int = DEFAULT_MAX_ITERATIONS,
+  theta0: np.ndarray | None = None,
+  callback: Callback | None = None,
+) -> QIterationResult:
   """Runs fuzzy Q-iteration until ||theta_{l+1} - theta_l||_inf <= eps.
 
   Args:
@@ -100,15 +117,19 @@ def q_iteration(model: FuzzyModel, *, algorithm: Algorithm | str, gamma: float,
   try:
     algorithm = Algorithm(algorithm)
   except ValueError:
-    raise ValidationError(f"algorithm must be one of {[a.value for a in Algorithm]}, "
-                          f"got {algorithm!r}") from None
+    raise ValidationError(
+      f"algorithm must be one of {[a.value for a in Algorithm]}, got {algorithm!r}"
+    ) from None
   gamma, eps = float(gamma), float(eps)
   if not 0.0 <= gamma < 1.0:
     raise ValidationError(f"gamma must satisfy 0 <= gamma < 1, got {gamma}")
   if not (np.isfinite(eps) and eps > 0):
     raise ValidationError(f"eps must be a positive finite number, got {eps}")
-  if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)) \
-      or max_iterations < 1:
+  if (
+    isinstance(max_iterations, bool)
+    or not isinstance(max_iterations, (int, np.integer))
+    or max_iterations < 1
+  ):
     raise ValidationError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
   shape = (model.n_sets, model.n_actions)
   if theta0 is None:
@@ -139,8 +160,15 @@ def q_iteration(model: FuzzyModel, *, algorithm: Algorithm | str, gamma: float,
     if delta <= eps:
       status = Status.CONVERGED
       break
-  return QIterationResult(theta=theta, algorithm=algorithm, status=status,
-                          iterations=len(log), log=tuple(log), gamma=gamma, eps=eps)
+  return QIterationResult(
+    theta=theta,
+    algorithm=algorithm,
+    status=status,
+    iterations=len(log),
+    log=tuple(log),
+    gamma=gamma,
+    eps=eps,
+  )
 
 
 def parallel_q_iteration(model: FuzzyModel, **kwargs: Any) -> QIterationResult:

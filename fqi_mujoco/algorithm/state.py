@@ -13,9 +13,21 @@ import numpy as np
 
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["QPOS_QVEL", "FULL_PHYSICS", "raw_model", "state_size", "get_state", "set_state",
-           "physics_state", "set_physics_state", "component_slice", "full_states",
-           "qpos_qvel_of", "whole_steps", "n_substeps"]
+__all__ = [
+  "QPOS_QVEL",
+  "FULL_PHYSICS",
+  "raw_model",
+  "state_size",
+  "get_state",
+  "set_state",
+  "physics_state",
+  "set_physics_state",
+  "component_slice",
+  "full_states",
+  "qpos_qvel_of",
+  "whole_steps",
+  "n_substeps",
+]
 
 QPOS_QVEL = int(mujoco.mjtState.mjSTATE_QPOS) | int(mujoco.mjtState.mjSTATE_QVEL)
 FULL_PHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
@@ -38,11 +50,16 @@ def state_size(model: Any) -> int:
     ValidationError: the model has free or ball joints (quaternion coordinates).
   """
   model = raw_model(model)
-  bad = [model.joint(i).name or str(i) for i in range(model.njnt)
-         if model.jnt_type[i] in _UNSUPPORTED_JOINTS]
+  bad = [
+    model.joint(i).name or str(i)
+    for i in range(model.njnt)
+    if model.jnt_type[i] in _UNSUPPORTED_JOINTS
+  ]
   if bad:
-    raise ValidationError(f"the model's state must be coordinates a partition can cover; "
-                          f"free and ball joints are not: {bad}")
+    raise ValidationError(
+      f"the model's state must be coordinates a partition can cover; "
+      f"free and ball joints are not: {bad}"
+    )
   return int(model.nq + model.nv)
 
 
@@ -127,6 +144,9 @@ def whole_steps(duration: float, step: float, *, message: str, got: object = Non
 
 def n_substeps(env: control.Environment) -> int:
   """Physics steps in one control period of env (what control.Environment itself uses)."""
-  return whole_steps(env.control_timestep(), env.physics.timestep(),
-                     message=f"env's control timestep must be a multiple of its physics "
-                             f"timestep {env.physics.timestep()} s")
+  return whole_steps(
+    env.control_timestep(),
+    env.physics.timestep(),
+    message=f"env's control timestep must be a multiple of its physics "
+    f"timestep {env.physics.timestep()} s",
+  )

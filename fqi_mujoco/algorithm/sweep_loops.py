@@ -20,7 +20,16 @@ import numpy as np
 prange = range
 
 
-def backup(theta, rewards, gamma, indptr, indices, degrees, i, j):
+def backup(
+  theta: np.ndarray,
+  rewards: np.ndarray,
+  gamma: float,
+  indptr: np.ndarray,
+  indices: np.ndarray,
+  degrees: np.ndarray,
+  i: int,
+  j: int,
+) -> float:
   r = i * theta.shape[1] + j
   q = np.zeros(theta.shape[1])
   for p in range(indptr[r], indptr[r + 1]):
@@ -29,7 +38,14 @@ def backup(theta, rewards, gamma, indptr, indices, degrees, i, j):
   return rewards[i, j] + gamma * q.max()
 
 
-def serial_sweep(theta, rewards, gamma, indptr, indices, degrees):
+def serial_sweep(
+  theta: np.ndarray,
+  rewards: np.ndarray,
+  gamma: float,
+  indptr: np.ndarray,
+  indices: np.ndarray,
+  degrees: np.ndarray,
+) -> float:
   delta = 0.0
   for i in range(theta.shape[0]):
     for j in range(theta.shape[1]):
@@ -41,7 +57,15 @@ def serial_sweep(theta, rewards, gamma, indptr, indices, degrees):
   return delta
 
 
-def parallel_sweep(theta, out, rewards, gamma, indptr, indices, degrees):
+def parallel_sweep(
+  theta: np.ndarray,
+  out: np.ndarray,
+  rewards: np.ndarray,
+  gamma: float,
+  indptr: np.ndarray,
+  indices: np.ndarray,
+  degrees: np.ndarray,
+) -> float:
   n_sets = theta.shape[0]
   row_delta = np.empty(n_sets)
   for i in prange(n_sets):

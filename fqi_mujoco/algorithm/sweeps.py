@@ -52,8 +52,8 @@ def backup(theta, rewards, gamma, indptr, indices, degrees, i, j):
 
 '''
 _DECORATORS = {
-    "serial_sweep": "@numba.njit(cache=True, nogil=True, boundscheck=False)",
-    "parallel_sweep": "@numba.njit(cache=True, parallel=True, nogil=True, boundscheck=False)",
+  "serial_sweep": "@numba.njit(cache=True, nogil=True, boundscheck=False)",
+  "parallel_sweep": "@numba.njit(cache=True, parallel=True, nogil=True, boundscheck=False)",
 }
 
 
@@ -61,19 +61,23 @@ def generated_source(n_actions: int) -> str:
   """The module compiled for M = n_actions: the unrolled backup and the ordinary loops."""
   names = [f"q{a}" for a in range(n_actions)]
   header = _HEADER.format(
-      M=n_actions,
-      zero="\n".join(f"  {q} = 0.0" for q in names),
-      accumulate="\n".join(f"    {q} += w * theta[k, {a}]" for a, q in enumerate(names)),
-      maximum="\n".join(f"  if {q} > best:\n    best = {q}" for q in names[1:]))
-  loops = [f"\n{decorator}\n{inspect.getsource(getattr(sweep_loops, name))}"
-           for name, decorator in _DECORATORS.items()]
+    M=n_actions,
+    zero="\n".join(f"  {q} = 0.0" for q in names),
+    accumulate="\n".join(f"    {q} += w * theta[k, {a}]" for a, q in enumerate(names)),
+    maximum="\n".join(f"  if {q} > best:\n    best = {q}" for q in names[1:]),
+  )
+  loops = [
+    f"\n{decorator}\n{inspect.getsource(getattr(sweep_loops, name))}"
+    for name, decorator in _DECORATORS.items()
+  ]
   return header + "".join(loops)
 
 
 def cache_dir() -> pathlib.Path:
   """Where generated kernels live: $FQI_MUJOCO_CACHE, else ~/.cache/fqi_mujoco."""
   root = os.environ.get("FQI_MUJOCO_CACHE") or os.path.join(
-      os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "fqi_mujoco")
+    os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "fqi_mujoco"
+  )
   return pathlib.Path(root)
 
 
@@ -147,5 +151,7 @@ def _write_once(name: str, source: str) -> pathlib.Path:
       return path
     except OSError:
       continue  # Unwritable: try the next folder.
-  raise ValidationError(f"cannot write the generated sweep kernels to any of {tried}; set "
-                        f"FQI_MUJOCO_CACHE to a writable folder")
+  raise ValidationError(
+    f"cannot write the generated sweep kernels to any of {tried}; set "
+    f"FQI_MUJOCO_CACHE to a writable folder"
+  )

@@ -33,10 +33,15 @@ __all__ = ["run", "format_table", "TARGETS"]
 Log = Callable[[str], object]
 
 # The targets of the benchmark issue, for this 2-core machine.
-TARGETS = {"build_over_floor_max": 1.3, "loop_over_build_min": 4.0,
-           "sweep_over_scipy_max": 0.7, "reproduce_wall_s_max": 5.0,
-           "reproduce_peak_mb_max": 600.0, "million_sets_s_max": 900.0,
-           "million_sets_peak_gib_max": 8.0}
+TARGETS = {
+  "build_over_floor_max": 1.3,
+  "loop_over_build_min": 4.0,
+  "sweep_over_scipy_max": 0.7,
+  "reproduce_wall_s_max": 5.0,
+  "reproduce_peak_mb_max": 600.0,
+  "million_sets_s_max": 900.0,
+  "million_sets_peak_gib_max": 8.0,
+}
 _DEFAULT_SIZES = "paper,20:11,28:15,36:27"  # 7056 up to 944,784 sets.
 _QUICK_SIZES = "6:3,8:5"
 _QUICK_ANGLES = "-180,-90,-5,0,5,90"  # 6 x 6 x 3 x 3 = 324 sets.
@@ -77,8 +82,9 @@ def _partition(size: str, option: str = "sizes") -> ProductPartition:
   return paper_setup.scaled_arm_partition(n_angle, n_velocity)
 
 
-def _python_loop(env: control.Environment, partition: ProductPartition,
-                 acts: np.ndarray) -> np.ndarray:
+def _python_loop(
+  env: control.Environment, partition: ProductPartition, acts: np.ndarray
+) -> np.ndarray:
   """The first-draft builder: one reset, set, step and read per transition."""
   model = state.raw_model(env.physics.model)
   data = mujoco.MjData(model)
@@ -105,8 +111,9 @@ def _step_cost(env: control.Environment, n: int) -> float:
   return _median(lambda: mujoco.mj_step(model, data, n), 3) / n
 
 
-def _build_section(env: control.Environment, partition: ProductPartition, acts: np.ndarray,
-                   repeats: int, log: Log) -> tuple[dict[str, Any], fuzzy_model.FuzzyModel]:
+def _build_section(
+  env: control.Environment, partition: ProductPartition, acts: np.ndarray, repeats: int, log: Log
+) -> tuple[dict[str, Any], fuzzy_model.FuzzyModel]:
   log(f"model building: {partition.n_sets} sets x {len(acts)} actions")
   n_threads = len(os.sched_getaffinity(0))
   model = fuzzy_model.build_model(env, partition, acts)  # Warm-up.
@@ -115,10 +122,17 @@ def _build_section(env: control.Environment, partition: ProductPartition, acts: 
   step = _step_cost(env, 200_000 if repeats > 1 else 20_000)
   floor = model.n_transitions * substeps * step / n_threads
   loop = _median(lambda: _python_loop(env, partition, acts), 1)
-  return {"transitions": model.n_transitions, "substeps": substeps, "threads": n_threads,
-          "build_s": build, "mj_step_us": step * 1e6, "floor_s": floor,
-          "python_loop_s": loop, "build_over_floor": build / floor,
-          "loop_over_build": loop / build}, model
+  return {
+    "transitions": model.n_transitions,
+    "substeps": substeps,
+    "threads": n_threads,
+    "build_s": build,
+    "mj_step_us": step * 1e6,
+    "floor_s": floor,
+    "python_loop_s": loop,
+    "build_over_floor": build / floor,
+    "loop_over_build": loop / build,
+  }, model
 
 
 def _sweep_section(model: fuzzy_model.FuzzyModel, repeats: int, log: Log) -> dict[str, Any]:
@@ -140,15 +154,22 @@ def _sweep_section(model: fuzzy_model.FuzzyModel, repeats: int, log: Log) -> dic
   scipy_s = _median(lambda: (r + gamma * (f @ theta).max(axis=1)).reshape(n, m), repeats)
   serial_s = _median(lambda: serial(work, *args), repeats)
   parallel_s = _median(lambda: parallel(theta, compiled_out, *args), repeats)
-  return {"scipy_ms": scipy_s * 1e3, "serial_ms": serial_s * 1e3,
-          "parallel_ms": parallel_s * 1e3, "serial_over_scipy": serial_s / scipy_s,
-          "parallel_over_scipy": parallel_s / scipy_s}
+  return {
+    "scipy_ms": scipy_s * 1e3,
+    "serial_ms": serial_s * 1e3,
+    "parallel_ms": parallel_s * 1e3,
+    "serial_over_scipy": serial_s / scipy_s,
+    "parallel_over_scipy": parallel_s / scipy_s,
+  }
 
 
 def _end_to_end_section(quick: bool, repeats: int, log: Log) -> dict[str, Any]:
   log("end to end: fqi-mujoco reproduce --no-video (child processes)")
-  extra = ([f"--angle-cores={_QUICK_ANGLES}", f"--velocity-cores={_QUICK_VELOCITIES}",
-            "--seconds", "2"] if quick else [])
+  extra = (
+    [f"--angle-cores={_QUICK_ANGLES}", f"--velocity-cores={_QUICK_VELOCITIES}", "--seconds", "2"]
+    if quick
+    else []
+  )
   runs = []
   with tempfile.TemporaryDirectory() as folder:
     out = os.path.join(folder, "results")
@@ -158,9 +179,12 @@ def _end_to_end_section(quick: bool, repeats: int, log: Log) -> dict[str, Any]:
       wall, peak, _ = _child(args)
       runs.append((wall, peak))
   walls, peaks = zip(*runs)
-  return {"command": "fqi-mujoco reproduce --no-video " + " ".join(extra),
-          "wall_s": float(np.median(walls)), "peak_mb": float(max(peaks)),
-          "runs": len(runs)}
+  return {
+    "command": "fqi-mujoco reproduce --no-video " + " ".join(extra),
+    "wall_s": float(np.median(walls)),
+    "peak_mb": float(max(peaks)),
+    "runs": len(runs),
+  }
 
 
 def _growth_point(size: str, eps: float) -> dict[str, Any]:
@@ -177,12 +201,19 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   out = np.empty_like(theta)
   parallel_s = _median(lambda: parallel(theta, out, *args), 3)
   result = q_iteration.serial_q_iteration(model, gamma=paper_setup.GAMMA, eps=eps)
-  return {"size": size, "sets": model.n_sets, "transitions": model.n_transitions,
-          "build_s": build, "us_per_transition": build / model.n_transitions * 1e6,
-          "serial_sweep_ms": result.solve_seconds / result.iterations * 1e3,
-          "parallel_sweep_ms": parallel_s * 1e3, "iterations_to_eps": result.iterations,
-          "converged": result.converged, "solve_s": result.solve_seconds,
-          "model_mb": model.nbytes / 2**20}
+  return {
+    "size": size,
+    "sets": model.n_sets,
+    "transitions": model.n_transitions,
+    "build_s": build,
+    "us_per_transition": build / model.n_transitions * 1e6,
+    "serial_sweep_ms": result.solve_seconds / result.iterations * 1e3,
+    "parallel_sweep_ms": parallel_s * 1e3,
+    "iterations_to_eps": result.iterations,
+    "converged": result.converged,
+    "solve_s": result.solve_seconds,
+    "model_mb": model.nbytes / 2**20,
+  }
 
 
 def _growth_section(sizes: list[str], eps: float, log: Log) -> list[dict[str, Any]]:
@@ -202,16 +233,22 @@ def _render_section(frames: int, width: int, height: int, log: Log) -> dict[str,
   model = state.raw_model(env.physics.model)
   data = mujoco.MjData(model)
   with mujoco.Renderer(model, height, width) as renderer:
-    def render_all():
+
+    def render_all() -> None:
       for k in range(frames):
         data.qpos[:] = (np.sin(0.1 * k), np.cos(0.07 * k))
         mujoco.mj_forward(model, data)
         renderer.update_scene(data, camera="top")
         renderer.render()
+
     render_all()
     seconds = _median(render_all, 3)
-  return {"backend": os.environ.get("MUJOCO_GL", ""), "width": width, "height": height,
-          "fps": frames / seconds}
+  return {
+    "backend": os.environ.get("MUJOCO_GL", ""),
+    "width": width,
+    "height": height,
+    "fps": frames / seconds,
+  }
 
 
 def format_table(report: dict[str, Any]) -> str:
@@ -219,40 +256,47 @@ def format_table(report: dict[str, Any]) -> str:
   b, s, e = report["build"], report["sweep"], report["end_to_end"]
   t = TARGETS
   lines = [
-      f"machine: {report['machine']['cpu']}, {report['machine']['cores']} cores; "
-      f"mujoco {report['machine']['mujoco']}, numba {report['machine']['numba']}",
-      "",
-      f"model building ({b['transitions']} transitions x {b['substeps']} substeps, "
-      f"{b['threads']} threads)",
-      f"  ours {b['build_s']:.3f} s | MuJoCo floor {b['floor_s']:.3f} s "
-      f"({b['mj_step_us']:.2f} us/step) | Python loop {b['python_loop_s']:.3f} s",
-      f"  build / floor = {b['build_over_floor']:.2f} (target <= {t['build_over_floor_max']})"
-      f" | loop / build = {b['loop_over_build']:.1f} (target >= {t['loop_over_build_min']})",
-      "one sweep",
-      f"  serial {s['serial_ms']:.2f} ms | parallel {s['parallel_ms']:.2f} ms | "
-      f"scipy {s['scipy_ms']:.2f} ms",
-      f"  serial / scipy = {s['serial_over_scipy']:.2f}, parallel / scipy = "
-      f"{s['parallel_over_scipy']:.2f} (target <= {t['sweep_over_scipy_max']})",
-      f"end to end: {e['command'].strip()}",
-      f"  {e['wall_s']:.2f} s wall (median of {e['runs']}; target <= "
-      f"{t['reproduce_wall_s_max']}) | {e['peak_mb']:.0f} MB peak (target <= "
-      f"{t['reproduce_peak_mb_max']:.0f})",
-      "growth",
-      "  sets      transitions  build s  us/trans  serial ms  parallel ms  iters  "
-      "wall s   peak MB"]
+    f"machine: {report['machine']['cpu']}, {report['machine']['cores']} cores; "
+    f"mujoco {report['machine']['mujoco']}, numba {report['machine']['numba']}",
+    "",
+    f"model building ({b['transitions']} transitions x {b['substeps']} substeps, "
+    f"{b['threads']} threads)",
+    f"  ours {b['build_s']:.3f} s | MuJoCo floor {b['floor_s']:.3f} s "
+    f"({b['mj_step_us']:.2f} us/step) | Python loop {b['python_loop_s']:.3f} s",
+    f"  build / floor = {b['build_over_floor']:.2f} (target <= {t['build_over_floor_max']})"
+    f" | loop / build = {b['loop_over_build']:.1f} (target >= {t['loop_over_build_min']})",
+    "one sweep",
+    f"  serial {s['serial_ms']:.2f} ms | parallel {s['parallel_ms']:.2f} ms | "
+    f"scipy {s['scipy_ms']:.2f} ms",
+    f"  serial / scipy = {s['serial_over_scipy']:.2f}, parallel / scipy = "
+    f"{s['parallel_over_scipy']:.2f} (target <= {t['sweep_over_scipy_max']})",
+    f"end to end: {e['command'].strip()}",
+    f"  {e['wall_s']:.2f} s wall (median of {e['runs']}; target <= "
+    f"{t['reproduce_wall_s_max']}) | {e['peak_mb']:.0f} MB peak (target <= "
+    f"{t['reproduce_peak_mb_max']:.0f})",
+    "growth",
+    "  sets      transitions  build s  us/trans  serial ms  parallel ms  iters  wall s   peak MB",
+  ]
   for g in report["growth"]:
-    lines.append(f"  {g['sets']:<9} {g['transitions']:<12} {g['build_s']:<8.2f} "
-                 f"{g['us_per_transition']:<9.2f} {g['serial_sweep_ms']:<10.2f} "
-                 f"{g['parallel_sweep_ms']:<12.2f} {g['iterations_to_eps']:<6} "
-                 f"{g['wall_s']:<8.1f} {g['peak_mb']:.0f}")
+    lines.append(
+      f"  {g['sets']:<9} {g['transitions']:<12} {g['build_s']:<8.2f} "
+      f"{g['us_per_transition']:<9.2f} {g['serial_sweep_ms']:<10.2f} "
+      f"{g['parallel_sweep_ms']:<12.2f} {g['iterations_to_eps']:<6} "
+      f"{g['wall_s']:<8.1f} {g['peak_mb']:.0f}"
+    )
   r = report["render"]
-  lines.append(f"rendering ({r['backend']}): {r['fps']:.1f} frames/s at "
-               f"{r['width']}x{r['height']}")
+  lines.append(f"rendering ({r['backend']}): {r['fps']:.1f} frames/s at {r['width']}x{r['height']}")
   return "\n".join(lines)
 
 
-def run(*, quick: bool = False, sizes: list[str] | None = None, repeats: int | None = None,
-        log: Log = lambda _: None, option: str = "sizes") -> dict[str, Any]:
+def run(
+  *,
+  quick: bool = False,
+  sizes: list[str] | None = None,
+  repeats: int | None = None,
+  log: Log = lambda _: None,
+  option: str = "sizes",
+) -> dict[str, Any]:
   """Runs every section of the benchmark; returns the report (the keys of `--json`).
 
   Args:
@@ -271,20 +315,25 @@ def run(*, quick: bool = False, sizes: list[str] | None = None, repeats: int | N
     _partition(size, option)
   env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK)
   acts = actions_lib.bound_levels(env.action_spec())
-  partition = (paper_setup.arm_partition(tuple(map(float, _QUICK_ANGLES.split(","))),
-                                         tuple(map(float, _QUICK_VELOCITIES.split(","))))
-               if quick else paper_setup.arm_partition())
+  partition = (
+    paper_setup.arm_partition(
+      tuple(map(float, _QUICK_ANGLES.split(","))), tuple(map(float, _QUICK_VELOCITIES.split(",")))
+    )
+    if quick
+    else paper_setup.arm_partition()
+  )
   build, model = _build_section(env, partition, acts, repeats, log)
   return {
-      "quick": quick,
-      "machine": provenance.machine(),
-      "targets": TARGETS,
-      "build": build,
-      "sweep": _sweep_section(model, 5 if quick else 50, log),
-      "end_to_end": _end_to_end_section(quick, 1 if quick else 3, log),
-      "growth": _growth_section(sizes, q_iteration.DEFAULT_EPS, log),
-      "render": _render_section(5 if quick else 100, 160 if quick else 640,
-                                120 if quick else 480, log),
+    "quick": quick,
+    "machine": provenance.machine(),
+    "targets": TARGETS,
+    "build": build,
+    "sweep": _sweep_section(model, 5 if quick else 50, log),
+    "end_to_end": _end_to_end_section(quick, 1 if quick else 3, log),
+    "growth": _growth_section(sizes, q_iteration.DEFAULT_EPS, log),
+    "render": _render_section(
+      5 if quick else 100, 160 if quick else 640, 120 if quick else 480, log
+    ),
   }
 
 

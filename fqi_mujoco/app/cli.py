@@ -8,10 +8,12 @@ backend first: MuJoCo reads MUJOCO_GL once, when it is first imported.
 """
 
 import argparse
+from collections.abc import Callable
 import math
 import pathlib
 import sys
 import tempfile
+from typing import NoReturn
 
 from fqi_mujoco import __version__
 from fqi_mujoco.app import startup
@@ -21,8 +23,9 @@ from fqi_mujoco.errors import ValidationError
 __all__ = ["main", "build_parser"]
 
 
-def _float_where(check, requirement: str):  # noqa: ANN001, ANN202
+def _float_where(check: Callable[[float], bool], requirement: str) -> Callable[[str], float]:
   """An argparse type: a float that satisfies check, else an error naming the requirement."""
+
   def parse(text: str) -> float:
     try:
       value = float(text)
@@ -31,6 +34,7 @@ def _float_where(check, requirement: str):  # noqa: ANN001, ANN202
     if not check(value):
       raise argparse.ArgumentTypeError(f"must be {requirement}, got {text!r}")
     return value
+
   return parse
 
 
@@ -48,18 +52,18 @@ def _positive_int(text: str) -> int:
   return value
 
 
-def _floats(count: int | None = None):  # noqa: ANN202
+def _floats(count: int | None = None) -> Callable[[str], tuple[float, ...]]:
   def parse(text: str) -> tuple[float, ...]:
     try:
       values = tuple(float(v) for v in text.split(","))
     except ValueError:
-      raise argparse.ArgumentTypeError(
-          f"must be comma-separated numbers, got {text!r}") from None
+      raise argparse.ArgumentTypeError(f"must be comma-separated numbers, got {text!r}") from None
     if not all(math.isfinite(v) for v in values):
       raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
     if count is not None and len(values) != count:
       raise argparse.ArgumentTypeError(f"must be {count} comma-separated numbers, got {text!r}")
     return values
+
   return parse
 
 
@@ -73,14 +77,13 @@ def _output_file(path: pathlib.Path, option: str) -> None:
     with tempfile.TemporaryFile(dir=parent):
       pass
   except OSError as e:
-    raise ValidationError(f"{option} {str(path)!r} cannot be written: "
-                          f"{e.strerror or e}") from None
+    raise ValidationError(f"{option} {str(path)!r} cannot be written: {e.strerror or e}") from None
 
 
 class _Parser(argparse.ArgumentParser):
   """Usage errors in one line (`fqi-mujoco reproduce --help` shows the usage)."""
 
-  def error(self, message: str):  # noqa: ANN201
+  def error(self, message: str) -> NoReturn:
     self.exit(2, f"{self.prog}: error: {message}\n")
 
 
@@ -95,30 +98,54 @@ def build_parser() -> argparse.ArgumentParser:
 
   d = Settings()
   goal_faces = [g.value for g in GoalFaces]
-  parser = _Parser(prog="fqi-mujoco", allow_abbrev=False,
-                   description="Fuzzy Q-iteration (Busoniu et al., 2007) on MuJoCo.")
+  parser = _Parser(
+    prog="fqi-mujoco",
+    allow_abbrev=False,
+    description="Fuzzy Q-iteration (Busoniu et al., 2007) on MuJoCo.",
+  )
   parser.add_argument("--version", action="version", version=f"fqi-mujoco {__version__}")
-  sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
-                              parser_class=_Parser)
+  sub = parser.add_subparsers(
+    dest="command", required=True, metavar="COMMAND", parser_class=_Parser
+  )
 
   def solver_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--eps", type=_positive_float, default=d.eps,
-                   help=f"stop when ||theta_l+1 - theta_l||_inf <= eps (default {d.eps:g})")
+    p.add_argument(
+      "--eps",
+      type=_positive_float,
+      default=d.eps,
+      help=f"stop when ||theta_l+1 - theta_l||_inf <= eps (default {d.eps:g})",
+    )
     p.add_argument("--gamma", type=_gamma, default=d.gamma, help=f"discount (default {d.gamma})")
-    p.add_argument("--max-iterations", type=_positive_int, default=d.max_iterations,
-                   help=f"at most this many sweeps (default {d.max_iterations})")
+    p.add_argument(
+      "--max-iterations",
+      type=_positive_int,
+      default=d.max_iterations,
+      help=f"at most this many sweeps (default {d.max_iterations})",
+    )
 
   def partition_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--angle-cores", type=_floats(), metavar="DEG,...",
-                   default=d.angle_cores_deg,
-                   help="angle cores in degrees, on the circle (default: the paper's); write "
-                        "--angle-cores=-180,-90,... (with =) when the first is negative")
-    p.add_argument("--velocity-cores", type=_floats(), metavar="DEG_S,...",
-                   default=d.velocity_cores_deg,
-                   help="velocity cores in deg/s, within +-360 (default: the paper's)")
-    p.add_argument("--goal-faces", choices=goal_faces, default=d.goal_faces.value,
-                   help="whether a state exactly on the goal box's faces is inside "
-                        "(default, as the authors' computation) or outside (eq. 14 literally)")
+    p.add_argument(
+      "--angle-cores",
+      type=_floats(),
+      metavar="DEG,...",
+      default=d.angle_cores_deg,
+      help="angle cores in degrees, on the circle (default: the paper's); write "
+      "--angle-cores=-180,-90,... (with =) when the first is negative",
+    )
+    p.add_argument(
+      "--velocity-cores",
+      type=_floats(),
+      metavar="DEG_S,...",
+      default=d.velocity_cores_deg,
+      help="velocity cores in deg/s, within +-360 (default: the paper's)",
+    )
+    p.add_argument(
+      "--goal-faces",
+      choices=goal_faces,
+      default=d.goal_faces.value,
+      help="whether a state exactly on the goal box's faces is inside "
+      "(default, as the authors' computation) or outside (eq. 14 literally)",
+    )
 
   def video_options(p: argparse.ArgumentParser) -> None:
     v = d.video_settings
@@ -131,12 +158,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress output")
 
   p = sub.add_parser("reproduce", help="the paper's experiment end to end (Section VI)")
-  p.add_argument("--out", type=str, default=str(d.out),
-                 help=f"directory for everything the run writes; a run replaces it whole "
-                      f"(default {d.out}/)")
+  p.add_argument(
+    "--out",
+    type=str,
+    default=str(d.out),
+    help=f"directory for everything the run writes; a run replaces it whole (default {d.out}/)",
+  )
   p.add_argument("--no-video", action="store_true", help="skip rendering the video")
-  p.add_argument("--seconds", type=_positive_float, default=d.seconds,
-                 help=f"closed-loop duration, s (default {d.seconds:g})")
+  p.add_argument(
+    "--seconds",
+    type=_positive_float,
+    default=d.seconds,
+    help=f"closed-loop duration, s (default {d.seconds:g})",
+  )
   solver_options(p)
   partition_options(p)
   video_options(p)
@@ -144,20 +178,26 @@ def build_parser() -> argparse.ArgumentParser:
 
   p = sub.add_parser("solve", help="build the model, solve with one algorithm, save .npz")
   p.add_argument("--output", type=pathlib.Path, required=True, help="the .npz to write")
-  p.add_argument("--algorithm", choices=[a.value for a in Algorithm],
-                 default=Algorithm.SERIAL.value)
+  p.add_argument(
+    "--algorithm", choices=[a.value for a in Algorithm], default=Algorithm.SERIAL.value
+  )
   solver_options(p)
   partition_options(p)
   quiet(p)
 
   p = sub.add_parser("rollout", help="roll a saved model out from a state; optional video")
   p.add_argument("model", type=pathlib.Path, help="a .npz written by solve or reproduce")
-  p.add_argument("--x0", type=_floats(4), default=d.x0, metavar="A1,A2,W1,W2",
-                 help="initial state, rad and rad/s, velocities within +-2 pi "
-                      "(default the paper's)")
+  p.add_argument(
+    "--x0",
+    type=_floats(4),
+    default=d.x0,
+    metavar="A1,A2,W1,W2",
+    help="initial state, rad and rad/s, velocities within +-2 pi (default the paper's)",
+  )
   p.add_argument("--seconds", type=_positive_float, default=d.seconds, help="duration, s")
-  p.add_argument("--policy", choices=[k.value for k in PolicyKind],
-                 default=PolicyKind.INTERPOLATED.value)
+  p.add_argument(
+    "--policy", choices=[k.value for k in PolicyKind], default=PolicyKind.INTERPOLATED.value
+  )
   p.add_argument("--video", type=pathlib.Path, help="write a .mp4 or .gif of the rollout")
   p.add_argument("--json", type=pathlib.Path, help="write the trajectory as JSON")
   video_options(p)
@@ -167,8 +207,13 @@ def build_parser() -> argparse.ArgumentParser:
 
   p = sub.add_parser("bench", help="time every stage against baselines (see README)")
   p.add_argument("--quick", action="store_true", help="a seconds-long smoke run at small sizes")
-  p.add_argument("--sizes", type=str, default=None, metavar="NA:NV,...",
-                 help="growth points as angle:velocity cores per dimension, e.g. 12:7,24:13")
+  p.add_argument(
+    "--sizes",
+    type=str,
+    default=None,
+    metavar="NA:NV,...",
+    help="growth points as angle:velocity cores per dimension, e.g. 12:7,24:13",
+  )
   p.add_argument("--repeats", type=_positive_int, default=None, help="repetitions per timing")
   p.add_argument("--json", type=pathlib.Path, help="also write the figures as JSON")
   return parser
@@ -179,8 +224,11 @@ def _renders(command: str, argv: list[str]) -> bool:
   be chosen before the modules that the parser's defaults come from import mujoco (the
   parser allows no abbreviated options, so the names here are exact)."""
   video = any(a == "--video" or a.startswith("--video=") for a in argv)
-  return ((command == "reproduce" and "--no-video" not in argv)
-          or (command == "rollout" and video) or command == "bench")
+  return (
+    (command == "reproduce" and "--no-video" not in argv)
+    or (command == "rollout" and video)
+    or command == "bench"
+  )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -208,15 +256,16 @@ def main(argv: list[str] | None = None) -> int:
     return 2
   except KeyboardInterrupt:
     reporter.end_line()
-    print(f"fqi-mujoco {args.command}: interrupted; {_what_is_complete(args)}",
-          file=sys.stderr)
+    print(f"fqi-mujoco {args.command}: interrupted; {_what_is_complete(args)}", file=sys.stderr)
     return 130
 
 
 def _what_is_complete(args: argparse.Namespace) -> str:
   if args.command == "reproduce":
-    return (f"nothing of this run was kept: {args.out!r} is as it was before (the previous "
-            f"complete run, or absent)")
+    return (
+      f"nothing of this run was kept: {args.out!r} is as it was before (the previous "
+      f"complete run, or absent)"
+    )
   return "every file is written atomically, so each output is complete or was not written"
 
 

@@ -13,6 +13,7 @@ The steps, in order, and why each is here rather than in the code that benefits:
 """
 
 from collections.abc import Callable
+import contextlib
 import gc
 import importlib
 import signal
@@ -32,10 +33,9 @@ def _warm_up_reproduce() -> None:
   from fqi_mujoco.algorithm import sweeps  # noqa: PLC0415
   from fqi_mujoco.experiments import paper_setup  # noqa: PLC0415
 
-  try:
+  # A failure here (an unwritable kernel cache) is reported by the main thread's own call.
+  with contextlib.suppress(Exception):
     sweeps.kernels(paper_setup.N_ACTIONS)
-  except Exception:  # noqa: BLE001, S110  # The main thread's own call reports it.
-    pass
   importlib.import_module("fqi_mujoco.rendering.figures")
 
 

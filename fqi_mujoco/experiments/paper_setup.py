@@ -7,8 +7,18 @@ import numpy as np
 from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["ANGLE_CORES_DEG", "VELOCITY_CORES_DEG", "GAMMA", "X0", "DOMAIN", "TASK",
-           "N_ACTIONS", "FIG4_TOLERANCE", "arm_partition", "scaled_arm_partition"]
+__all__ = [
+  "ANGLE_CORES_DEG",
+  "VELOCITY_CORES_DEG",
+  "GAMMA",
+  "X0",
+  "DOMAIN",
+  "TASK",
+  "N_ACTIONS",
+  "FIG4_TOLERANCE",
+  "arm_partition",
+  "scaled_arm_partition",
+]
 
 # Table / Section VI: 12 angle cores on the circle (180 = -180), 7 velocity cores.
 ANGLE_CORES_DEG = (-180, -130, -80, -30, -15, -5, 0, 5, 15, 30, 80, 130)
@@ -20,10 +30,13 @@ N_ACTIONS = 9  # {-tau_max, 0, tau_max} per joint.
 FIG4_TOLERANCE = 1e-5  # Fig. 4's plotted tolerance on ||theta_l - theta*||_inf.
 
 
-def arm_partition(angle_cores_deg: Sequence[float] = ANGLE_CORES_DEG,
-                  velocity_cores_deg: Sequence[float] = VELOCITY_CORES_DEG, *,
-                  angle_option: str = "angle_cores_deg",
-                  velocity_option: str = "velocity_cores_deg") -> ProductPartition:
+def arm_partition(
+  angle_cores_deg: Sequence[float] | np.ndarray = ANGLE_CORES_DEG,
+  velocity_cores_deg: Sequence[float] | np.ndarray = VELOCITY_CORES_DEG,
+  *,
+  angle_option: str = "angle_cores_deg",
+  velocity_option: str = "velocity_cores_deg",
+) -> ProductPartition:
   """The 4-D partition over [a1, a2, a1', a2']: cyclic angles, bounded velocities.
 
   Args:
@@ -41,16 +54,27 @@ def arm_partition(angle_cores_deg: Sequence[float] = ANGLE_CORES_DEG,
   _check_cores(angles, angle_option, "deg", period=360.0)
   _check_cores(velocities, velocity_option, "deg/s", bound=_MAX_VELOCITY_DEG_S)
   angles, velocities = np.deg2rad(angles), np.deg2rad(velocities)
-  return ProductPartition([
-      TriangularPartition(angles, 2 * np.pi, "a1"), TriangularPartition(angles, 2 * np.pi, "a2"),
-      TriangularPartition(velocities, None, "a1'"), TriangularPartition(velocities, None, "a2'")])
+  return ProductPartition(
+    [
+      TriangularPartition(angles, 2 * np.pi, "a1"),
+      TriangularPartition(angles, 2 * np.pi, "a2"),
+      TriangularPartition(velocities, None, "a1'"),
+      TriangularPartition(velocities, None, "a2'"),
+    ]
+  )
 
 
 _MAX_VELOCITY_DEG_S = 360.0  # The arm's velocities saturate at 2 pi rad/s.
 
 
-def _check_cores(cores: np.ndarray, option: str, unit: str, *, period: float | None = None,
-                 bound: float | None = None) -> None:
+def _check_cores(
+  cores: np.ndarray,
+  option: str,
+  unit: str,
+  *,
+  period: float | None = None,
+  bound: float | None = None,
+) -> None:
   """The partition's own checks, worded in the option's units rather than radians."""
   shown = ",".join(f"{c:g}" for c in cores)
   if cores.ndim != 1 or cores.size < 2:
@@ -60,11 +84,14 @@ def _check_cores(cores: np.ndarray, option: str, unit: str, *, period: float | N
   if np.any(np.diff(cores) <= 0):
     raise ValidationError(f"{option} must be strictly increasing ({unit}), got {shown!r}")
   if period is not None and not cores[-1] < cores[0] + period:
-    raise ValidationError(f"{option} must fit in one turn, last < first + {period:g} {unit}, "
-                          f"got {shown!r}")
+    raise ValidationError(
+      f"{option} must fit in one turn, last < first + {period:g} {unit}, got {shown!r}"
+    )
   if bound is not None and (cores[0] < -bound or cores[-1] > bound):
-    raise ValidationError(f"{option} must lie within the velocity bound +-{bound:g} {unit} "
-                          f"(velocities saturate there), got {shown!r}")
+    raise ValidationError(
+      f"{option} must lie within the velocity bound +-{bound:g} {unit} "
+      f"(velocities saturate there), got {shown!r}"
+    )
 
 
 def scaled_arm_partition(n_angle: int, n_velocity: int) -> ProductPartition:
@@ -76,5 +103,6 @@ def scaled_arm_partition(n_angle: int, n_velocity: int) -> ProductPartition:
   """
   if n_angle < 2 or n_velocity < 2:
     raise ValidationError(f"n_angle and n_velocity must be >= 2, got {n_angle}, {n_velocity}")
-  return arm_partition(np.linspace(-180, 180, n_angle, endpoint=False),
-                       np.linspace(-360, 360, n_velocity))
+  return arm_partition(
+    np.linspace(-180, 180, n_angle, endpoint=False), np.linspace(-360, 360, n_velocity)
+  )

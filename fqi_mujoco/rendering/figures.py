@@ -25,8 +25,9 @@ def _save(figure: Figure, path: str | os.PathLike[str]) -> pathlib.Path:
   return pathlib.Path(path)
 
 
-def trajectory_figure(trajectory: Trajectory, path: str | os.PathLike[str], *,
-                      title: str = "") -> pathlib.Path:
+def trajectory_figure(
+  trajectory: Trajectory, path: str | os.PathLike[str], *, title: str = ""
+) -> pathlib.Path:
   """Fig. 3: link angles, link velocities, torques and reward against time."""
   figure = Figure(figsize=FIGURE3_SIZE)
   figure.subplots_adjust(left=0.1, right=0.97, top=0.95, bottom=0.06, hspace=0.12)
@@ -52,9 +53,13 @@ def trajectory_figure(trajectory: Trajectory, path: str | os.PathLike[str], *,
   return _save(figure, path)
 
 
-def convergence_figure(distances: dict[str, np.ndarray], path: str | os.PathLike[str], *,
-                       tolerance: float,
-                       iterations_to_tolerance: dict[str, int | None]) -> pathlib.Path:
+def convergence_figure(
+  distances: dict[str, np.ndarray],
+  path: str | os.PathLike[str],
+  *,
+  tolerance: float,
+  iterations_to_tolerance: dict[str, int | None],
+) -> pathlib.Path:
   """Fig. 4: ||theta_l - theta*||_inf against iteration l, log scale, one line per algorithm.
 
   The tolerance is drawn as a line, and each algorithm's first iteration within it is

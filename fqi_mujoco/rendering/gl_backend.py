@@ -31,8 +31,9 @@ def works(backend: str) -> tuple[bool, str]:
 def _works(backend: str) -> tuple[bool, str]:
   env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend)
   try:
-    result = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True,
-                            text=True, timeout=60)
+    result = subprocess.run(
+      [sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, timeout=60
+    )
   except subprocess.TimeoutExpired:
     return False, "timed out"
   lines = result.stderr.strip().splitlines()
@@ -57,19 +58,25 @@ def select(*, rendering: bool, log: Callable[[str], object] = print) -> str:
   """
   chosen = os.environ.get("MUJOCO_GL", "")
   if chosen and chosen.lower() not in (*BACKENDS, "disable"):
-    raise NoGLBackendError(f"MUJOCO_GL={chosen!r} is not an OpenGL backend MuJoCo knows; "
-                           f"set it to one of {', '.join(BACKENDS)} or unset it")
+    raise NoGLBackendError(
+      f"MUJOCO_GL={chosen!r} is not an OpenGL backend MuJoCo knows; "
+      f"set it to one of {', '.join(BACKENDS)} or unset it"
+    )
   if chosen and rendering and chosen.lower() != "disable":
     ok, error = _works(chosen.lower())
     if not ok:
-      raise NoGLBackendError(f"MUJOCO_GL={chosen} cannot make an OpenGL context here "
-                             f"({error}); unset MUJOCO_GL to let fqi-mujoco choose, or run "
-                             f"without rendering (reproduce --no-video, no --video)")
+      raise NoGLBackendError(
+        f"MUJOCO_GL={chosen} cannot make an OpenGL context here "
+        f"({error}); unset MUJOCO_GL to let fqi-mujoco choose, or run "
+        f"without rendering (reproduce --no-video, no --video)"
+      )
     os.environ["PYOPENGL_PLATFORM"] = chosen.lower()
     return chosen  # The user's explicit choice, which works.
   if chosen and rendering:
-    raise NoGLBackendError("MUJOCO_GL=disable turns rendering off, but this command renders; "
-                           "unset MUJOCO_GL, or run without rendering")
+    raise NoGLBackendError(
+      "MUJOCO_GL=disable turns rendering off, but this command renders; "
+      "unset MUJOCO_GL, or run without rendering"
+    )
   if not rendering:
     os.environ["MUJOCO_GL"] = "disable"
     return "disable"
@@ -79,10 +86,12 @@ def select(*, rendering: bool, log: Callable[[str], object] = print) -> str:
   else:
     osmesa_ok, osmesa_error = _works("osmesa")
     if not osmesa_ok:
-      raise NoGLBackendError(f"no off-screen OpenGL backend works here (EGL: {egl_error}; "
-                             f"OSMesa: {osmesa_error}); install Mesa's EGL or OSMesa "
-                             f"library, or run without rendering (reproduce --no-video, "
-                             f"rollout without --video)")
+      raise NoGLBackendError(
+        f"no off-screen OpenGL backend works here (EGL: {egl_error}; "
+        f"OSMesa: {osmesa_error}); install Mesa's EGL or OSMesa "
+        f"library, or run without rendering (reproduce --no-video, "
+        f"rollout without --video)"
+      )
     log(f"note: EGL is not available ({egl_error}); rendering with OSMesa (slower)")
     backend = "osmesa"
   os.environ["MUJOCO_GL"] = backend

@@ -36,14 +36,16 @@ class VideoSettings:
     width, height: even frame size in pixels, within the model's offscreen buffer.
     fps: frames per second; 1 / fps must be a multiple of the physics timestep.
   """
+
   camera: str = "top"
   width: int = 640
   height: int = 480
   fps: float = 50.0
 
 
-def check_video_settings(env: control.Environment, path: str | os.PathLike[str],
-                         settings: VideoSettings) -> int:
+def check_video_settings(
+  env: control.Environment, path: str | os.PathLike[str], settings: VideoSettings
+) -> int:
   """Raises ValidationError for settings render_trajectory would fail on, before slow work.
 
   Returns:
@@ -54,24 +56,34 @@ def check_video_settings(env: control.Environment, path: str | os.PathLike[str],
     raise ValidationError(f"video path must end in .mp4 or .gif, got {str(path)!r}")
   buffer = (model.vis.global_.offwidth, model.vis.global_.offheight)
   width, height = settings.width, settings.height
-  if width % 2 or height % 2 or width < 16 or height < 16 or width > buffer[0] \
-      or height > buffer[1]:
-    raise ValidationError(f"width and height must be even, >= 16 and within the model's "
-                          f"offscreen buffer {buffer[0]}x{buffer[1]}, got {width}x{height}")
+  if (
+    width % 2 or height % 2 or width < 16 or height < 16 or width > buffer[0] or height > buffer[1]
+  ):
+    raise ValidationError(
+      f"width and height must be even, >= 16 and within the model's "
+      f"offscreen buffer {buffer[0]}x{buffer[1]}, got {width}x{height}"
+    )
   if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, settings.camera) < 0:
     cameras = [model.camera(i).name for i in range(model.ncam)]
     raise ValidationError(f"camera must be one of {cameras}, got {settings.camera!r}")
   if not settings.fps > 0:
     raise ValidationError(f"fps must be positive, got {settings.fps}")
-  return state.whole_steps(1.0 / settings.fps, model.opt.timestep,
-                           message=f"fps must divide the physics rate "
-                                   f"{1 / model.opt.timestep:g} Hz", got=settings.fps)
+  return state.whole_steps(
+    1.0 / settings.fps,
+    model.opt.timestep,
+    message=f"fps must divide the physics rate {1 / model.opt.timestep:g} Hz",
+    got=settings.fps,
+  )
 
 
-def render_trajectory(env: control.Environment, trajectory: Trajectory,
-                      path: str | os.PathLike[str],
-                      settings: VideoSettings = VideoSettings(), *,
-                      progress: Callable[[int, int], object] | None = None) -> pathlib.Path:
+def render_trajectory(
+  env: control.Environment,
+  trajectory: Trajectory,
+  path: str | os.PathLike[str],
+  settings: VideoSettings = VideoSettings(),
+  *,
+  progress: Callable[[int, int], object] | None = None,
+) -> pathlib.Path:
   """Renders the trajectory to a video file (.mp4 or .gif), written atomically.
 
   Between control steps the motion is re-simulated at the physics rate from the recorded
@@ -98,27 +110,34 @@ def render_trajectory(env: control.Environment, trajectory: Trajectory,
   data = mujoco.MjData(model)
   font = ImageFont.load_default(size=max(12, height // 24))
   use_packaged_ffmpeg()
-  with atomic_path(path) as tmp:
-    with mujoco.Renderer(model, height, width) as renderer, mediapy.VideoWriter(
-        tmp, (height, width), fps=fps, codec="gif" if path.suffix == ".gif" else "h264") as out:
-      for f in range(n_frames):
-        substep, t = f * substeps_per_frame, f / fps
-        k, offset = divmod(substep, substeps_per_control)
-        if k == len(trajectory.actions):  # The last frame: the final state.
-          k, offset = k - 1, substeps_per_control
-        state.set_state(model, data, trajectory.states[k])
-        data.ctrl[:] = trajectory.actions[k]
-        data.time = trajectory.times[k]
-        mujoco.mj_forward(model, data)
-        if offset:
-          mujoco.mj_step(model, data, offset)
-        renderer.update_scene(data, camera=camera)
-        image = Image.fromarray(renderer.render())
-        in_goal = trajectory.in_goal is not None and trajectory.in_goal[
-            min(k + (offset == substeps_per_control), len(trajectory.in_goal) - 1)]
-        label = f"t = {t:5.2f} s" + ("   in goal" if in_goal else "")
-        ImageDraw.Draw(image).text((10, 8), label, fill=(255, 255, 255), font=font)
-        out.add_image(np.asarray(image))
-        if progress is not None:
-          progress(f + 1, n_frames)
+  codec = "gif" if path.suffix == ".gif" else "h264"
+  with (
+    atomic_path(path) as tmp,
+    mujoco.Renderer(model, height, width) as renderer,
+    mediapy.VideoWriter(tmp, (height, width), fps=fps, codec=codec) as out,
+  ):
+    for f in range(n_frames):
+      substep, t = f * substeps_per_frame, f / fps
+      k, offset = divmod(substep, substeps_per_control)
+      if k == len(trajectory.actions):  # The last frame: the final state.
+        k, offset = k - 1, substeps_per_control
+      state.set_state(model, data, trajectory.states[k])
+      data.ctrl[:] = trajectory.actions[k]
+      data.time = trajectory.times[k]
+      mujoco.mj_forward(model, data)
+      if offset:
+        mujoco.mj_step(model, data, offset)
+      renderer.update_scene(data, camera=camera)
+      image = Image.fromarray(renderer.render())
+      in_goal = (
+        trajectory.in_goal is not None
+        and trajectory.in_goal[
+          min(k + (offset == substeps_per_control), len(trajectory.in_goal) - 1)
+        ]
+      )
+      label = f"t = {t:5.2f} s" + ("   in goal" if in_goal else "")
+      ImageDraw.Draw(image).text((10, 8), label, fill=(255, 255, 255), font=font)
+      out.add_image(np.asarray(image))
+      if progress is not None:
+        progress(f + 1, n_frames)
   return path

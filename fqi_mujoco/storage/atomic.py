@@ -41,8 +41,9 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[pathlib.Path]:
   """
   path = pathlib.Path(path)
   path.parent.mkdir(parents=True, exist_ok=True)
-  fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.",
-                              suffix=f".partial{path.suffix}")
+  fd, name = tempfile.mkstemp(
+    dir=path.parent, prefix=f".{path.stem}.", suffix=f".partial{path.suffix}"
+  )
   os.close(fd)
   tmp = pathlib.Path(name)
   try:

@@ -92,8 +92,10 @@ class ResultsDirectory:
     cwd = pathlib.Path.cwd().resolve()
     resolved = self.out.resolve()
     if resolved == cwd or resolved in cwd.parents or resolved == pathlib.Path(resolved.anchor):
-      raise ValidationError(f"{option} {text!r} is the current directory or one of its "
-                            f"parents; name a directory of its own, e.g. results/")
+      raise ValidationError(
+        f"{option} {text!r} is the current directory or one of its "
+        f"parents; name a directory of its own, e.g. results/"
+      )
     if self.out.exists() and not self.out.is_dir():
       raise ValidationError(f"{option} {text!r} exists and is not a directory")
     self._check_only_earlier_results()
@@ -118,9 +120,11 @@ class ResultsDirectory:
     foreign = [name for name in present if name not in listed]
     if foreign:
       shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
-      raise ValidationError(f"{self._option} {str(self.out)!r} holds files that no "
-                            f"fqi-mujoco run wrote ({shown}); a run replaces the whole "
-                            f"directory, so name a new or empty one")
+      raise ValidationError(
+        f"{self._option} {str(self.out)!r} holds files that no "
+        f"fqi-mujoco run wrote ({shown}); a run replaces the whole "
+        f"directory, so name a new or empty one"
+      )
 
   # The lock and the staging folder.
 
@@ -130,8 +134,9 @@ class ResultsDirectory:
     try:
       parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-      raise ValidationError(f"{self._option}: cannot create {str(parent)!r}: "
-                            f"{e.strerror or e}") from None
+      raise ValidationError(
+        f"{self._option}: cannot create {str(parent)!r}: {e.strerror or e}"
+      ) from None
     self._created = sorted(missing, key=lambda p: len(p.parts), reverse=True)
     try:
       self._lock()
@@ -140,8 +145,9 @@ class ResultsDirectory:
       self._stage.mkdir()
     except OSError as e:
       self._release()
-      raise ValidationError(f"{self._option} {str(self.out)!r} is not writable: "
-                            f"{e.strerror or e}") from None
+      raise ValidationError(
+        f"{self._option} {str(self.out)!r} is not writable: {e.strerror or e}"
+      ) from None
     except BaseException:
       self._release()
       raise
@@ -157,8 +163,10 @@ class ResultsDirectory:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
       except BlockingIOError:
         os.close(fd)
-        raise ValidationError(f"another fqi-mujoco run is writing into {str(self.out)!r}; "
-                              f"wait for it or choose another {self._option}") from None
+        raise ValidationError(
+          f"another fqi-mujoco run is writing into {str(self.out)!r}; "
+          f"wait for it or choose another {self._option}"
+        ) from None
       # The previous holder may have removed the file after we opened it: lock the live one.
       try:
         if os.stat(self._lock_path()).st_ino == os.fstat(fd).st_ino:
@@ -218,8 +226,9 @@ class ResultsDirectory:
     self._committed = True
     return self.out / RESULTS_JSON
 
-  def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-               tb: TracebackType | None) -> None:
+  def __exit__(
+    self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+  ) -> None:
     self._release()
 
   def _release(self) -> None:

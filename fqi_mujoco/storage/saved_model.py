@@ -22,23 +22,66 @@ from fqi_mujoco.storage.atomic import atomic_path
 __all__ = ["SavedModel", "save", "save_result", "load", "model_fingerprint", "FORMAT_VERSION"]
 
 FORMAT_VERSION = 2  # 2: the fingerprint covers the whole model and the control period.
-_KEYS = ("format_version", "theta", "cores", "actions", "gamma", "eps", "iterations",
-         "converged", "algorithm", "dim_names", "dim_periods", "dim_sizes", "dim_cores",
-         "domain", "task", "task_kwargs_json", "control_timestep", "model_fingerprint")
+_KEYS = (
+  "format_version",
+  "theta",
+  "cores",
+  "actions",
+  "gamma",
+  "eps",
+  "iterations",
+  "converged",
+  "algorithm",
+  "dim_names",
+  "dim_periods",
+  "dim_sizes",
+  "dim_cores",
+  "domain",
+  "task",
+  "task_kwargs_json",
+  "control_timestep",
+  "model_fingerprint",
+)
 # MjModel fields that only change what a picture looks like, never the dynamics.
-_RENDERING_ONLY_PREFIXES = ("cam_", "light_", "mat_", "tex_", "skin_", "name_", "names",
-                            "key_", "text_", "paths", "vis", "stat", "signature")
-_RENDERING_ONLY_SUFFIXES = ("_rgba", "_group", "_matid", "_texid", "_castshadow",
-                            "_pathadr", "texcoord", "texcoordadr", "texcoordnum")
+_RENDERING_ONLY_PREFIXES = (
+  "cam_",
+  "light_",
+  "mat_",
+  "tex_",
+  "skin_",
+  "name_",
+  "names",
+  "key_",
+  "text_",
+  "paths",
+  "vis",
+  "stat",
+  "signature",
+)
+_RENDERING_ONLY_SUFFIXES = (
+  "_rgba",
+  "_group",
+  "_matid",
+  "_texid",
+  "_castshadow",
+  "_pathadr",
+  "texcoord",
+  "texcoordadr",
+  "texcoordnum",
+)
 _RENDERING_ONLY = ("tendon_width",)
 
 
 def _dynamics_fields(model: Any) -> list[tuple[str, Any]]:
   fields = []
   for name in sorted(dir(model)):
-    if (name.startswith("_") or name.startswith(_RENDERING_ONLY_PREFIXES)
-        or name.endswith(_RENDERING_ONLY_SUFFIXES) or name in _RENDERING_ONLY
-        or name == "opt"):
+    if (
+      name.startswith("_")
+      or name.startswith(_RENDERING_ONLY_PREFIXES)
+      or name.endswith(_RENDERING_ONLY_SUFFIXES)
+      or name in _RENDERING_ONLY
+      or name == "opt"
+    ):
       continue
     value = getattr(model, name)
     if isinstance(value, (np.ndarray, int, float)) and not isinstance(value, bool):
@@ -72,6 +115,7 @@ def model_fingerprint(env: control.Environment) -> str:
 @dataclasses.dataclass(frozen=True, eq=False)
 class SavedModel:
   """A loaded solution: theta (N x M), its partition and actions, and its provenance."""
+
   theta: np.ndarray
   partition: ProductPartition
   actions: np.ndarray
@@ -86,13 +130,17 @@ class SavedModel:
   control_timestep: float
   model_fingerprint: str
 
-  def policy(self, kind: PolicyKind | str = PolicyKind.INTERPOLATED) -> InterpolatedPolicy | GreedyPolicy:
+  def policy(
+    self,
+    kind: PolicyKind | str = PolicyKind.INTERPOLATED,
+  ) -> InterpolatedPolicy | GreedyPolicy:
     """The paper's "interpolated" policy or the "greedy" discrete one."""
     try:
       kind = PolicyKind(kind)
     except ValueError:
-      raise ValidationError(f"kind must be one of {[k.value for k in PolicyKind]}, "
-                            f"got {kind!r}") from None
+      raise ValidationError(
+        f"kind must be one of {[k.value for k in PolicyKind]}, got {kind!r}"
+      ) from None
     cls = InterpolatedPolicy if kind is PolicyKind.INTERPOLATED else GreedyPolicy
     return cls(self.partition, self.theta, self.actions)
 
@@ -101,15 +149,28 @@ class SavedModel:
     found = model_fingerprint(env)
     if found != self.model_fingerprint:
       raise ValidationError(
-          f"this model was solved for MuJoCo dynamics with fingerprint "
-          f"{self.model_fingerprint[:12]}, the environment's is {found[:12]} (another "
-          f"model, model option or control period)")
+        f"this model was solved for MuJoCo dynamics with fingerprint "
+        f"{self.model_fingerprint[:12]}, the environment's is {found[:12]} (another "
+        f"model, model option or control period)"
+      )
 
 
-def save(path: str | os.PathLike[str], *, theta: np.ndarray, partition: ProductPartition,
-         actions: np.ndarray, gamma: float, eps: float, iterations: int, converged: bool,
-         algorithm: str, domain: str, task: str, task_kwargs: dict[str, Any],
-         env: control.Environment) -> pathlib.Path:
+def save(
+  path: str | os.PathLike[str],
+  *,
+  theta: np.ndarray,
+  partition: ProductPartition,
+  actions: np.ndarray,
+  gamma: float,
+  eps: float,
+  iterations: int,
+  converged: bool,
+  algorithm: str,
+  domain: str,
+  task: str,
+  task_kwargs: dict[str, Any],
+  env: control.Environment,
+) -> pathlib.Path:
   """Writes the .npz atomically (a temporary file renamed into place). Returns the path.
 
   Raises:
@@ -122,38 +183,71 @@ def save(path: str | os.PathLike[str], *, theta: np.ndarray, partition: ProductP
   if not np.isfinite(theta).all():
     raise ValidationError("theta must be finite to be saved")
   arrays = dict(
-      format_version=FORMAT_VERSION, theta=theta,
-      cores=partition.cores, actions=np.asarray(actions, dtype=float), gamma=gamma, eps=eps,
-      iterations=iterations, converged=converged, algorithm=str(algorithm),
-      dim_names=np.array([d.name for d in partition.dimensions]),
-      dim_periods=np.array([np.nan if d.period is None else d.period
-                            for d in partition.dimensions]),
-      dim_sizes=np.array(partition.shape),
-      dim_cores=np.concatenate([d.cores for d in partition.dimensions]),
-      domain=domain, task=task, task_kwargs_json=json.dumps(task_kwargs, sort_keys=True),
-      control_timestep=env.control_timestep(), model_fingerprint=model_fingerprint(env))
+    format_version=FORMAT_VERSION,
+    theta=theta,
+    cores=partition.cores,
+    actions=np.asarray(actions, dtype=float),
+    gamma=gamma,
+    eps=eps,
+    iterations=iterations,
+    converged=converged,
+    algorithm=str(algorithm),
+    dim_names=np.array([d.name for d in partition.dimensions]),
+    dim_periods=np.array([np.nan if d.period is None else d.period for d in partition.dimensions]),
+    dim_sizes=np.array(partition.shape),
+    dim_cores=np.concatenate([d.cores for d in partition.dimensions]),
+    domain=domain,
+    task=task,
+    task_kwargs_json=json.dumps(task_kwargs, sort_keys=True),
+    control_timestep=env.control_timestep(),
+    model_fingerprint=model_fingerprint(env),
+  )
   with atomic_path(path) as tmp:
-    np.savez(tmp, **arrays)  # type: ignore[arg-type]
+    np.savez(tmp, **arrays)
   return path
 
 
-def save_result(path: str | os.PathLike[str], result: QIterationResult, model: FuzzyModel, *,
-                domain: str, task: str, task_kwargs: dict[str, Any],
-                env: control.Environment) -> pathlib.Path:
+def save_result(
+  path: str | os.PathLike[str],
+  result: QIterationResult,
+  model: FuzzyModel,
+  *,
+  domain: str,
+  task: str,
+  task_kwargs: dict[str, Any],
+  env: control.Environment,
+) -> pathlib.Path:
   """`save` for a solver result on a built model."""
-  return save(path, theta=result.theta, partition=model.partition, actions=model.actions,
-              gamma=result.gamma, eps=result.eps, iterations=result.iterations,
-              converged=result.converged, algorithm=result.algorithm.value, domain=domain,
-              task=task, task_kwargs=task_kwargs, env=env)
+  return save(
+    path,
+    theta=result.theta,
+    partition=model.partition,
+    actions=model.actions,
+    gamma=result.gamma,
+    eps=result.eps,
+    iterations=result.iterations,
+    converged=result.converged,
+    algorithm=result.algorithm.value,
+    domain=domain,
+    task=task,
+    task_kwargs=task_kwargs,
+    env=env,
+  )
 
 
 def _what_it_is(head: bytes) -> str:
   """A name for the kind of file that starts with `head`, for error messages."""
-  kinds = ((b"\x93NUMPY", "a .npy array file"), (b"\x89PNG", "a PNG image"),
-           (b"PK\x03\x04", "a truncated or damaged zip archive"), (b"{", "JSON text"),
-           (b"[", "JSON text"))
-  return next((name for magic, name in kinds if head.startswith(magic)),
-              "empty" if not head else "unrecognised bytes")
+  kinds = (
+    (b"\x93NUMPY", "a .npy array file"),
+    (b"\x89PNG", "a PNG image"),
+    (b"PK\x03\x04", "a truncated or damaged zip archive"),
+    (b"{", "JSON text"),
+    (b"[", "JSON text"),
+  )
+  return next(
+    (name for magic, name in kinds if head.startswith(magic)),
+    "empty" if not head else "unrecognised bytes",
+  )
 
 
 def _read_arrays(path: pathlib.Path) -> dict[str, np.ndarray]:
@@ -164,14 +258,16 @@ def _read_arrays(path: pathlib.Path) -> dict[str, np.ndarray]:
   with open(path, "rb") as f:
     head = f.read(8)
   if not zipfile.is_zipfile(path):
-    raise ValidationError(f"{path} is not a saved fqi-mujoco model (.npz): it is "
-                          f"{_what_it_is(head)}, perhaps truncated")
+    raise ValidationError(
+      f"{path} is not a saved fqi-mujoco model (.npz): it is {_what_it_is(head)}, perhaps truncated"
+    )
   try:
     with np.load(path, allow_pickle=False) as f:
       missing = [k for k in _KEYS if k not in f.files]
       if missing:
-        raise ValidationError(f"{path} is not a saved fqi-mujoco model of format "
-                              f"{FORMAT_VERSION}: missing {missing}")
+        raise ValidationError(
+          f"{path} is not a saved fqi-mujoco model of format {FORMAT_VERSION}: missing {missing}"
+        )
       return {k: f[k] for k in _KEYS}
   except (zipfile.BadZipFile, EOFError, OSError, ValueError) as e:
     if isinstance(e, ValidationError):
@@ -181,8 +277,9 @@ def _read_arrays(path: pathlib.Path) -> dict[str, np.ndarray]:
 
 def _real_finite(path: pathlib.Path, name: str, value: np.ndarray) -> np.ndarray:
   if not (np.issubdtype(value.dtype, np.floating) or np.issubdtype(value.dtype, np.integer)):
-    raise ValidationError(f"{path} is damaged: {name} must hold real numbers, "
-                          f"got dtype {value.dtype}")
+    raise ValidationError(
+      f"{path} is damaged: {name} must hold real numbers, got dtype {value.dtype}"
+    )
   if not np.isfinite(value).all():
     raise ValidationError(f"{path} is damaged: {name} has non-finite values (NaN or inf)")
   return value.astype(float)
@@ -198,8 +295,10 @@ def load(path: str | os.PathLike[str]) -> SavedModel:
   path = pathlib.Path(path)
   data = _read_arrays(path)
   if int(data["format_version"]) != FORMAT_VERSION:
-    raise ValidationError(f"{path} has format version {int(data['format_version'])}, this "
-                          f"version reads {FORMAT_VERSION}")
+    raise ValidationError(
+      f"{path} has format version {int(data['format_version'])}, this "
+      f"version reads {FORMAT_VERSION}"
+    )
   theta = _real_finite(path, "theta", data["theta"])
   actions = _real_finite(path, "actions", data["actions"])
   dim_cores = _real_finite(path, "dim_cores", data["dim_cores"])
@@ -208,27 +307,42 @@ def load(path: str | os.PathLike[str]) -> SavedModel:
     raise ValidationError(f"{path} is inconsistent: dim_sizes and dim_cores disagree")
   splits = np.split(dim_cores, np.cumsum(sizes)[:-1])
   try:
-    partition = ProductPartition([
+    partition = ProductPartition(
+      [
         TriangularPartition(c, None if np.isnan(p) else float(p), str(n))
-        for c, p, n in zip(splits, data["dim_periods"], data["dim_names"])])
+        for c, p, n in zip(splits, data["dim_periods"], data["dim_names"])
+      ]
+    )
   except ValidationError as e:
     raise ValidationError(f"{path} is inconsistent: {e}") from None
   if not np.array_equal(partition.cores, data["cores"]):
     raise ValidationError(f"{path} is inconsistent: its cores are not its partition's")
   if theta.ndim != 2 or theta.shape != (partition.n_sets, len(actions)):
-    raise ValidationError(f"{path} is inconsistent: theta has shape {theta.shape}, expected "
-                          f"({partition.n_sets}, {len(actions)})")
+    raise ValidationError(
+      f"{path} is inconsistent: theta has shape {theta.shape}, expected "
+      f"({partition.n_sets}, {len(actions)})"
+    )
   try:
     task_kwargs = json.loads(str(data["task_kwargs_json"]))
   except json.JSONDecodeError as e:
     raise ValidationError(f"{path} is damaged: task_kwargs_json is not JSON ({e})") from None
   if not isinstance(task_kwargs, dict):
-    raise ValidationError(f"{path} is damaged: task_kwargs_json must hold a JSON object, "
-                          f"got {type(task_kwargs).__name__}")
+    raise ValidationError(
+      f"{path} is damaged: task_kwargs_json must hold a JSON object, "
+      f"got {type(task_kwargs).__name__}"
+    )
   return SavedModel(
-      theta=theta, partition=partition, actions=actions, gamma=float(data["gamma"]),
-      eps=float(data["eps"]), iterations=int(data["iterations"]),
-      converged=bool(data["converged"]), algorithm=str(data["algorithm"]),
-      domain=str(data["domain"]), task=str(data["task"]), task_kwargs=task_kwargs,
-      control_timestep=float(data["control_timestep"]),
-      model_fingerprint=str(data["model_fingerprint"]))
+    theta=theta,
+    partition=partition,
+    actions=actions,
+    gamma=float(data["gamma"]),
+    eps=float(data["eps"]),
+    iterations=int(data["iterations"]),
+    converged=bool(data["converged"]),
+    algorithm=str(data["algorithm"]),
+    domain=str(data["domain"]),
+    task=str(data["task"]),
+    task_kwargs=task_kwargs,
+    control_timestep=float(data["control_timestep"]),
+    model_fingerprint=str(data["model_fingerprint"]),
+  )

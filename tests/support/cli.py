@@ -12,13 +12,12 @@ from fqi_mujoco.rendering import gl_backend
 
 
 def run(*args, check=True):
-  result = subprocess.run([sys.executable, "-m", "fqi_mujoco", *args], capture_output=True,
-                          text=True, timeout=300)
+  result = subprocess.run(
+    [sys.executable, "-m", "fqi_mujoco", *args], capture_output=True, text=True, timeout=300
+  )
   if check and result.returncode != 0:
     raise AssertionError(f"exit {result.returncode}:\n{result.stderr}")
   return result
-
-
 
 
 def decode_mp4(path) -> tuple[np.ndarray, float]:

@@ -14,14 +14,13 @@ def integrate_arm_ode(states: np.ndarray, torques: np.ndarray, duration: float) 
   """
   out = np.empty_like(states)
   for start in range(0, len(states), 50):
-    x0, tau = states[start:start + 50], torques[start:start + 50]
+    x0, tau = states[start : start + 50], torques[start : start + 50]
     n = len(x0)
 
     def rhs(_, y, tau=tau, n=n):
       return two_link_arm_ode.state_derivative(y.reshape(n, 4), tau).ravel()
 
-    sol = solve_ivp(rhs, (0.0, duration), x0.ravel(), method="DOP853", rtol=1e-12,
-                    atol=1e-12)
+    sol = solve_ivp(rhs, (0.0, duration), x0.ravel(), method="DOP853", rtol=1e-12, atol=1e-12)
     assert sol.success, sol.message
-    out[start:start + n] = sol.y[:, -1].reshape(n, 4)
+    out[start : start + n] = sol.y[:, -1].reshape(n, 4)
   return out

@@ -22,8 +22,9 @@ def small_partition() -> ProductPartition:
 @functools.cache
 def paper_model() -> fuzzy_model.FuzzyModel:
   env = arm_env()
-  return fuzzy_model.build_model(env, paper_setup.arm_partition(),
-                                 actions.bound_levels(env.action_spec()))
+  return fuzzy_model.build_model(
+    env, paper_setup.arm_partition(), actions.bound_levels(env.action_spec())
+  )
 
 
 @functools.cache

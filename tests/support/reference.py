@@ -45,8 +45,9 @@ def dense_memberships(partition: ProductPartition, states: np.ndarray) -> np.nda
   for i in range(partition.n_sets):
     multi = np.unravel_index(i, partition.shape, order="F")
     for s, x in enumerate(states):
-      out[s, i] = np.prod([triangle(dim, k, v)
-                           for dim, k, v in zip(partition.dimensions, multi, x)])
+      out[s, i] = np.prod(
+        [triangle(dim, k, v) for dim, k, v in zip(partition.dimensions, multi, x)]
+      )
   return out
 
 
@@ -103,5 +104,9 @@ def serial_sweep(model: FuzzyModel, theta: np.ndarray, gamma: float) -> float:
 
 def parallel_sweep(model: FuzzyModel, theta: np.ndarray, gamma: float) -> np.ndarray:
   """Algorithm 1, one sweep: returns T(theta) as a new array."""
-  return np.array([[_backup(model, theta, gamma, i, j) for j in range(model.n_actions)]
-                   for i in range(model.n_sets)])
+  return np.array(
+    [
+      [_backup(model, theta, gamma, i, j) for j in range(model.n_actions)]
+      for i in range(model.n_sets)
+    ]
+  )

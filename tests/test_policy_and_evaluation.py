@@ -1,4 +1,4 @@
-"""Policies from theta, closed-loop evaluation, and the saved-model format."""
+"""Policies from theta and closed-loop roll-outs."""
 
 import numpy as np
 import pytest
@@ -6,8 +6,8 @@ import pytest
 from fqi_mujoco.algorithm import closed_loop as evaluation
 from fqi_mujoco.algorithm import q_iteration
 from fqi_mujoco.algorithm.policy import GreedyPolicy, InterpolatedPolicy
+from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import paper_setup
-from fqi_mujoco.storage import saved_model
 from support import reference
 from support.problems import arm_env, paper_model, small_model
 
@@ -52,8 +52,24 @@ def test_greedy_policy_and_input_forms():
   model = small_model()
   theta = np.random.default_rng(2).normal(size=(model.n_sets, model.n_actions))
   greedy = GreedyPolicy(model.partition, theta, model.actions)
-  states = model.next_states[:20]
-  q = greedy.q_values(states)
+  rng = np.random.default_rng(4)
+  states = np.concatenate(
+    [
+      model.next_states[:20],
+      np.stack(
+        [
+          rng.uniform(-4, 4, 30),
+          rng.uniform(-4, 4, 30),
+          rng.uniform(-7, 7, 30),
+          rng.uniform(-7, 7, 30),
+        ],
+        -1,
+      ),
+    ]
+  )
+  # Against eq. (15) written out densely: Q(x, u_j) = sum_i mu_i(x) theta[i, j].
+  q = reference.dense_memberships(model.partition, states) @ theta
+  np.testing.assert_allclose(greedy.q_values(states), q, rtol=0, atol=1e-12)
   np.testing.assert_array_equal(greedy(states), model.actions[np.argmax(q, 1)])
   env = arm_env(random=0)
   time_step = env.reset()
@@ -62,6 +78,16 @@ def test_greedy_policy_and_input_forms():
   np.testing.assert_array_equal(greedy(time_step.observation), greedy(state))
   with pytest.raises(ValueError, match="theta"):
     GreedyPolicy(model.partition, theta[:, :3], model.actions)
+
+
+def test_a_trajectory_too_large_for_memory_is_refused_up_front():
+  model = small_model()
+  policy = InterpolatedPolicy(model.partition, np.zeros((model.n_sets, 9)), model.actions)
+  seconds = 1e12  # 2e13 control steps: hundreds of terabytes of trajectory.
+  with pytest.raises(ValidationError, match="trajectory of .* needs about"):
+    evaluation.closed_loop(
+      arm_env(time_limit=seconds), policy, np.zeros(4), seconds=seconds, gamma=0.9
+    )
 
 
 def test_evaluation_bad_arguments():
@@ -73,60 +99,3 @@ def test_evaluation_bad_arguments():
     evaluation.closed_loop(arm_env(), policy, np.zeros(4), seconds=0.07, gamma=0.9)
   with pytest.raises(ValueError, match="time limit"):
     evaluation.closed_loop(arm_env(time_limit=1), policy, np.zeros(4), seconds=2, gamma=0.9)
-
-
-def _save(path, model, theta, env):
-  return saved_model.save(
-    path,
-    theta=theta,
-    partition=model.partition,
-    actions=model.actions,
-    gamma=0.98,
-    eps=1e-6,
-    iterations=12,
-    converged=True,
-    algorithm="serial",
-    domain="two_link_arm",
-    task="stabilize",
-    task_kwargs={"goal_faces": "inside"},
-    env=env,
-  )
-
-
-def test_save_load_round_trip(tmp_path):
-  model, env = small_model(), arm_env()
-  theta = np.random.default_rng(3).normal(size=(model.n_sets, model.n_actions))
-  loaded = saved_model.load(_save(tmp_path / "m.npz", model, theta, env))
-  np.testing.assert_array_equal(loaded.theta, theta)
-  np.testing.assert_array_equal(loaded.partition.cores, model.partition.cores)
-  np.testing.assert_array_equal(loaded.actions, model.actions)
-  assert [d.period for d in loaded.partition.dimensions] == [
-    d.period for d in model.partition.dimensions
-  ]
-  assert (loaded.gamma, loaded.eps, loaded.iterations, loaded.converged) == (0.98, 1e-6, 12, True)
-  assert loaded.task_kwargs == {"goal_faces": "inside"}
-  loaded.check_matches(env)
-  states = model.next_states[:30]
-  np.testing.assert_array_equal(
-    loaded.policy()(states), InterpolatedPolicy(model.partition, theta, model.actions)(states)
-  )
-  assert not list(tmp_path.glob("*.tmp"))  # Written atomically, nothing left behind.
-
-
-def test_load_refuses_truncated_mismatched_and_foreign_files(tmp_path):
-  model, env = small_model(), arm_env()
-  path = _save(tmp_path / "m.npz", model, np.zeros((model.n_sets, 9)), env)
-  truncated = tmp_path / "truncated.npz"
-  truncated.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
-  with pytest.raises(ValueError, match="truncated"):
-    saved_model.load(truncated)
-  foreign = tmp_path / "foreign.npz"
-  np.savez(foreign, theta=np.zeros(3))
-  with pytest.raises(ValueError, match="missing"):
-    saved_model.load(foreign)
-  heavier = arm_env()
-  heavier.physics.model.body_mass[2] *= 1.01
-  with pytest.raises(ValueError, match="fingerprint"):
-    saved_model.load(path).check_matches(heavier)
-  with pytest.raises(ValueError, match=".npz"):
-    _save(tmp_path / "m.txt", model, np.zeros((model.n_sets, 9)), env)

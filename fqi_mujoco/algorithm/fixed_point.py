@@ -108,7 +108,8 @@ def fixed_point(
       if stalled:
         break
       check_below = delta / 10
+  why = "the step stopped shrinking" if stalled else f"max_sweeps {max_sweeps} were done"
   raise FixedPointError(
-    f"the Bellman residual stalled at {residual:.3g} > residual_tol "
-    f"{residual_tol:g} after {n} serial sweeps"
+    f"the Bellman residual is {residual:.3g} > residual_tol {residual_tol:g} after {n} serial "
+    f"sweeps: {why}"
   )

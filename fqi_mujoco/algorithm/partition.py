@@ -5,6 +5,7 @@ import dataclasses
 
 import numpy as np
 
+from fqi_mujoco.algorithm import memory
 from fqi_mujoco.errors import ValidationError
 
 __all__ = ["TriangularPartition", "ProductPartition", "Memberships"]
@@ -123,6 +124,12 @@ class ProductPartition:
       )
     self.dimensions = dimensions
     self.shape = tuple(d.size for d in dimensions)
+    n_sets = int(np.prod(self.shape, dtype=object))
+    # The cores and the meshgrid they come from: two (N, D) float64 arrays.
+    memory.check_fits(
+      2 * 8 * n_sets * len(dimensions),
+      what=f"a partition of {n_sets:,} sets over {len(dimensions)} dimensions",
+    )
     self.strides = np.cumprod((1,) + self.shape[:-1]).astype(np.int64)
     grids = np.meshgrid(*[d.cores for d in dimensions], indexing="ij")
     # Fortran order puts the first dimension fastest.

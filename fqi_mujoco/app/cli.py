@@ -263,8 +263,8 @@ def main(argv: list[str] | None = None) -> int:
 def _what_is_complete(args: argparse.Namespace) -> str:
   if args.command == "reproduce":
     return (
-      f"nothing of this run was kept: {args.out!r} is as it was before (the previous "
-      f"complete run, or absent)"
+      f"{args.out!r} holds the previous complete run or this one, never a mix of the two "
+      f"(its results.json lists every file with its SHA-256)"
     )
   return "every file is written atomically, so each output is complete or was not written"
 

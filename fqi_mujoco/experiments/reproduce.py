@@ -10,7 +10,7 @@ import numpy as np
 
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import actions as actions_lib
-from fqi_mujoco.algorithm import closed_loop, fixed_point, fuzzy_model, q_iteration
+from fqi_mujoco.algorithm import closed_loop, fixed_point, fuzzy_model, memory, q_iteration
 from fqi_mujoco.algorithm.policy import InterpolatedPolicy
 from fqi_mujoco.experiments import convergence, paper_setup
 from fqi_mujoco.rendering.video import VideoSettings
@@ -96,6 +96,12 @@ def run(
     paper_setup.TASK,
     task_kwargs={**task_kwargs, "time_limit": settings.seconds, "initial_state": settings.x0},
   )
+  # Refused before anything is allocated when it cannot fit: 4 dimensions, 9 actions.
+  n_sets = len(settings.angle_cores_deg) ** 2 * len(settings.velocity_cores_deg) ** 2
+  memory.check_fits(
+    memory.model_bytes(n_sets, paper_setup.N_ACTIONS, 4),
+    what=f"a model of {n_sets:,} sets x {paper_setup.N_ACTIONS} actions",
+  )
   partition = paper_setup.arm_partition(
     settings.angle_cores_deg,
     settings.velocity_cores_deg,
@@ -104,7 +110,11 @@ def run(
   )
   acts = actions_lib.bound_levels(env.action_spec())
   # Settings that would fail only at the end, checked before the slow work.
-  closed_loop.control_steps(env, settings.seconds)
+  n_steps = closed_loop.control_steps(env, settings.seconds)
+  memory.check_fits(
+    closed_loop.trajectory_bytes(n_steps, partition.ndim, acts.shape[1]),
+    what=f"a trajectory of {n_steps:,} control steps (seconds={settings.seconds:g})",
+  )
   if settings.video:
     from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
 

@@ -16,7 +16,13 @@ __all__ = ["NoGLBackendError", "select", "BACKENDS", "works"]
 
 BACKENDS = ("egl", "osmesa", "glfw")  # What MuJoCo's Python bindings accept, with "disable".
 
-_PROBE = "import mujoco; c = mujoco.GLContext(16, 16); c.make_current(); c.free()"
+# A real render of an empty model, with warnings as errors: some backends (glfw without a
+# display) only warn when the context fails, and fail later, at the first frame.
+_PROBE = (
+  "import warnings; warnings.simplefilter('error'); import mujoco; "
+  "m = mujoco.MjModel.from_xml_string('<mujoco/>'); r = mujoco.Renderer(m, 16, 16); "
+  "r.render(); r.close()"
+)
 
 
 class NoGLBackendError(ValidationError):

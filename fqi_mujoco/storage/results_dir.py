@@ -17,6 +17,7 @@ import json
 import os
 import pathlib
 import shutil
+import signal
 from types import TracebackType
 from typing import Any
 
@@ -212,6 +213,16 @@ class ResultsDirectory:
     for path in self._stage.iterdir():
       _fsync(path)
     _fsync(self._stage)
+    # Ctrl-C and SIGTERM wait until the swap and its bookkeeping are done.
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+      self._swap()
+    finally:
+      signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+    return self.out / RESULTS_JSON
+
+  def _swap(self) -> None:
+    assert self._stage is not None
     if self.out.exists():
       if not _exchange(self._stage, self.out):
         # No atomic exchange here: two renames, with the old run kept until the second.
@@ -224,7 +235,6 @@ class ResultsDirectory:
       self._stage = None
     _fsync(self.out.parent)
     self._committed = True
-    return self.out / RESULTS_JSON
 
   def __exit__(
     self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None

@@ -10,15 +10,15 @@
        the measured error against the analytic ODE. -->
   <option timestep="0.01" integrator="RK4">
     <!-- The arm has no contacts, joint limits or equality constraints, so the constraint
-         stage only costs time: off, it changes no bit of a step (tested) and takes 7% off
-         building the fuzzy model. -->
+         stage only costs time: off, it changes no bit of a step (tested) and makes building
+         the fuzzy model faster (the benchmark's build figure). -->
     <flag contact="disable" constraint="disable"/>
   </option>
 
   <visual>
     <global offwidth="1280" offheight="720"/>
-    <!-- Software EGL renders about 7x faster without multisampling, shadows and
-         reflections (17 ms instead of 117 ms a 640x480 frame), so videos use 2x MSAA. -->
+    <!-- Software EGL renders several times faster without multisampling, shadows and
+         reflections, so videos use 2x MSAA (the benchmark reports frames per second). -->
     <quality shadowsize="0" offsamples="2"/>
   </visual>
 

@@ -53,7 +53,11 @@ def test_quick_bench_reports_every_key(tmp_path):
     assert g["transitions"] == 9 * g["sets"] and g["converged"]
     assert g["iterations_to_eps"] > 0 and g["peak_mb"] > 0 and g["us_per_transition"] > 0
   assert report["render"]["fps"] > 0
-  assert report["targets"]["sweep_over_scipy_max"] == 0.7
+  # The printed table shows the report's own figures.
+  assert f"build / floor = {build['build_over_floor']:.2f}" in result.stdout
+  assert f"serial / scipy = {sweep['serial_over_scipy']:.2f}" in result.stdout
+  for g in growth:
+    np.testing.assert_allclose(g["us_per_transition"], g["build_s"] / g["transitions"] * 1e6)
 
 
 def test_bad_sizes_are_a_one_line_error():

@@ -1,57 +1,127 @@
-"""A regular (non-editable) install, run from another directory, finds the MJCF."""
+"""The released artefacts: an sdist and a wheel that work outside the checkout."""
 
+import importlib.metadata
 import pathlib
+import re
 import shutil
 import subprocess
 import sys
+import sysconfig
+import tarfile
+import zipfile
 
-import fqi_mujoco
+import pytest
 
 _REPO = pathlib.Path(__file__).resolve().parents[1]
 
 
-def test_regular_install_ships_the_model(tmp_path):
-  # From a copy: setuptools leaves a build/ folder in the tree it builds from.
-  source = tmp_path / "source"
+@pytest.fixture(scope="module")
+def dist(tmp_path_factory):
+  """The sdist and wheel `python -m build` makes from a copy of the tree."""
+  root = tmp_path_factory.mktemp("build")
+  # From a copy: setuptools leaves build/ and egg-info folders in the tree it builds from.
+  source = root / "source"
   shutil.copytree(
     _REPO,
     source,
-    ignore=shutil.ignore_patterns(".git", ".venv", "build", "*.egg-info", "__pycache__", "results"),
+    ignore=shutil.ignore_patterns(
+      ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", "results", ".*cache"
+    ),
   )
-  target = tmp_path / "site"
+  out = root / "dist"
+  subprocess.run(
+    [sys.executable, "-m", "build", "--sdist", "--wheel", "--outdir", str(out), str(source)],
+    check=True,
+    capture_output=True,
+    timeout=600,
+  )
+  (wheel,) = out.glob("*.whl")
+  (sdist,) = out.glob("*.tar.gz")
+  return wheel, sdist
+
+
+def test_artefacts_hold_the_model_license_and_no_tests(dist):
+  wheel, sdist = dist
+  names = zipfile.ZipFile(wheel).namelist()
+  assert "fqi_mujoco/models/two_link_arm.xml" in names
+  assert "fqi_mujoco/tasks/two_link_arm.py" in names
+  assert "fqi_mujoco/algorithm/sweep_loops.py" in names
+  assert not [n for n in names if n.startswith("tests/") or "support/reference" in n]
+  assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
+  version = importlib.metadata.version("fqi-mujoco")
+  assert wheel.name.startswith(f"fqi_mujoco-{version}-")
+  members = tarfile.open(sdist).getnames()
+  for name in ("LICENSE", "CITATION.cff", "CHANGELOG.md", "models/two_link_arm.xml"):
+    assert any(m.endswith(f"/{name}") for m in members), name
+
+
+def test_wheel_in_a_fresh_virtual_environment_runs_from_another_directory(dist, tmp_path):
+  wheel, _ = dist
+  venv = tmp_path / "venv"
+  subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+  python = venv / "bin" / "python"
   subprocess.run(
     [
       sys.executable,
       "-m",
       "pip",
+      "--python",
+      str(python),
       "install",
       "--quiet",
       "--no-deps",
-      "--target",
-      str(target),
-      str(source),
+      str(wheel),
     ],
     check=True,
+    timeout=300,
   )
-  script = (
-    "import fqi_mujoco, fqi_mujoco.models as m, fqi_mujoco.tasks as t;"
-    "env = t.load('two_link_arm', 'stabilize'); env.reset();"
-    "print(fqi_mujoco.__file__); print(m.path('two_link_arm.xml'))"
+  # The dependencies come from this environment's site-packages, added after the fresh
+  # one's; its own .pth files (this checkout's editable install) are not read from there.
+  site = pathlib.Path(
+    subprocess.run(
+      [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+      check=True,
+      capture_output=True,
+      text=True,
+    ).stdout.strip()
   )
-  result = subprocess.run(
-    [sys.executable, "-c", script],
-    cwd=tmp_path,
+  (site / "_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+  work = tmp_path / "elsewhere"
+  work.mkdir()
+  env = {"PATH": str(venv / "bin"), "HOME": str(tmp_path), "MUJOCO_GL": "disable"}
+  script = venv / "bin" / "fqi-mujoco"
+
+  def run(*args):
+    return subprocess.run(
+      [str(script), *args], cwd=work, env=env, capture_output=True, text=True, timeout=300
+    )
+
+  where = subprocess.run(
+    [
+      str(python),
+      "-c",
+      "import fqi_mujoco.models as m, fqi_mujoco; "
+      "print(fqi_mujoco.__file__); print(m.path('two_link_arm.xml'))",
+    ],
+    cwd=work,
+    env=env,
     check=True,
     capture_output=True,
     text=True,
-    env={"PYTHONPATH": str(target), "PATH": ""},
+  ).stdout.split()
+  assert all(pathlib.Path(p).is_relative_to(venv) for p in where), where
+  version = run("--version")
+  assert version.stdout.strip() == f"fqi-mujoco {importlib.metadata.version('fqi-mujoco')}"
+  specs = run("specs")
+  assert specs.returncode == 0 and "control timestep" in specs.stdout, specs.stderr
+  solved = run(
+    "solve",
+    "--output",
+    "small.npz",
+    "--angle-cores=-180,-90,0,5,90",
+    "--velocity-cores=-360,0,360",
+    "--quiet",
   )
-  package_file, model_file = result.stdout.split()
-  assert pathlib.Path(package_file).is_relative_to(target)
-  assert pathlib.Path(model_file).is_relative_to(target)
-  assert pathlib.Path(model_file).is_file()
-
-
-def test_installed_package_is_this_checkout():
-  # The editable install the tests run under points at this tree.
-  assert pathlib.Path(fqi_mujoco.__file__).resolve().is_relative_to(_REPO)
+  assert solved.returncode == 0, solved.stderr
+  assert re.search(r"serial\s+\d+ iterations, converged", solved.stdout), solved.stdout
+  assert (work / "small.npz").is_file()

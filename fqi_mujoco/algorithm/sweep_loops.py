@@ -13,6 +13,9 @@ for the action count M: the module it generates holds that backup and then the s
 computation with a loop over the actions, and `prange` is plain `range`: they keep this
 module runnable as plain Python without importing numba (the generated module imports
 numba's prange instead).
+
+The loops are untyped on purpose: numba infers their types from the arrays it is called
+with, and `sweeps.kernels` is the typed interface to them.
 """
 
 import numpy as np
@@ -20,16 +23,7 @@ import numpy as np
 prange = range
 
 
-def backup(
-  theta: np.ndarray,
-  rewards: np.ndarray,
-  gamma: float,
-  indptr: np.ndarray,
-  indices: np.ndarray,
-  degrees: np.ndarray,
-  i: int,
-  j: int,
-) -> float:
+def backup(theta, rewards, gamma, indptr, indices, degrees, i, j):
   r = i * theta.shape[1] + j
   q = np.zeros(theta.shape[1])
   for p in range(indptr[r], indptr[r + 1]):
@@ -38,43 +32,32 @@ def backup(
   return rewards[i, j] + gamma * q.max()
 
 
-def serial_sweep(
-  theta: np.ndarray,
-  rewards: np.ndarray,
-  gamma: float,
-  indptr: np.ndarray,
-  indices: np.ndarray,
-  degrees: np.ndarray,
-) -> float:
+def update_row(theta, out, rewards, gamma, indptr, indices, degrees, i):
+  """Backs up core i under every action into out[i]; returns the row's largest change.
+
+  With out = theta (the serial sweep) each new value is used at once by the backups after
+  it; with a separate out (the parallel sweep) every backup reads the old theta.
+  """
+  change = 0.0
+  for j in range(theta.shape[1]):
+    new = backup(theta, rewards, gamma, indptr, indices, degrees, i, j)
+    d = abs(new - theta[i, j])
+    if d > change:
+      change = d
+    out[i, j] = new
+  return change
+
+
+def serial_sweep(theta, rewards, gamma, indptr, indices, degrees):
   delta = 0.0
   for i in range(theta.shape[0]):
-    for j in range(theta.shape[1]):
-      new = backup(theta, rewards, gamma, indptr, indices, degrees, i, j)
-      change = abs(new - theta[i, j])
-      if change > delta:
-        delta = change
-      theta[i, j] = new
+    delta = max(delta, update_row(theta, theta, rewards, gamma, indptr, indices, degrees, i))
   return delta
 
 
-def parallel_sweep(
-  theta: np.ndarray,
-  out: np.ndarray,
-  rewards: np.ndarray,
-  gamma: float,
-  indptr: np.ndarray,
-  indices: np.ndarray,
-  degrees: np.ndarray,
-) -> float:
+def parallel_sweep(theta, out, rewards, gamma, indptr, indices, degrees):
   n_sets = theta.shape[0]
   row_delta = np.empty(n_sets)
   for i in prange(n_sets):
-    d = 0.0
-    for j in range(theta.shape[1]):
-      new = backup(theta, rewards, gamma, indptr, indices, degrees, i, j)
-      change = abs(new - theta[i, j])
-      if change > d:
-        d = change
-      out[i, j] = new
-    row_delta[i] = d
+    row_delta[i] = update_row(theta, out, rewards, gamma, indptr, indices, degrees, i)
   return row_delta.max()

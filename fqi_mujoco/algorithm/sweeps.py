@@ -52,6 +52,7 @@ def backup(theta, rewards, gamma, indptr, indices, degrees, i, j):
 
 '''
 _DECORATORS = {
+  "update_row": '@numba.njit(cache=True, nogil=True, boundscheck=False, inline="always")',
   "serial_sweep": "@numba.njit(cache=True, nogil=True, boundscheck=False)",
   "parallel_sweep": "@numba.njit(cache=True, parallel=True, nogil=True, boundscheck=False)",
 }
@@ -103,7 +104,7 @@ def kernels(n_actions: int) -> tuple[Callable[..., float], Callable[..., float]]
 
 @functools.cache
 def _kernels(n_actions: int) -> tuple[Callable[..., float], Callable[..., float]]:
-  import numba  # noqa: PLC0415  # 0.4 s: only once kernels are wanted.
+  import numba  # noqa: PLC0415  # A slow import (see the benchmark): only when wanted.
 
   source = generated_source(n_actions)
   digest = hashlib.sha256((source + numba.__version__).encode()).hexdigest()[:12]

@@ -134,30 +134,19 @@ def run(
     # Serial first, keeping its steps in float32; theta* then comes from its last iterate,
     # and the parallel run measures its distances to theta* on the fly.
     steps = convergence.StepRecorder(np.zeros((model.n_sets, model.n_actions)))
-
-    def after_serial_sweep(l: int, theta: np.ndarray) -> None:
-      steps(l, theta)
-      progress("serial", l, None)
-
-    serial = q_iteration.serial_q_iteration(model, callback=after_serial_sweep, **solve)
-    log(
-      f"serial: {serial.iterations} iterations, {serial.status.value}, {serial.solve_seconds:.2f} s"
+    serial = q_iteration.serial_q_iteration(
+      model, callback=_recording(steps, "serial", progress), **solve
     )
+    log(f"serial: {_outcome(serial)}")
     start = time.perf_counter()
     star = fixed_point.fixed_point(model, gamma=settings.gamma, theta0=serial.theta)
     star_seconds = time.perf_counter() - start
     log(f"theta*: Bellman residual {star.residual:.1e} after {star.sweeps} more serial sweeps")
     distances = convergence.DistanceRecorder(star.theta)
-
-    def after_parallel_sweep(l: int, theta: np.ndarray) -> None:
-      distances(l, theta)
-      progress("parallel", l, None)
-
-    parallel = q_iteration.parallel_q_iteration(model, callback=after_parallel_sweep, **solve)
-    log(
-      f"parallel: {parallel.iterations} iterations, {parallel.status.value}, "
-      f"{parallel.solve_seconds:.2f} s"
+    parallel = q_iteration.parallel_q_iteration(
+      model, callback=_recording(distances, "parallel", progress), **solve
     )
+    log(f"parallel: {_outcome(parallel)}")
     solved = {"parallel": parallel, "serial": serial}
     distance = {"parallel": np.array(distances.distances), "serial": steps.distances_to(star.theta)}
     for name, r in solved.items():
@@ -270,6 +259,22 @@ def run(
     }
     results.commit(payload)
   return {**payload, "files": results.files}
+
+
+def _recording(
+  recorder: q_iteration.Callback, stage: str, progress: Callable[[str, int, int | None], object]
+) -> q_iteration.Callback:
+  """A solver callback that feeds a recorder and reports the stage's progress."""
+
+  def callback(l: int, theta: np.ndarray) -> None:
+    recorder(l, theta)
+    progress(stage, l, None)
+
+  return callback
+
+
+def _outcome(result: q_iteration.QIterationResult) -> str:
+  return f"{result.iterations} iterations, {result.status.value}, {result.solve_seconds:.2f} s"
 
 
 def _format_state(x: tuple[float, ...]) -> str:

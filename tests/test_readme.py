@@ -1,0 +1,42 @@
+"""The README's Python examples run as written, and its two commands are the ones CI runs."""
+
+import pathlib
+import re
+import subprocess
+import sys
+
+import pytest
+
+_README = (pathlib.Path(__file__).resolve().parents[1] / "README.md").read_text()
+_EXAMPLES = re.findall(r"```python\n(.*?)```", _README, flags=re.S)
+
+
+def test_the_readme_has_examples():
+  assert len(_EXAMPLES) >= 2
+
+
+@pytest.mark.parametrize("index", range(len(_EXAMPLES)))
+def test_example_runs(index, tmp_path):
+  # Each in its own interpreter, from another folder: nothing leaks between examples.
+  result = subprocess.run(
+    [sys.executable, "-c", _EXAMPLES[index]],
+    cwd=tmp_path,
+    capture_output=True,
+    text=True,
+    timeout=600,
+  )
+  assert result.returncode == 0, f"README example {index + 1} failed:\n{result.stderr}"
+
+
+def _between(marker: str) -> list[str]:
+  block = re.search(rf"<!-- {marker} -->\n```\n(.*?)\n```\n<!-- /{marker} -->", _README, re.S)
+  assert block, marker
+  return block.group(1).strip().splitlines()
+
+
+def test_two_commands_each_one_line_from_a_fresh_clone():
+  (main,) = _between("main-command")
+  (tests,) = _between("test-command")
+  assert main.startswith("python3 -m venv .venv && ") and "fqi-mujoco reproduce" in main
+  assert tests.startswith("python3 -m venv .venv && ") and "pytest" in tests
+  assert "bash .ci/checks" in tests  # The static checks run before the tests, in CI too.

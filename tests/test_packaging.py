@@ -42,7 +42,8 @@ def dist(tmp_path_factory):
 
 def test_artefacts_hold_the_model_license_and_no_tests(dist):
   wheel, sdist = dist
-  names = zipfile.ZipFile(wheel).namelist()
+  with zipfile.ZipFile(wheel) as archive:
+    names = archive.namelist()
   assert "fqi_mujoco/models/two_link_arm.xml" in names
   assert "fqi_mujoco/tasks/two_link_arm.py" in names
   assert "fqi_mujoco/algorithm/sweep_loops.py" in names
@@ -50,7 +51,8 @@ def test_artefacts_hold_the_model_license_and_no_tests(dist):
   assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
   version = importlib.metadata.version("fqi-mujoco")
   assert wheel.name.startswith(f"fqi_mujoco-{version}-")
-  members = tarfile.open(sdist).getnames()
+  with tarfile.open(sdist) as archive:
+    members = archive.getnames()
   for name in ("LICENSE", "CITATION.cff", "CHANGELOG.md", "models/two_link_arm.xml"):
     assert any(m.endswith(f"/{name}") for m in members), name
 

@@ -71,11 +71,15 @@ def test_greedy_policy_and_input_forms():
   q = reference.dense_memberships(model.partition, states) @ theta
   np.testing.assert_allclose(greedy.q_values(states), q, rtol=0, atol=1e-12)
   np.testing.assert_array_equal(greedy(states), model.actions[np.argmax(q, 1)])
+  # An observation is not the state: refused with a pointer to bound_to(env), which reads
+  # (qpos, qvel) from the physics instead.
   env = arm_env(random=0)
   time_step = env.reset()
-  state = np.concatenate([time_step.observation["angles"], time_step.observation["velocities"]])
-  np.testing.assert_array_equal(greedy(time_step), greedy(state))
-  np.testing.assert_array_equal(greedy(time_step.observation), greedy(state))
+  for observed in (time_step, time_step.observation):
+    with pytest.raises(ValidationError, match="bound_to"):
+      greedy(observed)
+  bound = greedy.bound_to(env)
+  np.testing.assert_array_equal(bound(time_step), greedy(env.physics.state()))
   with pytest.raises(ValueError, match="theta"):
     GreedyPolicy(model.partition, theta[:, :3], model.actions)
 

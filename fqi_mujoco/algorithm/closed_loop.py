@@ -2,6 +2,7 @@
 
 from collections.abc import Callable
 import dataclasses
+from typing import Any
 
 from dm_control.rl import control
 import numpy as np
@@ -10,7 +11,7 @@ from fqi_mujoco.algorithm import memory, state
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["Trajectory", "closed_loop", "control_steps", "trajectory_bytes"]
+__all__ = ["Trajectory", "closed_loop", "episode", "control_steps", "trajectory_bytes"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -32,6 +33,11 @@ class Trajectory:
   rewards: np.ndarray
   in_goal: np.ndarray | None
   gamma: float
+
+  @property
+  def total_reward(self) -> float:
+    """sum_k r_{k+1}: the suite's episode return."""
+    return float(np.sum(self.rewards))
 
   @property
   def discounted_return(self) -> float:
@@ -132,6 +138,43 @@ def closed_loop(
     times=times,
     states=visited,
     actions=np.array(actions),
+    rewards=np.array(rewards, dtype=float),
+    in_goal=None if goal is None else np.asarray(goal(visited), dtype=bool),
+    gamma=float(gamma),
+  )
+
+
+def episode(
+  env: control.Environment, policy: Callable[[Any], np.ndarray], *, gamma: float = 1.0
+) -> Trajectory:
+  """One whole episode of env from its own reset, at its own control rate.
+
+  Args:
+    env: a dm_control environment; its task draws the start state (seed it through its
+      `random` argument).
+    policy: called with each TimeStep, e.g. a policy bound to env (`policy.bound_to(env)`).
+    gamma: the discount of the trajectory's `discounted_return`.
+
+  Returns:
+    The trajectory up to the episode's last step.
+  """
+  physics = env.physics
+  time_step = env.reset()
+  states, actions, rewards = [state.physics_state(physics)], [], []
+  while not time_step.last():
+    action = np.asarray(policy(time_step), dtype=float)
+    time_step = env.step(action)
+    actions.append(action)
+    rewards.append(time_step.reward)
+    states.append(state.physics_state(physics))
+  n_steps = len(actions)
+  times = np.round(np.arange(n_steps + 1) * env.control_timestep(), 9)
+  visited = np.array(states)
+  goal = getattr(env.task, "in_goal", None)
+  return Trajectory(
+    times=times,
+    states=visited,
+    actions=np.array(actions).reshape(n_steps, -1),
     rewards=np.array(rewards, dtype=float),
     in_goal=None if goal is None else np.asarray(goal(visited), dtype=bool),
     gamma=float(gamma),

@@ -10,6 +10,7 @@ from collections.abc import Callable
 import dataclasses
 import os
 from typing import Any
+import warnings
 
 from dm_control.rl import control
 import mujoco
@@ -17,12 +18,21 @@ from mujoco import rollout
 import numpy as np
 
 from fqi_mujoco.algorithm import actions as actions_lib
-from fqi_mujoco.algorithm import memory, state
+from fqi_mujoco.algorithm import memory, representable, state
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["FuzzyModel", "build_model", "compress_memberships"]
+__all__ = [
+  "FuzzyModel",
+  "build_model",
+  "compress_memberships",
+  "clipped_fractions",
+  "ClippedStatesWarning",
+  "CLIP_WARNING_FRACTION",
+]
+
+CLIP_WARNING_FRACTION = 0.05  # Warn when more next states than this leave a dimension's bounds.
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -41,6 +51,9 @@ class FuzzyModel:
     indices: (nnz,) int32 set indices.
     degrees: (nnz,) float64 membership degrees mu_i'(f(x_i, u_j)).
     n_substeps: physics steps per control period used to build it.
+    action_repeat: control steps of the environment per control period of the model.
+    clipped: (D,) per dimension, the fraction of next states outside the partition's
+      bounds, which the memberships saturate (0 for cyclic dimensions).
   """
 
   partition: ProductPartition
@@ -51,6 +64,8 @@ class FuzzyModel:
   indices: np.ndarray
   degrees: np.ndarray
   n_substeps: int
+  action_repeat: int = 1
+  clipped: np.ndarray | None = None
 
   @property
   def n_sets(self) -> int:
@@ -81,6 +96,20 @@ def compress_memberships(
   return indptr, indices[keep].astype(np.int32), degrees[keep]
 
 
+class ClippedStatesWarning(UserWarning):
+  """Many next states fall outside the partition's bounds, where memberships saturate."""
+
+
+def clipped_fractions(partition: ProductPartition, next_states: np.ndarray) -> np.ndarray:
+  """(D,) the fraction of (n, D) states outside each bounded dimension's outer cores."""
+  out = np.zeros(partition.ndim)
+  for d, dim in enumerate(partition.dimensions):
+    if not dim.cyclic:
+      x = next_states[:, d]
+      out[d] = float(np.mean((x < dim.cores[0]) | (x > dim.cores[-1])))
+  return out
+
+
 def build_model(
   env: control.Environment,
   partition: ProductPartition,
@@ -88,29 +117,43 @@ def build_model(
   *,
   n_threads: int | None = None,
   chunk_size: int = 1 << 16,
+  action_repeat: int = 1,
   progress: Callable[[int, int], object] | None = None,
 ) -> FuzzyModel:
   """Builds the fuzzy Q-iteration model of a dm_control environment.
 
+  The environment is reset first, twice: an episode's set-up may change the model (finger's
+  sets its hinge damping), so a model built before any reset would be wrong, and set-ups
+  that change the model differently each episode are refused (see `representable`).
+
   Args:
-    env: a dm_control environment whose physics state is (qpos, qvel) (no free or ball
-      joints) and whose task sets actions as controls (`base.Task.before_step`).
+    env: a dm_control environment whose state is (qpos, qvel): no free or ball joints, no
+      activation state, no mocap bodies, the same model every episode; its task sets
+      actions as controls (`base.Task.before_step`). It is reset.
     partition: a partition of the D = nq + nv dimensional state.
     actions: (M, n_actuators) discrete actions within env's action spec.
     n_threads: rollout threads, default the usable cores.
     chunk_size: transitions per rollout call; bounds the memory of the intermediates.
+    action_repeat: the model's control period in control steps of env: each transition
+      holds its action this many of env's periods, and its reward is the task's at the end.
     progress: called as progress(done, total) after each chunk.
 
   Returns:
-    The model. Transitions go through `mujoco.rollout`; the task's `normalize_states` and
+    The model, with the fraction of next states clipped at each dimension's bounds (a
+    `ClippedStatesWarning` is issued when one exceeds `CLIP_WARNING_FRACTION`).
+    Transitions go through `mujoco.rollout`; the task's `normalize_states` and
     `transition_rewards` (see `BatchTask`) are used when it has them, else the state is
     left as is and rewards come from the task's get_reward, one transition at a time.
 
   Raises:
-    ValidationError: bad arguments, a model too large for this machine's memory, or a
-      non-finite next state (naming the core and action).
+    ValidationError: bad arguments, a task whose state is more than (qpos, qvel), a model
+      too large for this machine's memory, or a non-finite next state (naming the core and
+      action).
   """
   physics, task = env.physics, env.task
+  representable.check_state_is_qpos_qvel(env)
+  if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
+    raise ValidationError(f"action_repeat must be a positive integer, got {action_repeat!r}")
   dim = state.state_size(physics.model)
   if partition.ndim != dim:
     raise ValidationError(
@@ -124,7 +167,8 @@ def build_model(
     memory.model_bytes(partition.n_sets, len(actions), dim),
     what=f"a model of {partition.n_sets:,} sets x {len(actions)} actions",
   )
-  nstep = state.n_substeps(env)
+  representable.reset_for_building(env)
+  nstep = state.n_substeps(env) * action_repeat
   period = nstep * physics.timestep()
   model = state.raw_model(physics.model)
   n_sets, n_actions = partition.n_sets, len(actions)
@@ -167,6 +211,16 @@ def build_model(
       if progress is not None:
         progress(int(rows[-1]) + 1, total)
   indptr, indices, degrees = _concatenate_compressed(parts)
+  clipped = clipped_fractions(partition, next_states)
+  worst = int(np.argmax(clipped))
+  if clipped[worst] > CLIP_WARNING_FRACTION:
+    shown = ", ".join(f"{d.name} {c:.1%}" for d, c in zip(partition.dimensions, clipped) if c > 0)
+    warnings.warn(
+      f"next states outside the partition's bounds, clipped: {shown}; widen the bounds of "
+      f"{partition.dimensions[worst].name}",
+      ClippedStatesWarning,
+      stacklevel=2,
+    )
   return FuzzyModel(
     partition=partition,
     actions=actions,
@@ -176,6 +230,8 @@ def build_model(
     indices=indices,
     degrees=degrees,
     n_substeps=nstep,
+    action_repeat=action_repeat,
+    clipped=clipped,
   )
 
 

@@ -4,13 +4,15 @@ from collections.abc import Mapping
 import enum
 from typing import Any
 
+from dm_control.rl import control
 import dm_env
 import numpy as np
 
+from fqi_mujoco.algorithm import state
 from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["InterpolatedPolicy", "GreedyPolicy", "PolicyKind"]
+__all__ = ["InterpolatedPolicy", "GreedyPolicy", "PolicyKind", "BoundPolicy"]
 
 
 class PolicyKind(enum.Enum):
@@ -19,7 +21,12 @@ class PolicyKind(enum.Enum):
 
 
 class _Policy:
-  """State(s) or a dm_control observation / TimeStep in, action(s) out."""
+  """States x = (qpos, qvel) in, actions out; `bound_to(env)` for TimeSteps in a loop.
+
+  A dm_control observation is not the state (pendulum's holds the pole's cosine and sine,
+  not its angle), so observations and TimeSteps are refused here: a policy bound to an
+  environment reads x from its physics instead.
+  """
 
   def __init__(self, partition: ProductPartition, theta: np.ndarray, actions: np.ndarray):
     theta, actions = np.asarray(theta, dtype=float), np.asarray(actions, dtype=float)
@@ -33,20 +40,27 @@ class _Policy:
     self.partition, self.theta, self.actions = partition, theta, actions
 
   def _states(self, x: Any) -> tuple[np.ndarray, bool]:
-    if isinstance(x, dm_env.TimeStep):
-      x = x.observation
-    if isinstance(x, Mapping):
-      # A dm_control observation: its entries, flattened in order, must be the state.
-      x = np.concatenate([np.ravel(v) for v in x.values()])
+    if isinstance(x, (dm_env.TimeStep, Mapping)):
+      obs = x.observation if isinstance(x, dm_env.TimeStep) else x
+      entries = ", ".join(f"{k} {np.shape(v)}" for k, v in obs.items())
+      raise ValidationError(
+        f"a policy takes states x = (qpos, qvel) of size {self.partition.ndim}, got an "
+        f"observation ({entries}); an observation is not the state: use "
+        f"policy.bound_to(env), which reads x from the environment's physics"
+      )
     x = np.asarray(x, dtype=float)
     single = x.ndim == 1
     return np.atleast_2d(x), single
 
   def __call__(self, x: Any) -> np.ndarray:
-    """(D,) or (n, D) states, an observation dict or a TimeStep -> (n_act,) or (n, n_act)."""
+    """(D,) or (n, D) states x = (qpos, qvel) -> (n_act,) or (n, n_act) actions."""
     states, single = self._states(x)
     out = self._actions(states)
     return out[0] if single else out
+
+  def bound_to(self, env: control.Environment) -> "BoundPolicy":
+    """This policy reading x from env's physics: call it with a TimeStep (or anything)."""
+    return BoundPolicy(self, env)
 
   def _actions(self, states: np.ndarray) -> np.ndarray:
     raise NotImplementedError
@@ -77,3 +91,25 @@ class GreedyPolicy(_Policy):
 
   def _actions(self, states: np.ndarray) -> np.ndarray:
     return self.actions[np.argmax(self.q_values(states), axis=1)]
+
+
+class BoundPolicy:
+  """A policy bound to an environment: policy(time_step) acts on env's physics state.
+
+  The state is read with `state.physics_state` (qpos then qvel), so it works on any task,
+  whatever its observations hold.
+  """
+
+  def __init__(self, policy: _Policy, env: control.Environment):
+    size = state.state_size(env.physics.model)
+    if size != policy.partition.ndim:
+      raise ValidationError(
+        f"the environment's state has {size} dimensions (nq + nv), the policy's partition "
+        f"{policy.partition.ndim}"
+      )
+    self.policy, self.env = policy, env
+
+  def __call__(self, time_step: Any = None) -> np.ndarray:
+    """The action at env's current state; the argument (a TimeStep) is not needed."""
+    del time_step
+    return self.policy(state.physics_state(self.env.physics))

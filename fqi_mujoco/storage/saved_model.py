@@ -11,6 +11,7 @@ import zipfile
 from dm_control.rl import control
 import numpy as np
 
+from fqi_mujoco.algorithm import model_fields, state
 from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
 from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
 from fqi_mujoco.algorithm.policy import GreedyPolicy, InterpolatedPolicy, PolicyKind
@@ -40,57 +41,10 @@ _KEYS = (
   "task",
   "task_kwargs_json",
   "control_timestep",
+  "action_repeat",
+  "n_qpos",
   "model_fingerprint",
 )
-# MjModel fields that only change what a picture looks like, never the dynamics.
-_RENDERING_ONLY_PREFIXES = (
-  "cam_",
-  "light_",
-  "mat_",
-  "tex_",
-  "skin_",
-  "name_",
-  "names",
-  "key_",
-  "text_",
-  "paths",
-  "vis",
-  "stat",
-  "signature",
-)
-_RENDERING_ONLY_SUFFIXES = (
-  "_rgba",
-  "_group",
-  "_matid",
-  "_texid",
-  "_castshadow",
-  "_pathadr",
-  "texcoord",
-  "texcoordadr",
-  "texcoordnum",
-)
-_RENDERING_ONLY = ("tendon_width",)
-
-
-def _dynamics_fields(model: Any) -> list[tuple[str, Any]]:
-  fields = []
-  for name in sorted(dir(model)):
-    if (
-      name.startswith("_")
-      or name.startswith(_RENDERING_ONLY_PREFIXES)
-      or name.endswith(_RENDERING_ONLY_SUFFIXES)
-      or name in _RENDERING_ONLY
-      or name == "opt"
-    ):
-      continue
-    value = getattr(model, name)
-    if isinstance(value, (np.ndarray, int, float)) and not isinstance(value, bool):
-      fields.append((name, value))
-  for name in sorted(dir(model.opt)):
-    value = getattr(model.opt, name)
-    if not name.startswith("_") and isinstance(value, (np.ndarray, int, float)):
-      fields.append((f"opt.{name}", value))
-  return fields
 
 
 def model_fingerprint(env: control.Environment) -> str:
@@ -102,7 +56,7 @@ def model_fingerprint(env: control.Environment) -> str:
   """
   model = raw_model(env.physics.model)
   h = hashlib.sha256()
-  for name, value in _dynamics_fields(model):
+  for name, value in model_fields.dynamics_fields(model):
     h.update(name.encode())
     array = np.ascontiguousarray(value)
     h.update(str(array.dtype).encode())
@@ -128,7 +82,14 @@ class SavedModel:
   task: str
   task_kwargs: dict[str, Any]
   control_timestep: float
+  action_repeat: int
+  n_qpos: int
   model_fingerprint: str
+
+  @property
+  def model_control_period(self) -> float:
+    """The model's control period, s: action_repeat control steps of the environment."""
+    return self.control_timestep * self.action_repeat
 
   def policy(
     self,
@@ -170,8 +131,14 @@ def save(
   task: str,
   task_kwargs: dict[str, Any],
   env: control.Environment,
+  action_repeat: int = 1,
 ) -> pathlib.Path:
   """Writes the .npz atomically (a temporary file renamed into place). Returns the path.
+
+  The file records what scoring it needs: the domain, task and task_kwargs to make its
+  environment, that environment's control period (which the fingerprint covers), the
+  model's action repeat, and the state layout: the dimension names and how many of the
+  dimensions are qpos (the rest are qvel), so that any interpolation can read theta.
 
   Raises:
     ValidationError: the path does not end in .npz, or theta is not finite.
@@ -200,6 +167,8 @@ def save(
     task=task,
     task_kwargs_json=json.dumps(task_kwargs, sort_keys=True),
     control_timestep=env.control_timestep(),
+    action_repeat=action_repeat,
+    n_qpos=state.raw_model(env.physics.model).nq,
     model_fingerprint=model_fingerprint(env),
   )
   with atomic_path(path) as tmp:
@@ -232,6 +201,7 @@ def save_result(
     task=task,
     task_kwargs=task_kwargs,
     env=env,
+    action_repeat=model.action_repeat,
   )
 
 
@@ -344,5 +314,7 @@ def load(path: str | os.PathLike[str]) -> SavedModel:
     task=str(data["task"]),
     task_kwargs=task_kwargs,
     control_timestep=float(data["control_timestep"]),
+    action_repeat=int(data["action_repeat"]),
+    n_qpos=int(data["n_qpos"]),
     model_fingerprint=str(data["model_fingerprint"]),
   )

@@ -1,0 +1,111 @@
+"""The evaluation protocol: N seeded episodes from the suite's own starts, at its own rate.
+
+Episode k runs in a fresh environment made with task_kwargs={"random": seed + k}, so its
+start state is the task's own random draw, and is scored with the task's own rewards at
+the environment's control rate (not the model's, when the model repeats actions). The
+return of an episode is the undiscounted sum of its rewards (up to 1000 on the suite).
+"""
+
+from collections.abc import Sequence
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from fqi_mujoco.algorithm import closed_loop
+from fqi_mujoco.algorithm.policy import PolicyKind
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.experiments import environments
+from fqi_mujoco.storage.saved_model import SavedModel
+
+__all__ = ["PolicyScore", "Evaluation", "evaluate"]
+
+
+@dataclasses.dataclass(frozen=True)
+class PolicyScore:
+  """The returns of one policy over the episodes.
+
+  Attributes:
+    policy: "interpolated" or "greedy".
+    returns: per episode, in seed order.
+  """
+
+  policy: str
+  returns: tuple[float, ...]
+
+  @property
+  def mean(self) -> float:
+    return float(np.mean(self.returns))
+
+  @property
+  def min(self) -> float:
+    return float(np.min(self.returns))
+
+  @property
+  def max(self) -> float:
+    return float(np.max(self.returns))
+
+  @property
+  def std(self) -> float:
+    return float(np.std(self.returns))
+
+  def as_dict(self) -> dict[str, Any]:
+    return {
+      "policy": self.policy,
+      "mean": self.mean,
+      "min": self.min,
+      "max": self.max,
+      "std": self.std,
+      "returns": list(self.returns),
+    }
+
+
+@dataclasses.dataclass(frozen=True)
+class Evaluation:
+  """Scores of each policy on (domain, task), episodes seed .. seed + episodes - 1."""
+
+  domain: str
+  task: str
+  episodes: int
+  seed: int
+  scores: dict[str, PolicyScore]
+
+  def as_dict(self) -> dict[str, Any]:
+    return {
+      "domain": self.domain,
+      "task": self.task,
+      "episodes": self.episodes,
+      "seeds": list(range(self.seed, self.seed + self.episodes)),
+      "policies": {k: v.as_dict() for k, v in self.scores.items()},
+    }
+
+
+def evaluate(
+  saved: SavedModel,
+  *,
+  episodes: int = 10,
+  seed: int = 0,
+  policies: Sequence[PolicyKind | str] = (PolicyKind.INTERPOLATED, PolicyKind.GREEDY),
+) -> Evaluation:
+  """Scores a saved solution on its own task by the protocol above.
+
+  Raises:
+    ValidationError: bad counts, or an environment whose dynamics are not the model's.
+  """
+  if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+    raise ValidationError(f"episodes must be a positive integer, got {episodes!r}")
+  if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+    raise ValidationError(f"seed must be a non-negative integer, got {seed!r}")
+  kinds = [PolicyKind(p) for p in policies]
+  scores = {}
+  for kind in kinds:
+    policy = saved.policy(kind)
+    returns = []
+    for k in range(episodes):
+      env = environments.load(
+        saved.domain, saved.task, task_kwargs={**saved.task_kwargs, "random": seed + k}
+      )
+      saved.check_matches(env)
+      returns.append(closed_loop.episode(env, policy.bound_to(env)).total_reward)
+    scores[kind.value] = PolicyScore(kind.value, tuple(returns))
+  return Evaluation(saved.domain, saved.task, episodes, seed, scores)

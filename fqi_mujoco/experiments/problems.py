@@ -1,0 +1,273 @@
+"""Problems: a (domain, task) plus how to discretise it, registered by name.
+
+A problem fixes everything fuzzy Q-iteration needs beyond the task: the partition (sizes,
+velocity bounds and spacing per dimension; the dimensions themselves come from the
+physics, `algorithm.physics_partition`), the discrete actions, gamma, the model's control
+period as a whole number of the environment's control steps, and the solver. Override any
+field with `dataclasses.replace` or `Problem.with_overrides`.
+"""
+
+from collections.abc import Callable, Mapping, Sequence
+import dataclasses
+import time
+from typing import Any
+
+from dm_control.rl import control
+import numpy as np
+
+from fqi_mujoco.algorithm import actions as actions_lib
+from fqi_mujoco.algorithm import fuzzy_model, q_iteration
+from fqi_mujoco.algorithm.partition import ProductPartition
+from fqi_mujoco.algorithm.physics_partition import Spacing, partition_from_physics
+from fqi_mujoco.algorithm.q_iteration import Algorithm
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.experiments import environments, paper_setup
+
+__all__ = ["Problem", "Solved", "PROBLEMS", "get", "names", "solve"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Problem:
+  """How to solve one (domain, task) with fuzzy Q-iteration.
+
+  Attributes:
+    domain, task: the environment (ours or dm_control's suite).
+    sizes: cores per state dimension, qpos then qvel in joint order.
+    velocity_bounds: +-bound per qvel entry (rad/s or m/s), one number for all or one each.
+    spacing: even or packed cores, for all dimensions or one each.
+    position_bounds: (joint, (low, high)) for slides without a range, or to override one.
+    cores: (dimension, cores) given explicitly (the paper's hand-placed ones).
+    action_levels: levels per actuator from its minimum to its maximum (3: {min, 0, max}).
+    action_repeat: the model's control period, in the environment's control steps.
+    gamma: discount of the model (per model period).
+    algorithm, eps, max_iterations: the solver and its stop rule.
+    task_kwargs: passed to the task (as a tuple of pairs, so the problem stays hashable).
+    target: the mean return over 10 episodes the defaults are meant to reach.
+    budget_s: the time the defaults should build and solve in on 2 cores.
+  """
+
+  domain: str
+  task: str
+  sizes: tuple[int, ...]
+  velocity_bounds: float | tuple[float, ...]
+  spacing: Spacing | tuple[Spacing, ...] = Spacing.EVEN
+  position_bounds: tuple[tuple[str, tuple[float, float]], ...] = ()
+  cores: tuple[tuple[str, tuple[float, ...]], ...] = ()
+  action_levels: int = 3
+  action_repeat: int = 1
+  gamma: float = 0.99
+  algorithm: Algorithm = Algorithm.SERIAL
+  eps: float = q_iteration.DEFAULT_EPS
+  max_iterations: int = q_iteration.DEFAULT_MAX_ITERATIONS
+  task_kwargs: tuple[tuple[str, Any], ...] = ()
+  target: float | None = None
+  budget_s: float | None = None
+
+  @property
+  def name(self) -> str:
+    return f"{self.domain}/{self.task}"
+
+  def environment(self, **task_kwargs: Any) -> control.Environment:
+    """A fresh environment of the problem's task (extra task_kwargs, e.g. random=seed)."""
+    return environments.load(
+      self.domain, self.task, task_kwargs={**dict(self.task_kwargs), **task_kwargs}
+    )
+
+  def partition(self, env: control.Environment) -> ProductPartition:
+    """The partition of env's state this problem asks for."""
+    return partition_from_physics(
+      env.physics,
+      sizes=self.sizes,
+      velocity_bounds=self.velocity_bounds,
+      spacing=self.spacing,
+      position_bounds=dict(self.position_bounds),
+      cores=dict(self.cores),
+    )
+
+  def actions(self, env: control.Environment) -> np.ndarray:
+    """(M, n_actuators) the discrete actions: each actuator's levels, all combined."""
+    return actions_lib.bound_levels(env.action_spec(), self.action_levels)
+
+  @property
+  def n_sets(self) -> int:
+    return int(np.prod(self.sizes))
+
+  def with_overrides(
+    self,
+    *,
+    sizes: Sequence[int] | None = None,
+    velocity_bounds: float | Sequence[float] | None = None,
+    spacing: Spacing | str | Sequence[Spacing | str] | None = None,
+    **changes: Any,
+  ) -> "Problem":
+    """A copy with some fields changed (sizes, bounds and spacing given as plain values)."""
+    if sizes is not None:
+      changes["sizes"] = tuple(int(s) for s in sizes)
+      if len(changes["sizes"]) != len(self.sizes):
+        raise ValidationError(
+          f"sizes of {self.name} must have {len(self.sizes)} entries (qpos then qvel), "
+          f"got {len(changes['sizes'])}"
+        )
+      changes["cores"] = ()  # Explicit cores belong to the sizes they came with.
+    if velocity_bounds is not None:
+      if isinstance(velocity_bounds, (int, float)):
+        changes["velocity_bounds"] = float(velocity_bounds)
+      else:
+        changes["velocity_bounds"] = tuple(float(v) for v in velocity_bounds)
+    if spacing is not None:
+      changes["spacing"] = (
+        Spacing(spacing)
+        if isinstance(spacing, (str, Spacing))
+        else tuple(Spacing(s) for s in spacing)
+      )
+    try:
+      return dataclasses.replace(self, **changes)
+    except TypeError as e:
+      raise ValidationError(f"unknown problem field: {e}") from None
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Solved:
+  """A problem solved: its environment, partition, model and solver result, with timings."""
+
+  problem: Problem
+  env: control.Environment
+  model: fuzzy_model.FuzzyModel
+  result: q_iteration.QIterationResult
+  build_seconds: float
+  solve_seconds: float
+
+
+def solve(
+  problem: Problem,
+  *,
+  progress: Callable[[str, int, int | None], object] = lambda *_: None,
+  model: fuzzy_model.FuzzyModel | None = None,
+) -> Solved:
+  """Builds the problem's model (unless given one) and solves it with its solver.
+
+  Args:
+    problem: what to solve.
+    progress: called as progress(stage, done, total or None).
+    model: a model already built for the same physics and partition (two tasks that share
+      the physics and differ in the reward cannot share it: rewards are in the model).
+  """
+  env = problem.environment()
+  start = time.perf_counter()
+  if model is None:
+    model = fuzzy_model.build_model(
+      env,
+      problem.partition(env),
+      problem.actions(env),
+      action_repeat=problem.action_repeat,
+      progress=lambda d, n: progress("model", d, n),
+    )
+  build = time.perf_counter() - start
+  result = q_iteration.q_iteration(
+    model,
+    algorithm=problem.algorithm,
+    gamma=problem.gamma,
+    eps=problem.eps,
+    max_iterations=problem.max_iterations,
+    callback=lambda l, _: progress(problem.algorithm.value, l, None),
+  )
+  return Solved(problem, env, model, result, build, result.solve_seconds)
+
+
+def _paper_arm() -> Problem:
+  angles = tuple(float(v) for v in np.deg2rad(paper_setup.ANGLE_CORES_DEG))
+  velocities = tuple(float(v) for v in np.deg2rad(paper_setup.VELOCITY_CORES_DEG))
+  return Problem(
+    "two_link_arm",
+    "stabilize",
+    sizes=(12, 12, 7, 7),
+    velocity_bounds=2 * np.pi,
+    cores=(
+      ("shoulder", angles),
+      ("elbow", angles),
+      ("shoulder'", velocities),
+      ("elbow'", velocities),
+    ),
+    gamma=paper_setup.GAMMA,
+    target=None,
+  )
+
+
+_PACKED = Spacing.PACKED
+_EVEN = Spacing.EVEN
+
+PROBLEMS: Mapping[tuple[str, str], Problem] = {
+  (p.domain, p.task): p
+  for p in (
+    _paper_arm(),
+    Problem(
+      "pendulum",
+      "swingup",
+      sizes=(41, 41),
+      velocity_bounds=8.0,
+      gamma=0.99,
+      target=850,
+      budget_s=60,
+    ),
+    Problem(
+      "cartpole",
+      "balance",
+      sizes=(11, 31, 11, 21),
+      velocity_bounds=(5.0, 15.0),
+      spacing=_PACKED,
+      position_bounds=(("slider", (-2.0, 2.0)),),
+      action_repeat=5,
+      gamma=0.99,
+      target=980,
+      budget_s=180,
+    ),
+    Problem(
+      "cartpole",
+      "swingup",
+      sizes=(11, 31, 11, 21),
+      velocity_bounds=(5.0, 15.0),
+      spacing=_PACKED,
+      position_bounds=(("slider", (-2.0, 2.0)),),
+      action_repeat=5,
+      gamma=0.99,
+      target=840,
+      budget_s=180,
+    ),
+    Problem(
+      "point_mass",
+      "easy",
+      sizes=(21, 21, 9, 9),
+      velocity_bounds=0.1,
+      action_repeat=5,
+      gamma=0.99,
+      target=880,
+      budget_s=180,
+    ),
+    Problem(
+      "acrobot",
+      "swingup",
+      sizes=(31, 31, 21, 21),
+      velocity_bounds=(12.0, 24.0),
+      action_repeat=5,
+      gamma=0.98,
+      target=300,
+      budget_s=900,
+    ),
+  )
+}
+
+
+def names() -> list[str]:
+  """The registered problems, as "domain/task"."""
+  return [p.name for p in PROBLEMS.values()]
+
+
+def get(domain: str, task: str) -> Problem:
+  """The registered problem of (domain, task).
+
+  Raises:
+    ValidationError: none is registered (the message lists those that are).
+  """
+  if (domain, task) not in PROBLEMS:
+    raise ValidationError(f"no problem is registered for {domain}/{task}; registered: {names()}")
+  return PROBLEMS[(domain, task)]

@@ -30,9 +30,14 @@ __all__ = [
   "clipped_fractions",
   "ClippedStatesWarning",
   "CLIP_WARNING_FRACTION",
+  "RewardFunction",
+  "relabel_rewards",
 ]
 
-CLIP_WARNING_FRACTION = 0.05  # Warn when more next states than this leave a dimension's bounds.
+CLIP_WARNING_FRACTION = 0.1  # Warn when more next states than this leave a dimension's bounds.
+
+# rewards(states, actions, next_states) -> (n,): a task's reward for a batch of transitions.
+RewardFunction = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -118,6 +123,7 @@ def build_model(
   n_threads: int | None = None,
   chunk_size: int = 1 << 16,
   action_repeat: int = 1,
+  rewards: RewardFunction | None = None,
   progress: Callable[[int, int], object] | None = None,
 ) -> FuzzyModel:
   """Builds the fuzzy Q-iteration model of a dm_control environment.
@@ -136,6 +142,9 @@ def build_model(
     chunk_size: transitions per rollout call; bounds the memory of the intermediates.
     action_repeat: the model's control period in control steps of env: each transition
       holds its action this many of env's periods, and its reward is the task's at the end.
+    rewards: rewards(states, actions, next_states) -> (n,), the task's reward for a batch
+      of transitions, used instead of the task's own (it must equal get_reward; see
+      `fqi_mujoco.experiments.suite_rewards`).
     progress: called as progress(done, total) after each chunk.
 
   Returns:
@@ -175,7 +184,7 @@ def build_model(
   total = n_sets * n_actions
   time_slice = state.component_slice(model, state.FULL_PHYSICS, int(mujoco.mjtState.mjSTATE_TIME))
 
-  rewards = np.empty(total)
+  reward = np.empty(total)
   next_states = np.empty((total, dim))
   parts = []  # Compressed memberships of each chunk, so the (n, 2**D) arrays stay small.
   batch = isinstance(task, BatchTask)
@@ -199,12 +208,8 @@ def build_model(
           f"{partition.cores[r // n_actions]} under action {r % n_actions} "
           f"{actions[r % n_actions]}: {raw[np.argmax(bad)]}"
         )
-      if batch:
-        nxt = np.asarray(task.normalize_states(raw), dtype=float)
-        rewards[rows] = task.transition_rewards(states, controls, nxt)
-      else:
-        nxt = raw
-        rewards[rows] = _rewards_one_by_one(physics, task, controls, nxt)
+      nxt = np.asarray(task.normalize_states(raw), dtype=float) if batch else raw
+      reward[rows] = _rewards(physics, task, rewards, states, controls, nxt)
       next_states[rows] = nxt
       memberships = partition.memberships(nxt)
       parts.append(compress_memberships(memberships.indices, memberships.degrees))
@@ -224,7 +229,7 @@ def build_model(
   return FuzzyModel(
     partition=partition,
     actions=actions,
-    rewards=rewards.reshape(n_sets, n_actions),
+    rewards=reward.reshape(n_sets, n_actions),
     next_states=next_states,
     indptr=indptr,
     indices=indices,
@@ -243,6 +248,41 @@ def _concatenate_compressed(
   indptr = np.zeros(len(counts) + 1, dtype=np.int64)
   np.cumsum(counts, out=indptr[1:])
   return indptr, np.concatenate([p[1] for p in parts]), np.concatenate([p[2] for p in parts])
+
+
+def _rewards(
+  physics: Any,
+  task: Any,
+  rewards: RewardFunction | None,
+  states: np.ndarray,
+  controls: np.ndarray,
+  next_states: np.ndarray,
+) -> np.ndarray:
+  """The rewards of a batch: the given function, the task's batch method, or get_reward."""
+  if rewards is not None:
+    out = np.asarray(rewards(states, controls, next_states), dtype=float)
+  elif isinstance(task, BatchTask):
+    out = np.asarray(task.transition_rewards(states, controls, next_states), dtype=float)
+  else:
+    return _rewards_one_by_one(physics, task, controls, next_states)
+  if out.shape != (len(states),):
+    raise ValidationError(f"the batch rewards must have shape ({len(states)},), got {out.shape}")
+  return out
+
+
+def relabel_rewards(
+  model: FuzzyModel, env: control.Environment, *, rewards: RewardFunction | None = None
+) -> FuzzyModel:
+  """The same transitions with the rewards of env's task, which must share the physics.
+
+  Two tasks of one domain that differ only in the reward (cartpole balance and swingup)
+  share every next state and membership; only rho is recomputed.
+  """
+  n = model.n_transitions
+  states = model.partition.cores[np.arange(n) // model.n_actions]
+  controls = model.actions[np.arange(n) % model.n_actions]
+  values = _rewards(env.physics, env.task, rewards, states, controls, model.next_states)
+  return dataclasses.replace(model, rewards=values.reshape(model.n_sets, model.n_actions))
 
 
 def _rewards_one_by_one(

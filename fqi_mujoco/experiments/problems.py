@@ -21,7 +21,7 @@ from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.algorithm.physics_partition import Spacing, partition_from_physics
 from fqi_mujoco.algorithm.q_iteration import Algorithm
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import environments, paper_setup
+from fqi_mujoco.experiments import environments, paper_setup, suite_rewards
 
 __all__ = ["Problem", "Solved", "PROBLEMS", "get", "names", "solve"]
 
@@ -149,19 +149,23 @@ def solve(
   Args:
     problem: what to solve.
     progress: called as progress(stage, done, total or None).
-    model: a model already built for the same physics and partition (two tasks that share
-      the physics and differ in the reward cannot share it: rewards are in the model).
+    model: a model built for the same physics, partition and action repeat (another task
+      of the same domain): its transitions are kept and only its rewards recomputed.
   """
   env = problem.environment()
   start = time.perf_counter()
+  rewards = suite_rewards.batch_rewards(problem.domain, env)
   if model is None:
     model = fuzzy_model.build_model(
       env,
       problem.partition(env),
       problem.actions(env),
       action_repeat=problem.action_repeat,
+      rewards=rewards,
       progress=lambda d, n: progress("model", d, n),
     )
+  else:
+    model = fuzzy_model.relabel_rewards(model, env, rewards=rewards)
   build = time.perf_counter() - start
   result = q_iteration.q_iteration(
     model,

@@ -51,15 +51,19 @@ def dense_memberships(partition: ProductPartition, states: np.ndarray) -> np.nda
   return out
 
 
-def transitions(env, partition: ProductPartition, actions: np.ndarray):
+def transitions(env, partition: ProductPartition, actions: np.ndarray, action_repeat: int = 1,
+                rows=None):
   """f and rho at every core and action through the environment's own step machinery.
 
-  For each transition: reset the physics to the core, then exactly what
-  `control.Environment.step` does: task.before_step, physics.step(n_substeps),
-  task.after_step, task.get_reward.
+  For each transition: reset the physics to the core, then, action_repeat times, exactly
+  what `control.Environment.step` does: task.before_step, physics.step(n_substeps),
+  task.after_step; then task.get_reward (the reward of the last of those steps).
+
+  Args:
+    rows: transition indices r = i * M + j to compute (default all).
 
   Returns:
-    next_states: (N * M, D), rewards: (N, M).
+    next_states: (len(rows), D), rewards: (len(rows),); all of them: (N * M, D), (N, M).
   """
   physics, task = env.physics, env.task
   actions = actions_lib.check_actions(actions, env.action_spec())
@@ -67,18 +71,24 @@ def transitions(env, partition: ProductPartition, actions: np.ndarray):
   ratio = env.control_timestep() / physics.timestep()
   nstep = int(round(ratio))
   assert abs(ratio - nstep) < 1e-9
-  next_states = np.empty((partition.n_sets * len(actions), partition.ndim))
-  rewards = np.empty((partition.n_sets, len(actions)))
-  for i, core in enumerate(partition.cores):
-    for j, action in enumerate(actions):
-      with physics.reset_context():
-        physics.data.qpos[:] = core[:nq]
-        physics.data.qvel[:] = core[nq:]
+  m = len(actions)
+  every = rows is None
+  rows = np.arange(partition.n_sets * m) if every else np.asarray(rows)
+  next_states = np.empty((len(rows), partition.ndim))
+  rewards = np.empty(len(rows))
+  for k, r in enumerate(rows):
+    core, action = partition.cores[r // m], actions[r % m]
+    with physics.reset_context():
+      physics.data.qpos[:] = core[:nq]
+      physics.data.qvel[:] = core[nq:]
+    for _ in range(action_repeat):
       task.before_step(action, physics)
       physics.step(nstep)
       task.after_step(physics)
-      rewards[i, j] = task.get_reward(physics)
-      next_states[i * len(actions) + j] = np.concatenate([physics.data.qpos, physics.data.qvel])
+    rewards[k] = task.get_reward(physics)
+    next_states[k] = np.concatenate([physics.data.qpos, physics.data.qvel])
+  if every:
+    return next_states, rewards.reshape(partition.n_sets, m)
   return next_states, rewards
 
 

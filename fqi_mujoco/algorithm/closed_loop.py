@@ -34,6 +34,19 @@ class Trajectory:
   in_goal: np.ndarray | None
   gamma: float
 
+  def head(self, seconds: float) -> "Trajectory":
+    """The trajectory's first `seconds` (all of it if shorter)."""
+    n = int(np.searchsorted(self.times, seconds + 1e-9, side="right")) - 1
+    n = max(1, min(n, len(self.actions)))
+    return Trajectory(
+      times=self.times[: n + 1],
+      states=self.states[: n + 1],
+      actions=self.actions[:n],
+      rewards=self.rewards[:n],
+      in_goal=None if self.in_goal is None else self.in_goal[: n + 1],
+      gamma=self.gamma,
+    )
+
   @property
   def total_reward(self) -> float:
     """sum_k r_{k+1}: the suite's episode return."""

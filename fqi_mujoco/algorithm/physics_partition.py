@@ -71,7 +71,7 @@ def state_dimensions(model: Any) -> list[StateDimension]:
     name = model.joint(j).name
     if not name:
       raise ValidationError(f"joint {j} has no name; a partition names its dimensions by joint")
-    hinge = model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+    hinge = int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_HINGE)
     limited = bool(model.jnt_limited[j])
     bounds = (float(model.jnt_range[j, 0]), float(model.jnt_range[j, 1])) if limited else None
     period = 2 * np.pi if hinge and not limited else None

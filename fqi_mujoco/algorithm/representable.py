@@ -26,7 +26,7 @@ def check_state_is_qpos_qvel(env: control.Environment) -> None:
     names = [
       model.actuator(i).name or str(i)
       for i in range(model.nu)
-      if model.actuator_dyntype[i] != mujoco.mjtDyn.mjDYN_NONE
+      if int(model.actuator_dyntype[i]) != int(mujoco.mjtDyn.mjDYN_NONE)
     ]
     raise ValidationError(
       f"the model has activation state (na = {model.na}, actuators {names}), which is not "

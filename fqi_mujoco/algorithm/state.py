@@ -31,7 +31,8 @@ __all__ = [
 
 QPOS_QVEL = int(mujoco.mjtState.mjSTATE_QPOS) | int(mujoco.mjtState.mjSTATE_QVEL)
 FULL_PHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
-_UNSUPPORTED_JOINTS = (mujoco.mjtJoint.mjJNT_FREE, mujoco.mjtJoint.mjJNT_BALL)
+# As ints: a numpy integer never equals a pybind11 enum member.
+_UNSUPPORTED_JOINTS = (int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJoint.mjJNT_BALL))
 
 
 def raw_model(model: Any) -> mujoco.MjModel:
@@ -53,7 +54,7 @@ def state_size(model: Any) -> int:
   bad = [
     model.joint(i).name or str(i)
     for i in range(model.njnt)
-    if model.jnt_type[i] in _UNSUPPORTED_JOINTS
+    if int(model.jnt_type[i]) in _UNSUPPORTED_JOINTS
   ]
   if bad:
     raise ValidationError(

@@ -67,6 +67,29 @@ def _floats(count: int | None = None) -> Callable[[str], tuple[float, ...]]:
   return parse
 
 
+def _ints() -> Callable[[str], tuple[int, ...]]:
+  def parse(text: str) -> tuple[int, ...]:
+    try:
+      values = tuple(int(v) for v in text.split(","))
+    except ValueError:
+      raise argparse.ArgumentTypeError(f"must be comma-separated integers, got {text!r}") from None
+    if any(v < 2 for v in values):
+      raise argparse.ArgumentTypeError(f"must all be >= 2, got {text!r}")
+    return values
+
+  return parse
+
+
+def _non_negative_int(text: str) -> int:
+  try:
+    value = int(text)
+  except ValueError:
+    raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+  if value < 0:
+    raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+  return value
+
+
 def _output_file(path: pathlib.Path, option: str) -> None:
   """Refuses an output file path that cannot be written, before any work."""
   if path.is_dir():
@@ -149,7 +172,9 @@ def build_parser() -> argparse.ArgumentParser:
 
   def video_options(p: argparse.ArgumentParser) -> None:
     v = d.video_settings
-    p.add_argument("--camera", default=v.camera, help=f"MJCF camera (default {v.camera})")
+    p.add_argument(
+      "--camera", default=v.camera, help="MJCF camera (default: top, else the model's first camera)"
+    )
     p.add_argument("--width", type=_positive_int, default=v.width, help="video width, px")
     p.add_argument("--height", type=_positive_int, default=v.height, help="video height, px")
     p.add_argument("--fps", type=_positive_float, default=v.fps, help="video frame rate")
@@ -176,23 +201,123 @@ def build_parser() -> argparse.ArgumentParser:
   video_options(p)
   quiet(p)
 
-  p = sub.add_parser("solve", help="build the model, solve with one algorithm, save .npz")
+  p = sub.add_parser("solve", help="solve a registered problem (default: the paper's), save .npz")
   p.add_argument("--output", type=pathlib.Path, required=True, help="the .npz to write")
+  p.add_argument("--domain", default="two_link_arm", help="a registered problem's domain")
+  p.add_argument("--task", default="stabilize", help="a registered problem's task")
   p.add_argument(
-    "--algorithm", choices=[a.value for a in Algorithm], default=Algorithm.SERIAL.value
+    "--algorithm", choices=[a.value for a in Algorithm], default=None, help="default: the problem's"
   )
-  solver_options(p)
-  partition_options(p)
+  p.add_argument("--eps", type=_positive_float, default=None, help="default: the problem's")
+  p.add_argument("--gamma", type=_gamma, default=None, help="default: the problem's")
+  p.add_argument(
+    "--max-iterations", type=_positive_int, default=None, help="default: the problem's"
+  )
+  p.add_argument(
+    "--sizes",
+    type=_ints(),
+    metavar="N,...",
+    default=None,
+    help="cores per state dimension, qpos then qvel (default: the problem's)",
+  )
+  p.add_argument(
+    "--velocity-bounds",
+    type=_floats(),
+    metavar="V,...",
+    default=None,
+    help="+-bound per velocity dimension, one for all or one each",
+  )
+  p.add_argument(
+    "--spacing",
+    default=None,
+    metavar="even|packed[,...]",
+    help="core spacing, for all dimensions or one each",
+  )
+  p.add_argument(
+    "--action-repeat",
+    type=_positive_int,
+    default=None,
+    help="the model's control period, in the environment's control steps",
+  )
+  p.add_argument(
+    "--action-levels",
+    type=_positive_int,
+    default=None,
+    help="levels per actuator from its minimum to its maximum",
+  )
+  p.add_argument(
+    "--angle-cores",
+    type=_floats(),
+    metavar="DEG,...",
+    default=None,
+    help="two_link_arm only: angle cores in degrees (default: the paper's)",
+  )
+  p.add_argument(
+    "--velocity-cores",
+    type=_floats(),
+    metavar="DEG_S,...",
+    default=None,
+    help="two_link_arm only: velocity cores in deg/s (default: the paper's)",
+  )
+  p.add_argument(
+    "--goal-faces",
+    choices=goal_faces,
+    default=None,
+    help="two_link_arm only: whether the goal box's faces are inside",
+  )
+  quiet(p)
+
+  p = sub.add_parser("evaluate", help="score a saved model: seeded episodes of its own task")
+  p.add_argument("model", type=pathlib.Path, help="a .npz written by solve or reproduce")
+  p.add_argument("--episodes", type=_positive_int, default=10, help="episodes (default 10)")
+  p.add_argument(
+    "--seed",
+    type=_non_negative_int,
+    default=0,
+    help="episode k runs with task_kwargs random = seed + k (default 0)",
+  )
+  p.add_argument("--json", type=pathlib.Path, help="write the scores as JSON")
+  p.add_argument(
+    "--video", type=pathlib.Path, help="write a .mp4 or .gif of the first episode's first seconds"
+  )
+  video_options(p)
+  quiet(p)
+
+  p = sub.add_parser("leaderboard", help="solve and score every registered problem")
+  p.add_argument("--out", type=str, required=True, help="directory for the leaderboard")
+  p.add_argument(
+    "--problems",
+    default=None,
+    metavar="DOMAIN/TASK,...",
+    help="a subset of the registered problems (default: all)",
+  )
+  p.add_argument("--episodes", type=_positive_int, default=10, help="episodes (default 10)")
+  p.add_argument("--seed", type=_non_negative_int, default=0, help="first episode's seed")
+  p.add_argument(
+    "--quick",
+    action="store_true",
+    help="5 cores a dimension and 1 episode: a smoke run of the pipeline",
+  )
+  p.add_argument("--no-video", action="store_true", help="skip the videos")
+  p.add_argument(
+    "--ray",
+    nargs="?",
+    const="",
+    default=None,
+    metavar="ADDRESS",
+    help="run the cells as Ray tasks: a local instance, or join ADDRESS",
+  )
   quiet(p)
 
   p = sub.add_parser("rollout", help="roll a saved model out from a state; optional video")
   p.add_argument("model", type=pathlib.Path, help="a .npz written by solve or reproduce")
   p.add_argument(
     "--x0",
-    type=_floats(4),
-    default=d.x0,
-    metavar="A1,A2,W1,W2",
-    help="initial state, rad and rad/s, velocities within +-2 pi (default the paper's)",
+    type=_floats(),
+    default=None,
+    metavar="X,...",
+    help="initial state (qpos then qvel: as many numbers as the task's state has); for "
+    "two_link_arm, rad and rad/s with velocities within +-2 pi (default: the paper's)",
   )
   p.add_argument("--seconds", type=_positive_float, default=d.seconds, help="duration, s")
   p.add_argument(
@@ -224,9 +349,10 @@ def _renders(command: str, argv: list[str]) -> bool:
   be chosen before the modules that the parser's defaults come from import mujoco (the
   parser allows no abbreviated options, so the names here are exact)."""
   video = any(a == "--video" or a.startswith("--video=") for a in argv)
+  no_video = "--no-video" in argv
   return (
-    (command == "reproduce" and "--no-video" not in argv)
-    or (command == "rollout" and video)
+    (command in ("reproduce", "leaderboard") and not no_video)
+    or (command in ("rollout", "evaluate") and video)
     or command == "bench"
   )
 

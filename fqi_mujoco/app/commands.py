@@ -7,19 +7,18 @@ import time
 import numpy as np
 
 from fqi_mujoco import tasks
-from fqi_mujoco.algorithm import actions as actions_lib
-from fqi_mujoco.algorithm import closed_loop, fuzzy_model, q_iteration, state
-from fqi_mujoco.algorithm.partition import ProductPartition
+from fqi_mujoco.algorithm import closed_loop, physics_partition, q_iteration, state
 from fqi_mujoco.app import bench as bench_lib
 from fqi_mujoco.app.reporter import Reporter
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import paper_setup
+from fqi_mujoco.experiments import environments, evaluation, paper_setup, problems
+from fqi_mujoco.experiments import leaderboard as leaderboard_lib
 from fqi_mujoco.experiments import reproduce as repro
 from fqi_mujoco.rendering.video import VideoSettings
 from fqi_mujoco.storage import json_file, saved_model
 from fqi_mujoco.tasks import two_link_arm
 
-__all__ = ["reproduce", "solve", "rollout", "specs", "bench"]
+__all__ = ["reproduce", "solve", "rollout", "evaluate", "leaderboard", "specs", "bench"]
 
 # How errors name the settings on the command line.
 _OPTION_NAMES = {
@@ -36,15 +35,6 @@ def _table(rows: list[tuple[str, str]]) -> str:
 
 def _video_settings(args: argparse.Namespace) -> VideoSettings:
   return VideoSettings(camera=args.camera, width=args.width, height=args.height, fps=args.fps)
-
-
-def _arm_partition(args: argparse.Namespace) -> ProductPartition:
-  return paper_setup.arm_partition(
-    args.angle_cores,
-    args.velocity_cores,
-    angle_option="--angle-cores",
-    velocity_option="--velocity-cores",
-  )
 
 
 def reproduce(args: argparse.Namespace, reporter: Reporter) -> int:
@@ -104,45 +94,97 @@ def reproduce(args: argparse.Namespace, reporter: Reporter) -> int:
   return 0
 
 
+def _problem(args: argparse.Namespace) -> problems.Problem:
+  """The registered problem of --domain/--task with the options given on the command line."""
+  problem = problems.get(args.domain, args.task)
+  arm = args.domain == paper_setup.DOMAIN
+  arm_only = {
+    "--angle-cores": args.angle_cores,
+    "--velocity-cores": args.velocity_cores,
+    "--goal-faces": args.goal_faces,
+  }
+  given = [name for name, value in arm_only.items() if value is not None]
+  if given and not arm:
+    raise ValidationError(f"{', '.join(given)}: only for two_link_arm, not {args.domain}")
+  changes: dict[str, object] = {}
+  for option in ("algorithm", "eps", "gamma", "max_iterations", "action_repeat", "action_levels"):
+    if getattr(args, option) is not None:
+      changes[option] = getattr(args, option)
+  if "algorithm" in changes:
+    changes["algorithm"] = q_iteration.Algorithm(changes["algorithm"])
+  if args.action_levels is not None and args.action_levels < 2:
+    raise ValidationError(f"--action-levels must be >= 2, got {args.action_levels}")
+  spacing = None if args.spacing is None else args.spacing.split(",")
+  if spacing is not None:
+    names = [sp.value for sp in physics_partition.Spacing]
+    bad = [sp for sp in spacing if sp not in names]
+    if bad:
+      raise ValidationError(
+        f"--spacing must be {' or '.join(names)} (one or one per dimension), got {bad}"
+      )
+  if args.goal_faces is not None:
+    changes["task_kwargs"] = (("goal_faces", args.goal_faces),)
+  try:
+    problem = problem.with_overrides(
+      sizes=args.sizes,
+      velocity_bounds=None
+      if args.velocity_bounds is None
+      else (args.velocity_bounds[0] if len(args.velocity_bounds) == 1 else args.velocity_bounds),
+      spacing=None if spacing is None else (spacing[0] if len(spacing) == 1 else spacing),
+      **changes,
+    )
+  except ValidationError as e:
+    raise ValidationError(f"--sizes: {e}") from None
+  if arm and (args.angle_cores is not None or args.velocity_cores is not None):
+    angles = args.angle_cores or paper_setup.ANGLE_CORES_DEG
+    velocities = args.velocity_cores or paper_setup.VELOCITY_CORES_DEG
+    paper_setup.arm_partition(
+      angles, velocities, angle_option="--angle-cores", velocity_option="--velocity-cores"
+    )  # Checks them, in degrees.
+    a = tuple(float(v) for v in np.deg2rad(angles))
+    w = tuple(float(v) for v in np.deg2rad(velocities))
+    problem = problem.with_overrides(
+      sizes=(len(a), len(a), len(w), len(w)),
+    )
+    problem = problem.with_overrides(
+      cores=(("shoulder", a), ("elbow", a), ("shoulder'", w), ("elbow'", w))
+    )
+  return problem
+
+
 def solve(args: argparse.Namespace, reporter: Reporter) -> int:
   if args.output.suffix != ".npz":
     raise ValidationError(f"--output must end in .npz, got {str(args.output)!r}")
-  goal_faces = two_link_arm.goal_faces_of(args.goal_faces)
-  env = tasks.load(
-    paper_setup.DOMAIN, paper_setup.TASK, task_kwargs={"goal_faces": goal_faces.value}
-  )
-  partition = _arm_partition(args)
-  acts = actions_lib.bound_levels(env.action_spec())
-  model = fuzzy_model.build_model(
-    env, partition, acts, progress=lambda d, n: reporter.progress("model", d, n)
-  )
-  result = q_iteration.q_iteration(
-    model,
-    algorithm=args.algorithm,
-    gamma=args.gamma,
-    eps=args.eps,
-    max_iterations=args.max_iterations,
-    callback=lambda l, _: reporter.progress(args.algorithm, l, None),
-  )
+  problem = _problem(args)
+  solved = problems.solve(problem, progress=reporter.progress)
   saved_model.save_result(
     args.output,
-    result,
-    model,
-    domain=paper_setup.DOMAIN,
-    task=paper_setup.TASK,
-    task_kwargs={"goal_faces": goal_faces.value},
-    env=env,
+    solved.result,
+    solved.model,
+    domain=problem.domain,
+    task=problem.task,
+    task_kwargs=dict(problem.task_kwargs),
+    env=solved.env,
   )
+  result = solved.result
   if not result.converged:
-    reporter.warn(f"warning: not converged within --max-iterations {args.max_iterations}")
+    reporter.warn(f"warning: not converged within --max-iterations {problem.max_iterations}")
   reporter.end_line()
+  clipped = [] if solved.model.clipped is None else list(solved.model.clipped)
   print(
     _table(
       [
-        ("sets x actions", f"{model.n_sets} x {model.n_actions}"),
+        ("problem", problem.name),
+        ("sets x actions", f"{solved.model.n_sets} x {solved.model.n_actions}"),
+        ("model build", f"{solved.build_seconds:.2f} s"),
         (
-          args.algorithm,
+          problem.algorithm.value,
           f"{result.iterations} iterations, {result.status.value}, {result.solve_seconds:.2f} s",
+        ),
+        (
+          "clipped next states",
+          ", ".join(f"{d.name} {c:.1%}" for d, c in zip(solved.model.partition.dimensions, clipped))
+          or "none",
         ),
         ("saved", str(args.output)),
       ]
@@ -151,15 +193,27 @@ def solve(args: argparse.Namespace, reporter: Reporter) -> int:
   return 0 if result.converged else 1
 
 
+def _start_state(args: argparse.Namespace, saved: saved_model.SavedModel) -> tuple[float, ...]:
+  size = saved.partition.ndim
+  if args.x0 is None:
+    if saved.domain != paper_setup.DOMAIN:
+      names = ", ".join(d.name for d in saved.partition.dimensions)
+      raise ValidationError(f"--x0 is needed for {saved.domain}: {size} numbers ({names})")
+    return tuple(paper_setup.X0)
+  if len(args.x0) != size:
+    names = ", ".join(d.name for d in saved.partition.dimensions)
+    raise ValidationError(f"--x0 must have {size} numbers ({names}), got {len(args.x0)}")
+  return tuple(args.x0)
+
+
 def rollout(args: argparse.Namespace, reporter: Reporter) -> int:
   saved = saved_model.load(args.model)
-  # The task itself checks x0 (its velocities must lie within the arm's bound).
+  x0 = _start_state(args, saved)
+  task_kwargs: dict[str, object] = {**saved.task_kwargs, "time_limit": args.seconds}
+  if saved.domain == paper_setup.DOMAIN:
+    task_kwargs["initial_state"] = x0  # The arm's task checks x0 itself (|velocity| <= 2 pi).
   try:
-    env = tasks.load(
-      saved.domain,
-      saved.task,
-      task_kwargs={**saved.task_kwargs, "time_limit": args.seconds, "initial_state": args.x0},
-    )
+    env = environments.load(saved.domain, saved.task, task_kwargs=task_kwargs)
   except ValidationError as e:
     raise ValidationError(f"--x0: {e}") from None
   saved.check_matches(env)
@@ -169,7 +223,7 @@ def rollout(args: argparse.Namespace, reporter: Reporter) -> int:
 
     video.check_video_settings(env, args.video, settings)
   trajectory = closed_loop.closed_loop(
-    env, saved.policy(args.policy), np.array(args.x0), seconds=args.seconds, gamma=saved.gamma
+    env, saved.policy(args.policy), np.array(x0), seconds=args.seconds, gamma=saved.gamma
   )
   if args.video is not None:
     video.render_trajectory(
@@ -179,7 +233,7 @@ def rollout(args: argparse.Namespace, reporter: Reporter) -> int:
     json_file.write_json(
       args.json,
       {
-        "x0": list(args.x0),
+        "x0": list(x0),
         "policy": args.policy,
         "times": trajectory.times.tolist(),
         "states": trajectory.states.tolist(),
@@ -188,22 +242,90 @@ def rollout(args: argparse.Namespace, reporter: Reporter) -> int:
         "time_to_goal_s": trajectory.time_to_goal_s,
         "stays_in_goal": trajectory.stays_in_goal,
         "discounted_return": trajectory.discounted_return,
+        "total_reward": trajectory.total_reward,
       },
     )
   reporter.end_line()
   goal = trajectory.time_to_goal_s
-  print(
-    _table(
-      [
-        ("model", f"{args.model} ({saved.algorithm}, {saved.iterations} iterations)"),
-        ("x0", str(list(args.x0))),
-        ("goal", "not reached for good" if goal is None else f"for good at {goal:.2f} s"),
-        ("discounted return", f"{trajectory.discounted_return:.3f}"),
-      ]
-      + ([("video", str(args.video))] if args.video else [])
-    )
-  )
+  rows = [
+    ("model", f"{args.model} ({saved.algorithm}, {saved.iterations} iterations)"),
+    ("x0", str(list(x0))),
+  ]
+  if trajectory.in_goal is not None:
+    rows.append(("goal", "not reached for good" if goal is None else f"for good at {goal:.2f} s"))
+  rows += [
+    ("return", f"{trajectory.total_reward:.3f}"),
+    ("discounted return", f"{trajectory.discounted_return:.3f}"),
+  ]
+  print(_table(rows + ([("video", str(args.video))] if args.video else [])))
   return 0
+
+
+def evaluate(args: argparse.Namespace, reporter: Reporter) -> int:
+  saved = saved_model.load(args.model)
+  settings = _video_settings(args)
+  env = environments.load(
+    saved.domain, saved.task, task_kwargs={**saved.task_kwargs, "random": args.seed}
+  )
+  saved.check_matches(env)
+  if args.video is not None:
+    from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
+
+    video.check_video_settings(env, args.video, settings)
+  scores = evaluation.evaluate(saved, episodes=args.episodes, seed=args.seed)
+  if args.video is not None:
+    trajectory = closed_loop.episode(env, saved.policy().bound_to(env)).head(10.0)
+    video.render_trajectory(
+      env, trajectory, args.video, settings, progress=lambda d, n: reporter.progress("video", d, n)
+    )
+  if args.json is not None:
+    json_file.write_json(args.json, scores.as_dict())
+  reporter.end_line()
+  rows = [
+    ("model", f"{args.model} ({saved.domain}/{saved.task})"),
+    ("episodes", f"{args.episodes}, seeds {args.seed}..{args.seed + args.episodes - 1}"),
+  ]
+  for kind, score in scores.scores.items():
+    rows.append(
+      (
+        kind,
+        f"mean {score.mean:.1f}, min {score.min:.1f}, max {score.max:.1f}, std {score.std:.1f}",
+      )
+    )
+  print(_table(rows))
+  return 0
+
+
+def leaderboard(args: argparse.Namespace, reporter: Reporter) -> int:
+  if not args.out.strip():
+    raise ValidationError(f"--out must name a directory, got {args.out!r}")
+  chosen = list(problems.PROBLEMS.values())
+  if args.problems is not None:
+    chosen = [problems.get(*_domain_task(name)) for name in args.problems.split(",")]
+  episodes = args.episodes
+  if args.quick:
+    chosen = [leaderboard_lib.quick_problem(p) for p in chosen]
+    episodes = 1
+  payload = leaderboard_lib.run(
+    pathlib.Path(args.out),
+    chosen=chosen,
+    episodes=episodes,
+    seed=args.seed,
+    videos=not args.no_video,
+    engine="local" if args.ray is None else "ray",
+    ray_address=args.ray or None,
+    log=reporter.log,
+  )
+  reporter.end_line()
+  print(leaderboard_lib.markdown_table(payload["rows"]), end="")
+  return 0
+
+
+def _domain_task(name: str) -> tuple[str, str]:
+  if name.count("/") != 1:
+    raise ValidationError(f"--problems entries must be DOMAIN/TASK, got {name!r}")
+  domain, task = name.split("/")
+  return domain, task
 
 
 def specs(args: argparse.Namespace, reporter: Reporter) -> int:

@@ -10,6 +10,8 @@ The steps, in order, and why each is here rather than in the code that benefits:
 5. The heavy modules are imported.
 6. A second thread loads numba's machine code for the sweeps and imports matplotlib, while
    the main thread builds the model with the GIL released.
+7. Python warnings (a model whose next states leave the partition's bounds) print as one
+   line, "warning: ...", like the command line's own.
 """
 
 from collections.abc import Callable
@@ -17,10 +19,25 @@ import contextlib
 import gc
 import importlib
 import signal
+import sys
 import threading
 from types import FrameType
+from typing import TextIO
+import warnings
 
 __all__ = ["prepare"]
+
+
+def _one_line_warning(
+  message: Warning | str,
+  category: type[Warning],
+  filename: str,
+  lineno: int,
+  file: TextIO | None = None,
+  line: str | None = None,
+) -> None:
+  del category, filename, lineno, line
+  print(f"warning: {message}", file=file or sys.stderr, flush=True)
 
 
 def _terminate_as_interrupt(signum: int, frame: FrameType | None) -> None:
@@ -63,6 +80,7 @@ def prepare(*, command: str, rendering: bool, log: Callable[[str], object]) -> N
 
     atomic.file_mode()
     signal.signal(signal.SIGTERM, _terminate_as_interrupt)
+    warnings.showwarning = _one_line_warning
     importlib.import_module("fqi_mujoco.app.commands")
     warm_up = _WARM_UPS.get(command)
     if warm_up is not None:

@@ -1,7 +1,9 @@
 """The paper's Figs. 3 and 4 as PNG files (matplotlib's Agg canvas, no pyplot state)."""
 
+from collections.abc import Mapping, Sequence
 import os
 import pathlib
+from typing import Any
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -11,7 +13,14 @@ import numpy as np
 from fqi_mujoco.algorithm.closed_loop import Trajectory
 from fqi_mujoco.storage.atomic import atomic_path
 
-__all__ = ["trajectory_figure", "convergence_figure", "FIGURE3_SIZE", "FIGURE4_SIZE", "DPI"]
+__all__ = [
+  "trajectory_figure",
+  "convergence_figure",
+  "returns_figure",
+  "FIGURE3_SIZE",
+  "FIGURE4_SIZE",
+  "DPI",
+]
 
 DPI = 100
 FIGURE3_SIZE = (8.0, 9.0)  # inches: 800 x 900 px.
@@ -86,4 +95,40 @@ def convergence_figure(
   ax.set_title("Convergence of fuzzy Q-iteration (Fig. 4)")
   ax.grid(alpha=0.3)
   ax.legend()
+  return _save(figure, path)
+
+
+def returns_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]) -> pathlib.Path:
+  """The leaderboard's bar chart: mean return (and the min as a tick) per problem and policy.
+
+  Args:
+    rows: leaderboard rows, each with `problem`, `target` and `policies` (a mapping from
+      policy name to its `mean` and `min` return).
+  """
+  figure = Figure(figsize=(8.0, 4.5))
+  figure.subplots_adjust(left=0.09, right=0.98, top=0.9, bottom=0.28)
+  ax = figure.subplots()
+  kinds = ("interpolated", "greedy")
+  x = np.arange(len(rows))
+  width = 0.38
+  for k, kind in enumerate(kinds):
+    means = [r["policies"][kind]["mean"] for r in rows]
+    mins = [r["policies"][kind]["min"] for r in rows]
+    offset = (k - 0.5) * width
+    ax.bar(x + offset, means, width, label=f"{kind} (mean)")
+    ax.plot(x + offset, mins, "k_", ms=14, label="min" if k == 0 else None)
+  for i, r in enumerate(rows):
+    if r.get("target") is not None:
+      ax.plot(
+        [i - width, i + width],
+        [r["target"]] * 2,
+        color="red",
+        lw=1.5,
+        label="target" if i == 0 or "target" not in ax.get_legend_handles_labels()[1] else None,
+      )
+  ax.set_xticks(x, [r["problem"] for r in rows], rotation=30, ha="right")
+  ax.set_ylabel("return per episode")
+  ax.set_title("Fuzzy Q-iteration on dm_control tasks (10 seeded episodes)")
+  ax.grid(alpha=0.3, axis="y")
+  ax.legend(fontsize=8)
   return _save(figure, path)

@@ -4,6 +4,7 @@ from collections.abc import Callable
 import dataclasses
 import os
 import pathlib
+from typing import Any
 
 from dm_control.rl import control
 import imageio_ffmpeg
@@ -32,15 +33,33 @@ class VideoSettings:
   """How a trajectory is filmed; the one home of these defaults.
 
   Attributes:
-    camera: a camera name of the model.
+    camera: a camera name of the model, or None: the model's "top" camera if it has one,
+      else its first.
     width, height: even frame size in pixels, within the model's offscreen buffer.
     fps: frames per second; 1 / fps must be a multiple of the physics timestep.
   """
 
-  camera: str = "top"
+  camera: str | None = None
   width: int = 640
   height: int = 480
   fps: float = 50.0
+
+
+def resolve_camera(model: Any, camera: str | None) -> str:
+  """The camera to film with: `camera`, or "top", or the model's first camera.
+
+  Raises:
+    ValidationError: the camera is not the model's, or the model has none.
+  """
+  model = state.raw_model(model)
+  cameras = [model.camera(i).name for i in range(model.ncam)]
+  if camera is None:
+    if not cameras:
+      raise ValidationError("the model has no camera to film with")
+    return "top" if "top" in cameras else cameras[0]
+  if camera not in cameras:
+    raise ValidationError(f"camera must be one of {cameras}, got {camera!r}")
+  return camera
 
 
 def check_video_settings(
@@ -63,9 +82,7 @@ def check_video_settings(
       f"width and height must be even, >= 16 and within the model's "
       f"offscreen buffer {buffer[0]}x{buffer[1]}, got {width}x{height}"
     )
-  if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, settings.camera) < 0:
-    cameras = [model.camera(i).name for i in range(model.ncam)]
-    raise ValidationError(f"camera must be one of {cameras}, got {settings.camera!r}")
+  resolve_camera(model, settings.camera)
   if not settings.fps > 0:
     raise ValidationError(f"fps must be positive, got {settings.fps}")
   return state.whole_steps(
@@ -101,7 +118,8 @@ def render_trajectory(
     The path written.
   """
   substeps_per_frame = check_video_settings(env, path, settings)
-  camera, width, height, fps = settings.camera, settings.width, settings.height, settings.fps
+  camera = resolve_camera(env.physics.model, settings.camera)
+  width, height, fps = settings.width, settings.height, settings.fps
   model = state.raw_model(env.physics.model)
   path = pathlib.Path(path)
   dt = model.opt.timestep

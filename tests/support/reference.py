@@ -51,8 +51,9 @@ def dense_memberships(partition: ProductPartition, states: np.ndarray) -> np.nda
   return out
 
 
-def transitions(env, partition: ProductPartition, actions: np.ndarray, action_repeat: int = 1,
-                rows=None):
+def transitions(
+  env, partition: ProductPartition, actions: np.ndarray, action_repeat: int = 1, rows=None
+):
   """f and rho at every core and action through the environment's own step machinery.
 
   For each transition: reset the physics to the core, then, action_repeat times, exactly

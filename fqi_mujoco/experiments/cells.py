@@ -1,0 +1,160 @@
+"""A runner of independent solve-and-evaluate cells, locally or on a Ray cluster.
+
+The leaderboard and the consistency study are both grids of cells. A cell has a stable
+key, the settings that decide its result, and a `run()` that returns a JSON-able dict.
+The runner keeps each result as it finishes (`STORE/KEY.json`, written atomically, with the
+settings), and skips a cell whose stored settings are the same, so an interrupted grid
+resumes where it stopped.
+
+Locally the cells run one after the other in this process (each one already uses both
+cores); no Ray module is imported. With `engine="ray"`, each cell is a Ray task
+(`ray.remote`), scheduled by Ray on a local instance or an existing cluster; the results
+are kept in the driver as they arrive. Results must not depend on where a cell ran: the
+tests compare the two engines' cells, timings aside.
+"""
+
+from collections.abc import Callable, Sequence
+import json
+import os
+import pathlib
+from typing import Any, Protocol
+
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.storage import json_file
+
+__all__ = ["Cell", "run_cells", "TIMING_KEYS", "without_timings", "ray_available"]
+
+# Keys whose values are measurements of the machine, not results: left out of comparisons.
+TIMING_KEYS = ("build_seconds", "solve_seconds", "seconds", "peak_mb", "evaluate_seconds", "worker")
+
+
+class Cell(Protocol):
+  """One independent unit of work."""
+
+  @property
+  def key(self) -> str:
+    """A stable, file-name-safe identifier."""
+    ...
+
+  def settings(self) -> dict[str, Any]:
+    """What decides the result (JSON-able): a stored result with other settings is redone."""
+    ...
+
+  def run(self) -> dict[str, Any]:
+    """Computes the cell's result (JSON-able)."""
+    ...
+
+
+def without_timings(result: Any) -> Any:
+  """The result with every timing key removed, at any depth (for comparisons)."""
+  if isinstance(result, dict):
+    return {k: without_timings(v) for k, v in result.items() if k not in TIMING_KEYS}
+  if isinstance(result, list):
+    return [without_timings(v) for v in result]
+  return result
+
+
+def ray_available() -> bool:
+  """Whether the optional Ray extra is installed (`pip install -e '.[ray]'`)."""
+  import importlib.util  # noqa: PLC0415
+
+  return importlib.util.find_spec("ray") is not None
+
+
+def _stored(store: pathlib.Path, cell: Cell) -> dict[str, Any] | None:
+  path = store / f"{cell.key}.json"
+  try:
+    record = json.loads(path.read_text())
+  except (OSError, ValueError):
+    return None
+  if not isinstance(record, dict) or record.get("settings") != cell.settings():
+    return None
+  result = record.get("result")
+  return result if isinstance(result, dict) else None
+
+
+def _keep(store: pathlib.Path, cell: Cell, result: dict[str, Any]) -> None:
+  json_file.write_json(store / f"{cell.key}.json", {"settings": cell.settings(), "result": result})
+
+
+def _run_one(cell: Cell) -> dict[str, Any]:
+  result = cell.run()
+  result["worker"] = f"{os.uname().nodename}:{os.getpid()}"
+  return result
+
+
+def run_cells(
+  cells: Sequence[Cell],
+  *,
+  store: pathlib.Path,
+  engine: str = "local",
+  ray_address: str | None = None,
+  log: Callable[[str], object] = lambda _: None,
+) -> list[dict[str, Any]]:
+  """Runs the cells not already done; returns every cell's result, in the cells' order.
+
+  Args:
+    cells: the grid; keys must be unique.
+    store: where results are kept as they finish.
+    engine: "local" (this process) or "ray" (Ray tasks).
+    ray_address: with engine="ray": None starts a local Ray instance, else an address
+      to join (e.g. "ray://head:10001" or "auto").
+    log: progress notes: "cell k/n: key ..." as each one starts, finishes or is reused.
+
+  Raises:
+    ValidationError: duplicate keys, an unknown engine, or Ray asked for but not installed.
+  """
+  keys = [c.key for c in cells]
+  if len(set(keys)) != len(keys):
+    raise ValidationError(f"cell keys must be unique, got {keys}")
+  if engine not in ("local", "ray"):
+    raise ValidationError(f"engine must be 'local' or 'ray', got {engine!r}")
+  if engine == "ray" and not ray_available():
+    raise ValidationError("Ray is not installed: pip install -e '.[ray]', or run without --ray")
+  store.mkdir(parents=True, exist_ok=True)
+  results: dict[str, dict[str, Any]] = {}
+  todo = []
+  for cell in cells:
+    done = _stored(store, cell)
+    if done is not None:
+      results[cell.key] = done
+      log(f"cell {len(results)}/{len(cells)}: {cell.key} already done with the same settings")
+    else:
+      todo.append(cell)
+  if engine == "local":
+    for cell in todo:
+      log(f"cell {len(results) + 1}/{len(cells)}: {cell.key} running")
+      results[cell.key] = _run_one(cell)
+      _keep(store, cell, results[cell.key])
+      log(f"cell {len(results)}/{len(cells)}: {cell.key} done")
+  elif todo:
+    _run_on_ray(todo, results, store, len(cells), ray_address, log)
+  return [results[k] for k in keys]
+
+
+def _run_on_ray(
+  todo: list[Cell],
+  results: dict[str, dict[str, Any]],
+  store: pathlib.Path,
+  total: int,
+  address: str | None,
+  log: Callable[[str], object],
+) -> None:
+  import ray  # noqa: PLC0415  # The optional extra: imported only when asked for.
+
+  started_here = not ray.is_initialized()
+  if started_here:
+    ray.init(address=address, include_dashboard=False, log_to_driver=False, configure_logging=False)
+  try:
+    remote = ray.remote(_run_one)
+    pending = {remote.remote(cell): cell for cell in todo}
+    log(f"ray: {len(pending)} cells submitted to {ray.cluster_resources().get('CPU', 0):g} CPUs")
+    while pending:
+      ready, _ = ray.wait(list(pending), num_returns=1)
+      cell = pending.pop(ready[0])
+      results[cell.key] = ray.get(ready[0])
+      _keep(store, cell, results[cell.key])
+      log(f"cell {len(results)}/{total}: {cell.key} done on {results[cell.key]['worker']}")
+  finally:
+    if started_here:
+      ray.shutdown()

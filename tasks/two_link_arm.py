@@ -14,7 +14,8 @@ import numpy as np
 from fqi_mujoco import models
 from fqi_mujoco.errors import ValidationError
 
-_CONTROL_TIMESTEP = 0.05  # s, the paper's sampling period Ts.
+CONTROL_TIMESTEP = 0.05  # s, the paper's sampling period Ts.
+_SUBSTEPS = 5  # RK4 steps a control period, as the MJCF's 0.01 s timestep gives at Ts.
 DEFAULT_TIME_LIMIT = 10  # s, enough to stabilise from any state and then hold.
 _JOINTS = ("shoulder", "elbow")
 ANGLE_TOLERANCE = np.deg2rad(5.0)  # rad, half-width of the goal box on each angle.
@@ -109,14 +110,24 @@ def stabilize(
   random: Any = None,
   initial_state: Sequence[float] | None = None,
   goal_faces: GoalFaces | str = GoalFaces.INSIDE,
+  control_timestep: float = CONTROL_TIMESTEP,
   environment_kwargs: dict[str, Any] | None = None,
 ) -> control.Environment:
-  """Returns the paper's stabilisation task (see `Stabilize` for its spec)."""
+  """Returns the paper's stabilisation task (see `Stabilize` for its spec).
+
+  Args:
+    control_timestep: Ts, s. Another Ts keeps the integration scheme, 5 RK4 steps a period
+      (the physics timestep becomes Ts / 5); the consistency study halves it per level.
+  """
+  if not (np.isfinite(control_timestep) and control_timestep > 0):
+    raise ValidationError(f"control_timestep must be positive, got {control_timestep}")
   physics = Physics.from_xml_string(*get_model_and_assets())
+  if control_timestep != CONTROL_TIMESTEP:
+    physics.model.opt.timestep = control_timestep / _SUBSTEPS
   task = Stabilize(initial_state=initial_state, goal_faces=goal_faces, random=random)
   environment_kwargs = environment_kwargs or {}
   return control.Environment(
-    physics, task, time_limit=time_limit, control_timestep=_CONTROL_TIMESTEP, **environment_kwargs
+    physics, task, time_limit=time_limit, control_timestep=control_timestep, **environment_kwargs
   )
 
 

@@ -32,6 +32,9 @@ __all__ = [
   "CLIP_WARNING_FRACTION",
   "RewardFunction",
   "relabel_rewards",
+  "Block",
+  "build_block",
+  "assemble",
 ]
 
 CLIP_WARNING_FRACTION = 0.1  # Warn when more next states than this leave a dimension's bounds.
@@ -159,7 +162,7 @@ def build_model(
       too large for this machine's memory, or a non-finite next state (naming the core and
       action).
   """
-  physics, task = env.physics, env.task
+  physics = env.physics
   representable.check_state_is_qpos_qvel(env)
   if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
     raise ValidationError(f"action_repeat must be a positive integer, got {action_repeat!r}")
@@ -178,24 +181,73 @@ def build_model(
   )
   representable.reset_for_building(env)
   nstep = state.n_substeps(env) * action_repeat
-  period = nstep * physics.timestep()
-  model = state.raw_model(physics.model)
-  n_sets, n_actions = partition.n_sets, len(actions)
-  total = n_sets * n_actions
-  time_slice = state.component_slice(model, state.FULL_PHYSICS, int(mujoco.mjtState.mjSTATE_TIME))
+  total = partition.n_sets * len(actions)
+  block = build_block(
+    env,
+    partition,
+    actions,
+    0,
+    total,
+    n_substeps=nstep,
+    rewards=rewards,
+    n_threads=n_threads,
+    chunk_size=chunk_size,
+    progress=progress,
+  )
+  return assemble(partition, actions, [block], n_substeps=nstep, action_repeat=action_repeat)
 
-  reward = np.empty(total)
-  next_states = np.empty((total, dim))
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Block:
+  """Transitions start..stop-1 of a model: their rewards, next states and CSR memberships."""
+
+  start: int
+  stop: int
+  rewards: np.ndarray
+  next_states: np.ndarray
+  indptr: np.ndarray
+  indices: np.ndarray
+  degrees: np.ndarray
+
+
+def build_block(
+  env: control.Environment,
+  partition: ProductPartition,
+  actions: np.ndarray,
+  start: int,
+  stop: int,
+  *,
+  n_substeps: int,
+  rewards: RewardFunction | None = None,
+  n_threads: int | None = None,
+  chunk_size: int = 1 << 16,
+  progress: Callable[[int, int], object] | None = None,
+) -> Block:
+  """Transitions start..stop-1 (r = i * M + j), in chunks of chunk_size from `start`.
+
+  The part of `build_model` that a distributed build runs on each worker: blocks whose
+  bounds are multiples of chunk_size see exactly the chunks a local build does, so their
+  assembly is bit-identical to it. env must already be reset for building
+  (`representable.reset_for_building`).
+  """
+  physics, task = env.physics, env.task
+  n_threads = n_threads or len(os.sched_getaffinity(0))
+  period = n_substeps * physics.timestep()
+  model = state.raw_model(physics.model)
+  n_actions = len(actions)
+  time_slice = state.component_slice(model, state.FULL_PHYSICS, int(mujoco.mjtState.mjSTATE_TIME))
+  reward = np.empty(stop - start)
+  next_states = np.empty((stop - start, partition.ndim))
   parts = []  # Compressed memberships of each chunk, so the (n, 2**D) arrays stay small.
   batch = isinstance(task, BatchTask)
   datas = [mujoco.MjData(model) for _ in range(n_threads)]
   with rollout.Rollout(nthread=n_threads) as pool:
-    for start in range(0, total, chunk_size):
-      rows = np.arange(start, min(start + chunk_size, total))
+    for first in range(start, stop, chunk_size):
+      rows = np.arange(first, min(first + chunk_size, stop))
       states = partition.cores[rows // n_actions]
       controls = actions[rows % n_actions]
       initial = state.full_states(model, states)
-      out, _ = pool.rollout(model, datas, initial, controls[:, None, :], nstep=nstep)
+      out, _ = pool.rollout(model, datas, initial, controls[:, None, :], nstep=n_substeps)
       raw = state.qpos_qvel_of(model, out[:, -1])
       # MuJoCo resets a diverging simulation (bad qacc) to its initial state, time 0: a
       # trajectory whose clock did not advance over the whole period diverged.
@@ -209,13 +261,45 @@ def build_model(
           f"{actions[r % n_actions]}: {raw[np.argmax(bad)]}"
         )
       nxt = np.asarray(task.normalize_states(raw), dtype=float) if batch else raw
-      reward[rows] = _rewards(physics, task, rewards, states, controls, nxt)
-      next_states[rows] = nxt
+      local = rows - start
+      reward[local] = _rewards(physics, task, rewards, states, controls, nxt)
+      next_states[local] = nxt
       memberships = partition.memberships(nxt)
       parts.append(compress_memberships(memberships.indices, memberships.degrees))
       if progress is not None:
-        progress(int(rows[-1]) + 1, total)
+        progress(int(rows[-1]) + 1, stop)
   indptr, indices, degrees = _concatenate_compressed(parts)
+  return Block(start, stop, reward, next_states, indptr, indices, degrees)
+
+
+def assemble(
+  partition: ProductPartition,
+  actions: np.ndarray,
+  blocks: list[Block],
+  *,
+  n_substeps: int,
+  action_repeat: int = 1,
+) -> FuzzyModel:
+  """The model from blocks that cover every transition once, in order.
+
+  Reports the clipped fractions (a `ClippedStatesWarning` above `CLIP_WARNING_FRACTION`).
+  """
+  n_sets, n_actions = partition.n_sets, len(actions)
+  edges = [(b.start, b.stop) for b in blocks]
+  if (
+    not blocks
+    or edges[0][0] != 0
+    or edges[-1][1] != n_sets * n_actions
+    or any(a[1] != b[0] for a, b in zip(edges, edges[1:]))
+  ):
+    raise ValidationError(
+      f"blocks must cover transitions 0..{n_sets * n_actions} in order, got {edges}"
+    )
+  indptr, indices, degrees = _concatenate_compressed(
+    [(b.indptr, b.indices, b.degrees) for b in blocks]
+  )
+  next_states = np.concatenate([b.next_states for b in blocks])
+  reward = np.concatenate([b.rewards for b in blocks])
   clipped = clipped_fractions(partition, next_states)
   worst = int(np.argmax(clipped))
   if clipped[worst] > CLIP_WARNING_FRACTION:
@@ -224,7 +308,7 @@ def build_model(
       f"next states outside the partition's bounds, clipped: {shown}; widen the bounds of "
       f"{partition.dimensions[worst].name}",
       ClippedStatesWarning,
-      stacklevel=2,
+      stacklevel=3,
     )
   return FuzzyModel(
     partition=partition,
@@ -234,7 +318,7 @@ def build_model(
     indptr=indptr,
     indices=indices,
     degrees=degrees,
-    n_substeps=nstep,
+    n_substeps=n_substeps,
     action_repeat=action_repeat,
     clipped=clipped,
   )

@@ -80,6 +80,16 @@ def _ints() -> Callable[[str], tuple[int, ...]]:
   return parse
 
 
+def _levels(text: str) -> tuple[int, ...]:
+  try:
+    values = tuple(int(v) for v in text.split(","))
+  except ValueError:
+    raise argparse.ArgumentTypeError(f"must be comma-separated integers, got {text!r}") from None
+  if any(v not in (0, 1, 2, 3) for v in values):
+    raise argparse.ArgumentTypeError(f"must be levels 0 to 3, got {text!r}")
+  return values
+
+
 def _non_negative_int(text: str) -> int:
   try:
     value = int(text)
@@ -326,6 +336,44 @@ def build_parser() -> argparse.ArgumentParser:
   p.add_argument("--video", type=pathlib.Path, help="write a .mp4 or .gif of the rollout")
   p.add_argument("--json", type=pathlib.Path, help="write the trajectory as JSON")
   video_options(p)
+  quiet(p)
+
+  p = sub.add_parser("study", help="studies of the paper's open questions")
+  studies = p.add_subparsers(dest="study", required=True, metavar="STUDY", parser_class=_Parser)
+  p = studies.add_parser("consistency", help="denser cores: does the controller approach the best?")
+  p.add_argument("--out", type=str, required=True, help="directory for the study's files")
+  p.add_argument(
+    "--levels",
+    type=_levels,
+    default=(0, 1, 2),
+    metavar="L,...",
+    help="refinement levels, 0 (the paper's 7,056 sets) to 3 (default 0,1,2)",
+  )
+  p.add_argument(
+    "--rewards",
+    default="box,quadratic",
+    metavar="R,...",
+    help="box (eq. 14) and/or quadratic (default both)",
+  )
+  p.add_argument(
+    "--refine-ts",
+    action="store_true",
+    help="also halve Ts at each level (gamma^(Ts/0.05)), as separate cells",
+  )
+  p.add_argument(
+    "--ray",
+    nargs="?",
+    const="",
+    default=None,
+    metavar="ADDRESS",
+    help="run the cells as Ray tasks: a local instance, or join ADDRESS",
+  )
+  p.add_argument(
+    "--build-chunks",
+    type=_positive_int,
+    default=None,
+    help="with --ray: Ray tasks per model build (default 4)",
+  )
   quiet(p)
 
   sub.add_parser("specs", help="print the environment's specs and timing")

@@ -18,7 +18,7 @@ from fqi_mujoco.rendering.video import VideoSettings
 from fqi_mujoco.storage import json_file, saved_model
 from fqi_mujoco.tasks import two_link_arm
 
-__all__ = ["reproduce", "solve", "rollout", "evaluate", "leaderboard", "specs", "bench"]
+__all__ = ["reproduce", "solve", "rollout", "evaluate", "leaderboard", "study", "specs", "bench"]
 
 # How errors name the settings on the command line.
 _OPTION_NAMES = {
@@ -318,6 +318,34 @@ def leaderboard(args: argparse.Namespace, reporter: Reporter) -> int:
   )
   reporter.end_line()
   print(leaderboard_lib.markdown_table(payload["rows"]), end="")
+  return 0
+
+
+def study(args: argparse.Namespace, reporter: Reporter) -> int:
+  if not args.out.strip():
+    raise ValidationError(f"--out must name a directory, got {args.out!r}")
+  if args.build_chunks is not None and args.ray is None:
+    raise ValidationError("--build-chunks splits the model builds into Ray tasks: it needs --ray")
+  from fqi_mujoco.experiments import study as study_lib  # noqa: PLC0415
+
+  rewards = args.rewards.split(",")
+  bad = [r for r in rewards if r not in study_lib.REWARDS]
+  if bad:
+    raise ValidationError(f"--rewards must be among {list(study_lib.REWARDS)}, got {bad}")
+  engine = "local" if args.ray is None else "ray"
+  chunks = 0 if engine == "local" else (args.build_chunks or 4)
+  payload = study_lib.run(
+    pathlib.Path(args.out),
+    levels=args.levels,
+    rewards=rewards,
+    refine_ts=args.refine_ts,
+    engine=engine,
+    ray_address=args.ray or None,
+    build_chunks=chunks,
+    log=reporter.log,
+  )
+  reporter.end_line()
+  print(study_lib.markdown_table(payload["cells"]), end="")
   return 0
 
 

@@ -132,3 +132,35 @@ def returns_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[st
   ax.grid(alpha=0.3, axis="y")
   ax.legend(fontsize=8)
   return _save(figure, path)
+
+
+def consistency_figure(
+  rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]
+) -> pathlib.Path:
+  """The study's answer: held fraction and mean box-return against sets, log x.
+
+  One line per reward (and per Ts mode: refined-Ts cells dashed, never joined with the
+  fixed-Ts ones).
+  """
+  figure = Figure(figsize=(8.0, 7.0))
+  figure.subplots_adjust(left=0.11, right=0.97, top=0.93, bottom=0.08, hspace=0.25)
+  held_ax, return_ax = figure.subplots(2, 1, sharex=True)
+  series: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
+  for r in rows:
+    series.setdefault((r["reward"], r["ts_mode"]), []).append(r)
+  for (reward, mode), entries in sorted(series.items()):
+    entries = sorted(entries, key=lambda e: e["sets"])
+    sets = [e["sets"] for e in entries]
+    style = "-o" if mode == "fixed" else "--s"
+    label = f"{reward} reward" + ("" if mode == "fixed" else ", Ts halved per level")
+    held_ax.semilogx(sets, [e["held"] / e["starts"] for e in entries], style, label=label)
+    return_ax.semilogx(sets, [e["mean_box_return"] for e in entries], style, label=label)
+  held_ax.set_ylabel("held fraction of the 31 starts")
+  held_ax.set_ylim(-0.05, 1.05)
+  return_ax.set_ylabel("mean box return")
+  return_ax.set_xlabel("fuzzy sets (log scale)")
+  for ax in (held_ax, return_ax):
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=9)
+  figure.suptitle("Consistency: the controller as the cores get denser")
+  return _save(figure, path)

@@ -1,0 +1,295 @@
+"""The consistency study: does fuzzy Q-iteration approach the optimum as the cores get denser?
+
+The paper leaves this open (Section VII). The protocol is fixed so that results compare:
+- Levels: level 0 is the paper's partition; level L+1 puts a core midway between each
+  pair of neighbouring cores in every dimension (on the circle, 130 and 180 deg included):
+  7,056, 97,344 and 1,440,000 sets for levels 0-2. Ts = 0.05 s, gamma = 0.98, the 9
+  actions, the arm model and the default goal faces.
+- Rewards: `box`, eq. (14), the task's; `quadratic`, -(a1^2 + a2^2 + 0.05 a1'^2 +
+  0.05 a2'^2) at the next state (angles wrapped). A level's transitions are built once,
+  for both.
+- Solver: serial, to eps = 1e-8.
+- Starts: x0 = [-pi, -pi, 0, 0] and the 30 rest states a1 in {-150, -90, -30, 30, 90, 150}
+  deg, a2 in {-144, -72, 0, 72, 144} deg; each run for 10 s with the interpolated policy.
+- Measures: `held` (starts that enter the goal box and stay to the end) and
+  `mean_box_return`, the mean over starts of sum_k gamma^k r_box(x_k+1), k = 0..199, on
+  the 0.05 s grid, always with the box reward, so both rewards score on one scale.
+- `refine_ts`: Ts halves with each level, gamma^(Ts / 0.05) keeps the horizon; reported as
+  their own cells (`ts` "refined"), never mixed with the fixed-Ts ones.
+"""
+
+from collections.abc import Callable, Sequence
+import dataclasses
+import pathlib
+import resource
+import time
+from typing import Any
+
+import numpy as np
+
+from fqi_mujoco import tasks
+from fqi_mujoco.algorithm import actions as actions_lib
+from fqi_mujoco.algorithm import closed_loop, fuzzy_model, memory, q_iteration
+from fqi_mujoco.algorithm.partition import ProductPartition
+from fqi_mujoco.algorithm.policy import InterpolatedPolicy
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.experiments import cells, paper_setup
+from fqi_mujoco.storage import json_file, provenance
+from fqi_mujoco.tasks import two_link_arm
+
+__all__ = [
+  "REWARDS",
+  "LEVELS",
+  "StudyCell",
+  "refine",
+  "level_cores",
+  "starts",
+  "run",
+  "markdown_table",
+  "STUDY_JSON",
+]
+
+REWARDS = ("box", "quadratic")
+LEVELS = (0, 1, 2, 3)
+STUDY_JSON = "study.json"
+_EPS = 1e-8
+_SECONDS = 10.0
+_BASE_TS = two_link_arm.CONTROL_TIMESTEP  # 0.05 s.
+_SCORE_STEPS = 200  # k = 0..199 on the 0.05 s grid.
+_QUADRATIC_VELOCITY_WEIGHT = 0.05
+
+
+def refine(cores: np.ndarray, period: float | None) -> np.ndarray:
+  """Cores with the midpoint of each neighbouring pair inserted (and the wrap pair, cyclic)."""
+  cores = np.asarray(cores, dtype=float)
+  mids = (cores[:-1] + cores[1:]) / 2
+  if period is not None:
+    mids = np.append(mids, (cores[-1] + cores[0] + period) / 2)
+  return np.sort(np.concatenate([cores, mids]))
+
+
+def level_cores(level: int) -> tuple[np.ndarray, np.ndarray]:
+  """(angle cores, velocity cores) of a level, rad and rad/s."""
+  if level not in LEVELS:
+    raise ValidationError(f"levels must be among {list(LEVELS)}, got {level!r}")
+  angles = np.deg2rad(np.asarray(paper_setup.ANGLE_CORES_DEG, dtype=float))
+  velocities = np.deg2rad(np.asarray(paper_setup.VELOCITY_CORES_DEG, dtype=float))
+  for _ in range(level):
+    angles, velocities = refine(angles, 2 * np.pi), refine(velocities, None)
+  return angles, velocities
+
+
+def partition(level: int) -> ProductPartition:
+  angles, velocities = level_cores(level)
+  return paper_setup.arm_partition(np.rad2deg(angles), np.rad2deg(velocities))
+
+
+def starts() -> np.ndarray:
+  """(31, 4) the study's start states: Fig. 3's x0, then 30 rest states."""
+  rest = [(a1, a2) for a1 in (-150, -90, -30, 30, 90, 150) for a2 in (-144, -72, 0, 72, 144)]
+  x = [list(paper_setup.X0)] + [[np.deg2rad(a1), np.deg2rad(a2), 0.0, 0.0] for a1, a2 in rest]
+  return np.array(x)
+
+
+def quadratic_rewards(
+  states: np.ndarray, actions: np.ndarray, next_states: np.ndarray
+) -> np.ndarray:
+  """-(a1^2 + a2^2 + 0.05 a1'^2 + 0.05 a2'^2) at the (normalised) next states."""
+  del states, actions
+  a = two_link_arm.wrap_angles(next_states[:, :2])
+  w = next_states[:, 2:]
+  return -((a**2).sum(axis=1) + _QUADRATIC_VELOCITY_WEIGHT * (w**2).sum(axis=1))
+
+
+def _environment(ts: float, seconds: float | None = None) -> Any:
+  kwargs: dict[str, Any] = {"control_timestep": ts}
+  if seconds is not None:
+    kwargs["time_limit"] = seconds
+  return tasks.load(paper_setup.DOMAIN, paper_setup.TASK, task_kwargs=kwargs)
+
+
+@dataclasses.dataclass(frozen=True)
+class StudyCell:
+  """One level at one time step, solved for each reward and run from every start.
+
+  Attributes:
+    level: the refinement level.
+    rewards: which of REWARDS.
+    refined_ts: whether Ts halves with the level.
+    build_chunks: with `engine="ray"`, split the model build into this many Ray tasks
+      of whole chunks of cores (0: build in this cell's own task).
+  """
+
+  level: int
+  rewards: tuple[str, ...]
+  refined_ts: bool = False
+  build_chunks: int = 0
+
+  @property
+  def ts(self) -> float:
+    return _BASE_TS / 2**self.level if self.refined_ts else _BASE_TS
+
+  @property
+  def gamma(self) -> float:
+    return paper_setup.GAMMA ** (self.ts / _BASE_TS)
+
+  @property
+  def key(self) -> str:
+    return f"level{self.level}-{'refined' if self.refined_ts else 'fixed'}-ts"
+
+  def settings(self) -> dict[str, Any]:
+    return {
+      "level": self.level,
+      "rewards": list(self.rewards),
+      "ts": self.ts,
+      "gamma": self.gamma,
+      "eps": _EPS,
+      "starts": len(starts()),
+      "seconds": _SECONDS,
+    }
+
+  def run(self) -> dict[str, Any]:
+    start = time.perf_counter()
+    env = _environment(self.ts)
+    part = partition(self.level)
+    acts = actions_lib.bound_levels(env.action_spec())
+    if self.build_chunks > 0:
+      from fqi_mujoco.experiments import ray_engine  # noqa: PLC0415  # Only with Ray.
+
+      model = ray_engine.build_model(
+        lambda: _environment(self.ts), part, acts, chunks=self.build_chunks
+      )
+    else:
+      model = fuzzy_model.build_model(env, part, acts)
+    build = time.perf_counter() - start
+    out = []
+    for reward in self.rewards:
+      solved_model = (
+        model
+        if reward == "box"
+        else fuzzy_model.relabel_rewards(model, env, rewards=quadratic_rewards)
+      )
+      result = q_iteration.serial_q_iteration(solved_model, gamma=self.gamma, eps=_EPS)
+      held, returns = _score(self.ts, part, result.theta, acts, self.gamma)
+      out.append(
+        {
+          "level": self.level,
+          "reward": reward,
+          "ts": self.ts,
+          "ts_mode": "refined" if self.refined_ts else "fixed",
+          "gamma": self.gamma,
+          "sets": model.n_sets,
+          "transitions": model.n_transitions,
+          "iterations": result.iterations,
+          "converged": result.converged,
+          "theta_min": float(result.theta.min()),
+          "theta_max": float(result.theta.max()),
+          "held": held,
+          "starts": len(returns),
+          "mean_box_return": float(np.mean(returns)),
+          "box_returns": [float(r) for r in returns],
+          "build_seconds": build,
+          "solve_seconds": result.solve_seconds,
+        }
+      )
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    for entry in out:
+      entry["peak_mb"] = peak
+    return {"cells": out}
+
+
+def _score(
+  ts: float, part: ProductPartition, theta: np.ndarray, acts: np.ndarray, gamma: float
+) -> tuple[int, list[float]]:
+  """(held, box returns): every start run for 10 s, scored on the 0.05 s grid."""
+  env = _environment(ts, _SECONDS)
+  policy = InterpolatedPolicy(part, theta, acts)
+  stride = int(round(_BASE_TS / ts))
+  held, returns = 0, []
+  for x0 in starts():
+    trajectory = closed_loop.closed_loop(env, policy, x0, seconds=_SECONDS, gamma=gamma)
+    inside = two_link_arm.in_goal(trajectory.states)
+    held += int(trajectory.time_to_goal_s is not None)
+    on_grid = inside[stride::stride][:_SCORE_STEPS]  # x_{k+1}, k = 0..199, every 0.05 s.
+    box = np.where(on_grid, 0.0, -1.0)
+    returns.append(float(np.sum(paper_setup.GAMMA ** np.arange(len(box)) * box)))
+  return held, returns
+
+
+def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
+  """The study's cells as a markdown table."""
+  lines = [
+    "| level | Ts, s | reward | sets | iterations | theta* range | held | mean box return "
+    "| build s | solve s | peak MB |",
+    "|---|---|---|---|---|---|---|---|---|---|---|",
+  ]
+  for r in rows:
+    lines.append(
+      f"| {r['level']} | {r['ts']:g} | {r['reward']} | {r['sets']:,} | {r['iterations']} | "
+      f"[{r['theta_min']:.2f}, {r['theta_max']:.2f}] | {r['held']}/{r['starts']} | "
+      f"{r['mean_box_return']:.2f} | {r['build_seconds']:.1f} | {r['solve_seconds']:.1f} | "
+      f"{r['peak_mb']:,.0f} |"
+    )
+  return "\n".join(lines) + "\n"
+
+
+def run(
+  out: pathlib.Path,
+  *,
+  levels: Sequence[int] = (0, 1, 2),
+  rewards: Sequence[str] = REWARDS,
+  refine_ts: bool = False,
+  engine: str = "local",
+  ray_address: str | None = None,
+  build_chunks: int = 0,
+  log: Callable[[str], object] = lambda _: None,
+) -> dict[str, Any]:
+  """Runs the study's cells (resuming those already kept in out/cells) and writes its files.
+
+  Writes: out/study.json (`cells`: one entry per level, reward and Ts mode),
+  out/consistency.png and out/consistency.md.
+
+  Raises:
+    ValidationError: unknown levels or rewards, or Ray asked for without the extra.
+  """
+  levels = sorted(set(int(level) for level in levels))
+  for level in levels:
+    level_cores(level)
+  rewards = tuple(dict.fromkeys(rewards))
+  bad = [r for r in rewards if r not in REWARDS]
+  if bad or not rewards:
+    raise ValidationError(f"rewards must be among {list(REWARDS)}, got {list(rewards)}")
+  if build_chunks and engine != "ray":
+    raise ValidationError("build_chunks splits the build into Ray tasks: it needs engine='ray'")
+  grid = [StudyCell(level, rewards, False, build_chunks) for level in levels]
+  if refine_ts:
+    grid += [StudyCell(level, rewards, True, build_chunks) for level in levels]
+  for cell in grid:
+    n_sets = partition_sizes(cell.level)
+    memory.check_fits(
+      memory.model_bytes(n_sets, paper_setup.N_ACTIONS, 4),
+      what=f"level {cell.level}'s model of {n_sets:,} sets",
+    )
+  results = cells.run_cells(
+    grid, store=out / "cells", engine=engine, ray_address=ray_address, log=log
+  )
+  rows = [entry for result in results for entry in result["cells"]]
+  payload = {
+    "protocol": __doc__.split("\n\n", 1)[1].strip(),
+    "cells": rows,
+    "versions": provenance.versions(),
+  }
+  json_file.write_json(out / STUDY_JSON, payload)
+  from fqi_mujoco.rendering import figures  # noqa: PLC0415
+  from fqi_mujoco.storage.atomic import atomic_path  # noqa: PLC0415
+
+  figures.consistency_figure(rows, out / "consistency.png")
+  with atomic_path(out / "consistency.md") as tmp:
+    tmp.write_text(markdown_table(rows))
+  return payload
+
+
+def partition_sizes(level: int) -> int:
+  """The number of sets at a level."""
+  angles, velocities = level_cores(level)
+  return len(angles) ** 2 * len(velocities) ** 2

@@ -1,0 +1,141 @@
+"""The consistency study: levels, rewards, resumable cells, and Ray beside the local engine."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from fqi_mujoco import tasks
+from fqi_mujoco.algorithm import actions, fuzzy_model
+from fqi_mujoco.experiments import cells, study
+from fqi_mujoco.tasks import two_link_arm
+
+
+def test_levels_insert_midpoints_on_the_circle_too():
+  assert [study.partition_sizes(level) for level in (0, 1, 2)] == [7056, 97344, 1440000]
+  angles, velocities = study.level_cores(1)
+  assert len(angles) == 24 and len(velocities) == 13
+  np.testing.assert_allclose(np.rad2deg(angles)[-1], 155.0)  # Between 130 and 180 = -180.
+  np.testing.assert_allclose(np.rad2deg(velocities)[:3], [-360, -270, -180])
+  # Every level keeps the cores of the level before.
+  coarse, _ = study.level_cores(0)
+  assert np.isin(np.round(coarse, 12), np.round(angles, 12)).all()
+
+
+def test_starts_and_the_quadratic_reward():
+  x = study.starts()
+  assert x.shape == (31, 4) and np.array_equal(x[0], [-np.pi, -np.pi, 0, 0])
+  assert np.all(x[1:, 2:] == 0) and len({tuple(r) for r in x}) == 31
+  nxt = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, -2.0, 3.0, 4.0], [np.pi + 0.5, 0.0, 0.0, 0.0]])
+  rho = study.quadratic_rewards(nxt, None, nxt)
+  np.testing.assert_allclose(rho, [0.0, -(1 + 4 + 0.05 * 9 + 0.05 * 16), -((0.5 - np.pi) ** 2)])
+
+
+def test_refined_time_step_keeps_the_horizon_and_the_integration():
+  cell = study.StudyCell(2, study.REWARDS, refined_ts=True)
+  assert cell.ts == pytest.approx(0.0125) and cell.gamma == pytest.approx(0.98**0.25)
+  env = tasks.load("two_link_arm", "stabilize", task_kwargs={"control_timestep": 0.025})
+  assert env.control_timestep() == 0.025 and env.physics.timestep() == pytest.approx(0.005)
+  fixed = study.StudyCell(2, study.REWARDS)
+  assert fixed.ts == 0.05 and fixed.gamma == 0.98 and fixed.key != cell.key
+
+
+def _run_cli(*args):
+  code = (
+    "import sys; from fqi_mujoco.app import cli; status = cli.main(sys.argv[1:]); "
+    "print('RAY_IMPORTED', 'ray' in sys.modules); sys.exit(status)"
+  )
+  result = subprocess.run(
+    [sys.executable, "-c", code, *args],
+    capture_output=True,
+    text=True,
+    timeout=900,
+    env={**os.environ, "MUJOCO_GL": "disable"},
+  )
+  assert result.returncode == 0, result.stderr
+  return result
+
+
+@pytest.fixture(scope="module")
+def local_study(tmp_path_factory):
+  out = tmp_path_factory.mktemp("study")
+  result = _run_cli("study", "consistency", "--levels", "0", "--out", str(out))
+  return out, result
+
+
+def test_local_study_writes_its_files_without_ray(local_study):
+  out, result = local_study
+  assert "RAY_IMPORTED False" in result.stdout
+  payload = json.loads((out / "study.json").read_text())
+  rows = payload["cells"]
+  assert [(r["level"], r["reward"], r["ts_mode"]) for r in rows] == [
+    (0, "box", "fixed"),
+    (0, "quadratic", "fixed"),
+  ]
+  for r in rows:
+    assert r["sets"] == 7056 and r["starts"] == 31 and 0 <= r["held"] <= 31
+    assert r["converged"] and -1 / (1 - 0.98) <= r["mean_box_return"] <= 0
+    assert len(r["box_returns"]) == 31
+  box = rows[0]
+  # The box reward's theta* is a discounted count of -1s: within [-1 / (1 - gamma), 0].
+  assert -50 <= box["theta_min"] <= box["theta_max"] <= 0
+  assert (out / "consistency.png").stat().st_size > 0
+  assert "| 0 | 0.05 | box | 7,056 |" in (out / "consistency.md").read_text()
+
+
+def test_a_rerun_resumes_from_the_kept_cells(local_study):
+  out, _ = local_study
+  again = _run_cli("study", "consistency", "--levels", "0", "--out", str(out))
+  assert "already done with the same settings" in again.stderr
+
+
+def _require_ray():
+  if not cells.ray_available():
+    if os.environ.get("CI"):
+      pytest.fail("Ray is not installed on this CI machine: install the project with '.[ray]'")
+    pytest.skip("Ray is not installed (pip install -e '.[ray]'): the optional engine is untested")
+
+
+def test_ray_build_is_bit_identical_to_the_local_build():
+  _require_ray()
+  import ray
+
+  from fqi_mujoco.experiments import ray_engine
+
+  part = study.partition(0)
+  make = lambda: tasks.load("two_link_arm", "stabilize")  # noqa: E731
+  env = make()
+  acts = actions.bound_levels(env.action_spec())
+  local = fuzzy_model.build_model(env, part, acts, chunk_size=1 << 14)
+  ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+  try:
+    assert len(ray_engine.block_bounds(local.n_transitions, 3)) == 1  # One chunk of 65536.
+    # Smaller chunks so that there really are several blocks.
+    ray_engine._CHUNK = 1 << 14
+    assert len(ray_engine.block_bounds(local.n_transitions, 4, 1 << 14)) == 4
+    distributed = ray_engine.build_model(make, part, acts, chunks=4)
+  finally:
+    ray_engine._CHUNK = 1 << 16
+    ray.shutdown()
+  for name in ("rewards", "next_states", "indptr", "indices", "degrees", "clipped"):
+    np.testing.assert_array_equal(getattr(distributed, name), getattr(local, name), err_msg=name)
+
+
+def test_ray_study_cells_equal_the_local_ones(local_study, tmp_path):
+  _require_ray()
+  out, _ = local_study
+  result = _run_cli(
+    "study", "consistency", "--levels", "0", "--out", str(tmp_path), "--ray", "--build-chunks", "2"
+  )
+  assert "RAY_IMPORTED True" in result.stdout
+  local = json.loads((out / "study.json").read_text())["cells"]
+  remote = json.loads((tmp_path / "study.json").read_text())["cells"]
+  assert cells.without_timings(remote) == cells.without_timings(local)
+
+
+def test_arm_control_timestep_must_be_positive():
+  with pytest.raises(ValueError, match="control_timestep"):
+    two_link_arm.stabilize(control_timestep=0.0)

@@ -53,6 +53,11 @@ def test_quick_bench_reports_every_key(tmp_path):
     assert g["transitions"] == 9 * g["sets"] and g["converged"]
     assert g["iterations_to_eps"] > 0 and g["peak_mb"] > 0 and g["us_per_transition"] > 0
   assert report["render"]["fps"] > 0
+  suite = report["suite_build"]
+  assert suite["problem"] == "cartpole/swingup" and suite["transitions"] == 5**4 * 3
+  np.testing.assert_allclose(
+    suite["batch_over_rollout"], suite["batch_build_s"] / suite["rollout_s"]
+  )
   # The printed table shows the report's own figures.
   assert f"build / floor = {build['build_over_floor']:.2f}" in result.stdout
   assert f"serial / scipy = {sweep['serial_over_scipy']:.2f}" in result.stdout

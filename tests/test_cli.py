@@ -141,7 +141,7 @@ def test_rollout_and_solve_and_specs(reproduced, tmp_path):
     (["reproduce", "--gamma", "1.0"], "--gamma"),
     (["reproduce", "--max-iterations", "0"], "--max-iterations"),
     (["reproduce", "--angle-cores", "a,b"], "--angle-cores"),
-    (["rollout", "missing.npz", "--x0", "1,2"], "--x0"),
+    (["rollout", "missing.npz", "--x0", "1,a"], "--x0"),
     (["reproduce", "--angle-cores=10,0,-10", "--no-video"], "strictly increasing"),
     (["reproduce", "--seconds", "0.07", "--no-video"], "seconds"),
     (["reproduce", "--fps", "33"], "fps"),

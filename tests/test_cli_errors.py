@@ -35,7 +35,7 @@ def _one_line_error(result, *needles):
     (["reproduce", "--no-video", "--angle-cores=0,400"], ["--angle-cores", "one turn"]),
     (["reproduce", "--no-video", "--velocity-cores=-36000,0,36000"], ["--velocity-cores", "deg/s"]),
     (["reproduce", "--no-video", "--seconds", "1e12"], ["trajectory", "GiB"]),
-    (["rollout", "m.npz", "--x0", "1,2,3"], ["--x0"]),
+    (["rollout", "m.npz", "--x0", "1,b"], ["--x0"]),
   ],
 )
 def test_bad_values_are_one_line(args, needles, tmp_path):

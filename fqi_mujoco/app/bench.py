@@ -17,6 +17,7 @@ from typing import Any
 
 from dm_control.rl import control
 import mujoco
+from mujoco import rollout
 import numpy as np
 import scipy.sparse
 
@@ -41,6 +42,7 @@ TARGETS = {
   "reproduce_peak_mb_max": 600.0,
   "million_sets_s_max": 900.0,
   "million_sets_peak_gib_max": 8.0,
+  "suite_build_over_rollout_max": 2.0,
 }
 _DEFAULT_SIZES = "paper,20:11,28:15,36:27"  # 7056 up to 944,784 sets.
 _QUICK_SIZES = "6:3,8:5"
@@ -227,6 +229,53 @@ def _growth_section(sizes: list[str], eps: float, log: Log) -> list[dict[str, An
   return rows
 
 
+def _suite_build_section(quick: bool, log: Log) -> dict[str, Any]:
+  """Building a suite task's model: batch rewards and get_reward against the rollout alone."""
+  import warnings  # noqa: PLC0415
+
+  from fqi_mujoco.experiments import leaderboard, problems, suite_rewards  # noqa: PLC0415
+
+  problem = problems.get("cartpole", "swingup")
+  if quick:
+    problem = leaderboard.quick_problem(problem)
+  log(f"suite build: {problem.name}, {problem.n_sets} sets, batch rewards and get_reward")
+  env = problem.environment()
+  partition, acts = problem.partition(env), problem.actions(env)
+  model = state.raw_model(env.physics.model)
+  n = partition.n_sets * len(acts)
+  initial = state.full_states(model, partition.cores[np.arange(n) // len(acts)])
+  controls = acts[np.arange(n) % len(acts)][:, None, :]
+  nstep = state.n_substeps(env) * problem.action_repeat
+  threads = len(os.sched_getaffinity(0))
+  datas = [mujoco.MjData(model) for _ in range(threads)]
+  with rollout.Rollout(nthread=threads) as pool:
+    rollout_s = _median(lambda: pool.rollout(model, datas, initial, controls, nstep=nstep), 1)
+  rewards = suite_rewards.batch_rewards(problem.domain, env)
+
+  def build(batch: bool) -> None:
+    with warnings.catch_warnings():
+      warnings.simplefilter("ignore", fuzzy_model.ClippedStatesWarning)
+      fuzzy_model.build_model(
+        env,
+        partition,
+        acts,
+        action_repeat=problem.action_repeat,
+        rewards=rewards if batch else None,
+      )
+
+  batch_s = _median(lambda: build(True), 1)
+  generic_s = _median(lambda: build(False), 1)
+  return {
+    "problem": problem.name,
+    "transitions": n,
+    "rollout_s": rollout_s,
+    "batch_build_s": batch_s,
+    "generic_build_s": generic_s,
+    "batch_over_rollout": batch_s / rollout_s,
+    "generic_over_rollout": generic_s / rollout_s,
+  }
+
+
 def _render_section(frames: int, width: int, height: int, log: Log) -> dict[str, Any]:
   log(f"rendering: {frames} frames at {width}x{height}")
   env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK)
@@ -284,6 +333,13 @@ def format_table(report: dict[str, Any]) -> str:
       f"{g['parallel_sweep_ms']:<12.2f} {g['iterations_to_eps']:<6} "
       f"{g['wall_s']:<8.1f} {g['peak_mb']:.0f}"
     )
+  u = report["suite_build"]
+  lines += [
+    f"suite model build: {u['problem']}, {u['transitions']} transitions",
+    f"  rollout alone {u['rollout_s']:.2f} s | with batch rewards {u['batch_build_s']:.2f} s "
+    f"({u['batch_over_rollout']:.2f}x; target <= {t['suite_build_over_rollout_max']}) | "
+    f"with get_reward {u['generic_build_s']:.2f} s ({u['generic_over_rollout']:.1f}x)",
+  ]
   r = report["render"]
   lines.append(f"rendering ({r['backend']}): {r['fps']:.1f} frames/s at {r['width']}x{r['height']}")
   return "\n".join(lines)
@@ -331,6 +387,7 @@ def run(
     "sweep": _sweep_section(model, 5 if quick else 50, log),
     "end_to_end": _end_to_end_section(quick, 1 if quick else 3, log),
     "growth": _growth_section(sizes, q_iteration.DEFAULT_EPS, log),
+    "suite_build": _suite_build_section(quick, log),
     "render": _render_section(
       5 if quick else 100, 160 if quick else 640, 120 if quick else 480, log
     ),

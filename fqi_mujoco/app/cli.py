@@ -42,14 +42,40 @@ _positive_float = _float_where(lambda v: math.isfinite(v) and v > 0, "a positive
 _gamma = _float_where(lambda v: 0 <= v < 1, "in [0, 1)")
 
 
-def _positive_int(text: str) -> int:
-  try:
-    value = int(text)
-  except ValueError:
-    raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-  if value < 1:
-    raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
-  return value
+def _ints_where(check: Callable[[int], bool], requirement: str) -> Callable[[str], tuple[int, ...]]:
+  """An argparse type: comma-separated integers that all satisfy check."""
+
+  def parse(text: str) -> tuple[int, ...]:
+    try:
+      values = tuple(int(v) for v in text.split(","))
+    except ValueError:
+      raise argparse.ArgumentTypeError(f"must be comma-separated integers, got {text!r}") from None
+    if not all(check(v) for v in values):
+      raise argparse.ArgumentTypeError(f"must be {requirement}, got {text!r}")
+    return values
+
+  return parse
+
+
+def _int_where(check: Callable[[int], bool], requirement: str) -> Callable[[str], int]:
+  """An argparse type: one integer that satisfies check."""
+  several = _ints_where(check, requirement)
+
+  def parse(text: str) -> int:
+    if "," in text:
+      raise argparse.ArgumentTypeError(f"must be one integer, got {text!r}")
+    return several(text)[0]
+
+  return parse
+
+
+_positive_int = _int_where(lambda v: v >= 1, ">= 1")
+_non_negative_int = _int_where(lambda v: v >= 0, ">= 0")
+_levels = _ints_where(lambda v: v in (0, 1, 2, 3), "levels 0 to 3")
+
+
+def _ints() -> Callable[[str], tuple[int, ...]]:
+  return _ints_where(lambda v: v >= 2, "all >= 2")
 
 
 def _floats(count: int | None = None) -> Callable[[str], tuple[float, ...]]:
@@ -65,39 +91,6 @@ def _floats(count: int | None = None) -> Callable[[str], tuple[float, ...]]:
     return values
 
   return parse
-
-
-def _ints() -> Callable[[str], tuple[int, ...]]:
-  def parse(text: str) -> tuple[int, ...]:
-    try:
-      values = tuple(int(v) for v in text.split(","))
-    except ValueError:
-      raise argparse.ArgumentTypeError(f"must be comma-separated integers, got {text!r}") from None
-    if any(v < 2 for v in values):
-      raise argparse.ArgumentTypeError(f"must all be >= 2, got {text!r}")
-    return values
-
-  return parse
-
-
-def _levels(text: str) -> tuple[int, ...]:
-  try:
-    values = tuple(int(v) for v in text.split(","))
-  except ValueError:
-    raise argparse.ArgumentTypeError(f"must be comma-separated integers, got {text!r}") from None
-  if any(v not in (0, 1, 2, 3) for v in values):
-    raise argparse.ArgumentTypeError(f"must be levels 0 to 3, got {text!r}")
-  return values
-
-
-def _non_negative_int(text: str) -> int:
-  try:
-    value = int(text)
-  except ValueError:
-    raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-  if value < 0:
-    raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-  return value
 
 
 def _output_file(path: pathlib.Path, option: str) -> None:
@@ -189,6 +182,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--height", type=_positive_int, default=v.height, help="video height, px")
     p.add_argument("--fps", type=_positive_float, default=v.fps, help="video frame rate")
 
+  def ray_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+      "--ray",
+      nargs="?",
+      const="",
+      default=None,
+      metavar="ADDRESS",
+      help="run the cells as Ray tasks: a local instance, or join ADDRESS",
+    )
+
   def quiet(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress output")
 
@@ -223,52 +226,19 @@ def build_parser() -> argparse.ArgumentParser:
   p.add_argument(
     "--max-iterations", type=_positive_int, default=None, help="default: the problem's"
   )
-  p.add_argument(
-    "--sizes",
-    type=_ints(),
-    metavar="N,...",
-    default=None,
-    help="cores per state dimension, qpos then qvel (default: the problem's)",
+  overrides = (  # (option, type, metavar, help); each defaults to the problem's own value.
+    ("--sizes", _ints(), "N,...", "cores per state dimension, qpos then qvel"),
+    ("--velocity-bounds", _floats(), "V,...", "+-bound per velocity dimension, one or one each"),
+    ("--spacing", str, "even|packed[,...]", "core spacing, for all dimensions or one each"),
+    ("--action-repeat", _positive_int, "K", "the model's period in the env's control steps"),
+    ("--action-levels", _positive_int, "L", "levels per actuator from its minimum to maximum"),
+    ("--angle-cores", _floats(), "DEG,...", "two_link_arm only: angle cores in degrees"),
+    ("--velocity-cores", _floats(), "DEG_S,...", "two_link_arm only: velocity cores in deg/s"),
   )
-  p.add_argument(
-    "--velocity-bounds",
-    type=_floats(),
-    metavar="V,...",
-    default=None,
-    help="+-bound per velocity dimension, one for all or one each",
-  )
-  p.add_argument(
-    "--spacing",
-    default=None,
-    metavar="even|packed[,...]",
-    help="core spacing, for all dimensions or one each",
-  )
-  p.add_argument(
-    "--action-repeat",
-    type=_positive_int,
-    default=None,
-    help="the model's control period, in the environment's control steps",
-  )
-  p.add_argument(
-    "--action-levels",
-    type=_positive_int,
-    default=None,
-    help="levels per actuator from its minimum to its maximum",
-  )
-  p.add_argument(
-    "--angle-cores",
-    type=_floats(),
-    metavar="DEG,...",
-    default=None,
-    help="two_link_arm only: angle cores in degrees (default: the paper's)",
-  )
-  p.add_argument(
-    "--velocity-cores",
-    type=_floats(),
-    metavar="DEG_S,...",
-    default=None,
-    help="two_link_arm only: velocity cores in deg/s (default: the paper's)",
-  )
+  for option, kind, metavar, text in overrides:
+    p.add_argument(
+      option, type=kind, metavar=metavar, default=None, help=f"{text} (default: the problem's)"
+    )
   p.add_argument(
     "--goal-faces",
     choices=goal_faces,
@@ -309,14 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
     help="5 cores a dimension and 1 episode: a smoke run of the pipeline",
   )
   p.add_argument("--no-video", action="store_true", help="skip the videos")
-  p.add_argument(
-    "--ray",
-    nargs="?",
-    const="",
-    default=None,
-    metavar="ADDRESS",
-    help="run the cells as Ray tasks: a local instance, or join ADDRESS",
-  )
+  ray_option(p)
   quiet(p)
 
   p = sub.add_parser("rollout", help="roll a saved model out from a state; optional video")
@@ -360,14 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
     action="store_true",
     help="also halve Ts at each level (gamma^(Ts/0.05)), as separate cells",
   )
-  p.add_argument(
-    "--ray",
-    nargs="?",
-    const="",
-    default=None,
-    metavar="ADDRESS",
-    help="run the cells as Ray tasks: a local instance, or join ADDRESS",
-  )
+  ray_option(p)
   p.add_argument(
     "--build-chunks",
     type=_positive_int,

@@ -157,15 +157,7 @@ def solve(args: argparse.Namespace, reporter: Reporter) -> int:
     raise ValidationError(f"--output must end in .npz, got {str(args.output)!r}")
   problem = _problem(args)
   solved = problems.solve(problem, progress=reporter.progress)
-  saved_model.save_result(
-    args.output,
-    solved.result,
-    solved.model,
-    domain=problem.domain,
-    task=problem.task,
-    task_kwargs=dict(problem.task_kwargs),
-    env=solved.env,
-  )
+  solved.save(args.output)
   result = solved.result
   if not result.converged:
     reporter.warn(f"warning: not converged within --max-iterations {problem.max_iterations}")

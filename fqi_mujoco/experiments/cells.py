@@ -40,8 +40,8 @@ class Cell(Protocol):
     """What decides the result (JSON-able): a stored result with other settings is redone."""
     ...
 
-  def run(self) -> dict[str, Any]:
-    """Computes the cell's result (JSON-able)."""
+  def run(self, log: Callable[[str], object]) -> dict[str, Any]:
+    """Computes the cell's result (JSON-able), reporting its stages to log."""
     ...
 
 
@@ -77,8 +77,12 @@ def _keep(store: pathlib.Path, cell: Cell, result: dict[str, Any]) -> None:
   json_file.write_json(store / f"{cell.key}.json", {"settings": cell.settings(), "result": result})
 
 
-def _run_one(cell: Cell) -> dict[str, Any]:
-  result = cell.run()
+def _prefixed(log: Callable[[str], object], where: str) -> Callable[[str], object]:
+  return lambda stage: log(f"{where}: {stage}")
+
+
+def _run_one(cell: Cell, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
+  result = cell.run(log)
   result["worker"] = f"{os.uname().nodename}:{os.getpid()}"
   return result
 
@@ -123,8 +127,9 @@ def run_cells(
       todo.append(cell)
   if engine == "local":
     for cell in todo:
-      log(f"cell {len(results) + 1}/{len(cells)}: {cell.key} running")
-      results[cell.key] = _run_one(cell)
+      where = f"cell {len(results) + 1}/{len(cells)}: {cell.key}"
+      log(f"{where} running")
+      results[cell.key] = _run_one(cell, _prefixed(log, where))
       _keep(store, cell, results[cell.key])
       log(f"cell {len(results)}/{len(cells)}: {cell.key} done")
   elif todo:

@@ -21,7 +21,7 @@ from fqi_mujoco.algorithm.policy import PolicyKind
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import cells, environments, evaluation, problems
 from fqi_mujoco.experiments.problems import Problem
-from fqi_mujoco.storage import json_file, provenance, saved_model
+from fqi_mujoco.storage import json_file, markdown, provenance, saved_model
 
 __all__ = ["ProblemCell", "run", "markdown_table", "quick_problem", "LEADERBOARD_JSON"]
 
@@ -92,23 +92,17 @@ class ProblemCell:
       "seed": self.seed,
     }
 
-  def run(self) -> dict[str, Any]:
+  def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
     rows, model = [], None
     for problem in self.problems:
+      log(f"solving {problem.name}")
       start = time.perf_counter()
       solved = problems.solve(problem, model=model)
       reused = model is not None
       model = solved.model
       path = pathlib.Path(self.models_dir) / f"{problem.domain}_{problem.task}.npz"
-      saved_model.save_result(
-        path,
-        solved.result,
-        solved.model,
-        domain=problem.domain,
-        task=problem.task,
-        task_kwargs=dict(problem.task_kwargs),
-        env=solved.env,
-      )
+      solved.save(path)
+      log(f"evaluating {problem.name}: {self.episodes} episodes")
       scored = evaluation.evaluate(saved_model.load(path), episodes=self.episodes, seed=self.seed)
       rows.append(
         {
@@ -153,22 +147,34 @@ def _cells(
 
 def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
   """The leaderboard as a markdown table."""
-  lines = [
-    "| problem | sets | actions | build s | solve s | iterations "
-    "| interpolated mean / min | greedy mean / min | target |",
-    "|---|---|---|---|---|---|---|---|---|",
-  ]
+  headers = (
+    "problem",
+    "sets",
+    "actions",
+    "build s",
+    "solve s",
+    "iterations",
+    "interpolated mean / min",
+    "greedy mean / min",
+    "target",
+  )
+  cells = []
   for r in rows:
     p = r["policies"]
-    target = "paper's setup" if r["target"] is None else f">= {r['target']:g}"
-    reused = " (model reused)" if r["model_reused"] else ""
-    lines.append(
-      f"| {r['problem']} | {r['sets']:,} | {r['actions']} | {r['build_seconds']:.1f}{reused} | "
-      f"{r['solve_seconds']:.1f} | {r['iterations']} | "
-      f"{p['interpolated']['mean']:.1f} / {p['interpolated']['min']:.1f} | "
-      f"{p['greedy']['mean']:.1f} / {p['greedy']['min']:.1f} | {target} |"
+    cells.append(
+      (
+        r["problem"],
+        f"{r['sets']:,}",
+        r["actions"],
+        f"{r['build_seconds']:.1f}" + (" (model reused)" if r["model_reused"] else ""),
+        f"{r['solve_seconds']:.1f}",
+        r["iterations"],
+        f"{p['interpolated']['mean']:.1f} / {p['interpolated']['min']:.1f}",
+        f"{p['greedy']['mean']:.1f} / {p['greedy']['min']:.1f}",
+        "paper's setup" if r["target"] is None else f">= {r['target']:g}",
+      )
     )
-  return "\n".join(lines) + "\n"
+  return markdown.table(headers, cells)
 
 
 def _video(row: dict[str, Any], out: pathlib.Path, seed: int) -> pathlib.Path:
@@ -233,7 +239,7 @@ def run(
     tmp.write_text(table)
   from fqi_mujoco.rendering import figures  # noqa: PLC0415
 
-  figures.returns_figure(rows, out / "returns.png")
+  figures.returns_figure(rows, out / "returns.png", episodes=episodes)
   if videos:
     for row in rows:
       log(f"video: {row['problem']}")

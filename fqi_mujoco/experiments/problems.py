@@ -9,6 +9,8 @@ field with `dataclasses.replace` or `Problem.with_overrides`.
 
 from collections.abc import Callable, Mapping, Sequence
 import dataclasses
+import os
+import pathlib
 import time
 from typing import Any
 
@@ -22,6 +24,7 @@ from fqi_mujoco.algorithm.physics_partition import Spacing, partition_from_physi
 from fqi_mujoco.algorithm.q_iteration import Algorithm
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import environments, paper_setup, suite_rewards
+from fqi_mujoco.storage import saved_model
 
 __all__ = ["Problem", "Solved", "PROBLEMS", "get", "names", "solve"]
 
@@ -137,6 +140,18 @@ class Solved:
   build_seconds: float
   solve_seconds: float
 
+  def save(self, path: str | os.PathLike[str]) -> pathlib.Path:
+    """Writes the solution as a saved model (`storage.saved_model`) for its own task."""
+    return saved_model.save_result(
+      path,
+      self.result,
+      self.model,
+      domain=self.problem.domain,
+      task=self.problem.task,
+      task_kwargs=dict(self.problem.task_kwargs),
+      env=self.env,
+    )
+
 
 def solve(
   problem: Problem,
@@ -197,8 +212,20 @@ def _paper_arm() -> Problem:
   )
 
 
-_PACKED = Spacing.PACKED
-_EVEN = Spacing.EVEN
+def _cartpole(task: str, *, target: float) -> Problem:
+  """Cartpole's tasks share the physics and the partition (and so one model)."""
+  return Problem(
+    "cartpole",
+    task,
+    sizes=(11, 31, 11, 21),
+    velocity_bounds=(5.0, 15.0),
+    spacing=Spacing.PACKED,
+    action_repeat=5,
+    gamma=0.99,
+    target=target,
+    budget_s=180,
+  )
+
 
 PROBLEMS: Mapping[tuple[str, str], Problem] = {
   (p.domain, p.task): p
@@ -213,28 +240,8 @@ PROBLEMS: Mapping[tuple[str, str], Problem] = {
       target=850,
       budget_s=60,
     ),
-    Problem(
-      "cartpole",
-      "balance",
-      sizes=(11, 31, 11, 21),
-      velocity_bounds=(5.0, 15.0),
-      spacing=_PACKED,
-      action_repeat=5,
-      gamma=0.99,
-      target=980,
-      budget_s=180,
-    ),
-    Problem(
-      "cartpole",
-      "swingup",
-      sizes=(11, 31, 11, 21),
-      velocity_bounds=(5.0, 15.0),
-      spacing=_PACKED,
-      action_repeat=5,
-      gamma=0.99,
-      target=840,
-      budget_s=180,
-    ),
+    _cartpole("balance", target=980),
+    _cartpole("swingup", target=840),
     Problem(
       "point_mass",
       "easy",

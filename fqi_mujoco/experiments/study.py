@@ -34,7 +34,7 @@ from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.algorithm.policy import InterpolatedPolicy
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import cells, paper_setup
-from fqi_mujoco.storage import json_file, provenance
+from fqi_mujoco.storage import json_file, markdown, provenance
 from fqi_mujoco.tasks import two_link_arm
 
 __all__ = [
@@ -148,8 +148,9 @@ class StudyCell:
       "seconds": _SECONDS,
     }
 
-  def run(self) -> dict[str, Any]:
+  def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
     start = time.perf_counter()
+    log(f"building {partition_sizes(self.level):,} sets x {paper_setup.N_ACTIONS} actions")
     env = _environment(self.ts)
     part = partition(self.level)
     acts = actions_lib.bound_levels(env.action_spec())
@@ -169,7 +170,9 @@ class StudyCell:
         if reward == "box"
         else fuzzy_model.relabel_rewards(model, env, rewards=quadratic_rewards)
       )
+      log(f"solving the {reward} reward")
       result = q_iteration.serial_q_iteration(solved_model, gamma=self.gamma, eps=_EPS)
+      log(f"running the {len(starts())} starts under the {reward} reward's policy")
       held, returns = _score(self.ts, part, result.theta, acts, self.gamma)
       out.append(
         {
@@ -218,19 +221,38 @@ def _score(
 
 def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
   """The study's cells as a markdown table."""
-  lines = [
-    "| level | Ts, s | reward | sets | iterations | theta* range | held | mean box return "
-    "| build s | solve s | peak MB |",
-    "|---|---|---|---|---|---|---|---|---|---|---|",
-  ]
-  for r in rows:
-    lines.append(
-      f"| {r['level']} | {r['ts']:g} | {r['reward']} | {r['sets']:,} | {r['iterations']} | "
-      f"[{r['theta_min']:.2f}, {r['theta_max']:.2f}] | {r['held']}/{r['starts']} | "
-      f"{r['mean_box_return']:.2f} | {r['build_seconds']:.1f} | {r['solve_seconds']:.1f} | "
-      f"{r['peak_mb']:,.0f} |"
-    )
-  return "\n".join(lines) + "\n"
+  headers = (
+    "level",
+    "Ts, s",
+    "reward",
+    "sets",
+    "iterations",
+    "theta* range",
+    "held",
+    "mean box return",
+    "build s",
+    "solve s",
+    "peak MB",
+  )
+  return markdown.table(
+    headers,
+    [
+      (
+        r["level"],
+        f"{r['ts']:g}",
+        r["reward"],
+        f"{r['sets']:,}",
+        r["iterations"],
+        f"[{r['theta_min']:.2f}, {r['theta_max']:.2f}]",
+        f"{r['held']}/{r['starts']}",
+        f"{r['mean_box_return']:.2f}",
+        f"{r['build_seconds']:.1f}",
+        f"{r['solve_seconds']:.1f}",
+        f"{r['peak_mb']:,.0f}",
+      )
+      for r in rows
+    ],
+  )
 
 
 def run(

@@ -98,7 +98,9 @@ def convergence_figure(
   return _save(figure, path)
 
 
-def returns_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]) -> pathlib.Path:
+def returns_figure(
+  rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str], *, episodes: int
+) -> pathlib.Path:
   """The leaderboard's bar chart: mean return (and the min as a tick) per problem and policy.
 
   Args:
@@ -128,7 +130,7 @@ def returns_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[st
       )
   ax.set_xticks(x, [r["problem"] for r in rows], rotation=30, ha="right")
   ax.set_ylabel("return per episode")
-  ax.set_title("Fuzzy Q-iteration on dm_control tasks (10 seeded episodes)")
+  ax.set_title(f"Fuzzy Q-iteration on dm_control tasks ({episodes} seeded episodes)")
   ax.grid(alpha=0.3, axis="y")
   ax.legend(fontsize=8)
   return _save(figure, path)

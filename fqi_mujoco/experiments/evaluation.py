@@ -32,22 +32,23 @@ class PolicyScore:
 
   policy: str
   returns: tuple[float, ...]
+  mean: float
+  min: float
+  max: float
+  std: float
 
-  @property
-  def mean(self) -> float:
-    return float(np.mean(self.returns))
-
-  @property
-  def min(self) -> float:
-    return float(np.min(self.returns))
-
-  @property
-  def max(self) -> float:
-    return float(np.max(self.returns))
-
-  @property
-  def std(self) -> float:
-    return float(np.std(self.returns))
+  @classmethod
+  def of(cls, policy: str, returns: Sequence[float]) -> "PolicyScore":
+    """The score of `returns`, with their mean, min, max and (population) std."""
+    r = np.asarray(returns, dtype=float)
+    return cls(
+      policy,
+      tuple(float(v) for v in r),
+      float(r.mean()),
+      float(r.min()),
+      float(r.max()),
+      float(r.std()),
+    )
 
   def as_dict(self) -> dict[str, Any]:
     return {
@@ -107,5 +108,5 @@ def evaluate(
       )
       saved.check_matches(env)
       returns.append(closed_loop.episode(env, policy.bound_to(env)).total_reward)
-    scores[kind.value] = PolicyScore(kind.value, tuple(returns))
+    scores[kind.value] = PolicyScore.of(kind.value, returns)
   return Evaluation(saved.domain, saved.task, episodes, seed, scores)

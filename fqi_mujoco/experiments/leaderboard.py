@@ -145,19 +145,14 @@ def _cells(
   return [ProblemCell(tuple(group), episodes, seed, str(models_dir)) for group in groups.values()]
 
 
+_HEADER = (  # The markdown table's header row.
+  "problem | sets | actions | build s | solve s | iterations"
+  " | interpolated mean / min | greedy mean / min | target"
+)
+
+
 def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
   """The leaderboard as a markdown table."""
-  headers = (
-    "problem",
-    "sets",
-    "actions",
-    "build s",
-    "solve s",
-    "iterations",
-    "interpolated mean / min",
-    "greedy mean / min",
-    "target",
-  )
   cells = []
   for r in rows:
     p = r["policies"]
@@ -174,7 +169,7 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
         "paper's setup" if r["target"] is None else f">= {r['target']:g}",
       )
     )
-  return markdown.table(headers, cells)
+  return markdown.table(_HEADER, cells)
 
 
 def _video(row: dict[str, Any], out: pathlib.Path, seed: int) -> pathlib.Path:

@@ -219,23 +219,16 @@ def _score(
   return held, returns
 
 
+_HEADER = (  # The markdown table's header row.
+  "level | Ts, s | reward | sets | iterations | theta* range | held"
+  " | mean box return | build s | solve s | peak MB"
+)
+
+
 def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
   """The study's cells as a markdown table."""
-  headers = (
-    "level",
-    "Ts, s",
-    "reward",
-    "sets",
-    "iterations",
-    "theta* range",
-    "held",
-    "mean box return",
-    "build s",
-    "solve s",
-    "peak MB",
-  )
   return markdown.table(
-    headers,
+    _HEADER,
     [
       (
         r["level"],

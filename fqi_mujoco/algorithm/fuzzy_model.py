@@ -295,11 +295,21 @@ def assemble(
     raise ValidationError(
       f"blocks must cover transitions 0..{n_sets * n_actions} in order, got {edges}"
     )
-  indptr, indices, degrees = _concatenate_compressed(
-    [(b.indptr, b.indices, b.degrees) for b in blocks]
-  )
-  next_states = np.concatenate([b.next_states for b in blocks])
-  reward = np.concatenate([b.rewards for b in blocks])
+  if len(blocks) == 1:  # A local build: its arrays as they are, not a second copy.
+    (b,) = blocks
+    indptr, indices, degrees, next_states, reward = (
+      b.indptr,
+      b.indices,
+      b.degrees,
+      b.next_states,
+      b.rewards,
+    )
+  else:
+    indptr, indices, degrees = _concatenate_compressed(
+      [(b.indptr, b.indices, b.degrees) for b in blocks]
+    )
+    next_states = np.concatenate([b.next_states for b in blocks])
+    reward = np.concatenate([b.rewards for b in blocks])
   clipped = clipped_fractions(partition, next_states)
   worst = int(np.argmax(clipped))
   if clipped[worst] > CLIP_WARNING_FRACTION:

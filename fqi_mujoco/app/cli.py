@@ -78,7 +78,7 @@ def _ints() -> Callable[[str], tuple[int, ...]]:
   return _ints_where(lambda v: v >= 2, "all >= 2")
 
 
-def _floats(count: int | None = None) -> Callable[[str], tuple[float, ...]]:
+def _floats() -> Callable[[str], tuple[float, ...]]:
   def parse(text: str) -> tuple[float, ...]:
     try:
       values = tuple(float(v) for v in text.split(","))
@@ -86,8 +86,6 @@ def _floats(count: int | None = None) -> Callable[[str], tuple[float, ...]]:
       raise argparse.ArgumentTypeError(f"must be comma-separated numbers, got {text!r}") from None
     if not all(math.isfinite(v) for v in values):
       raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
-    if count is not None and len(values) != count:
-      raise argparse.ArgumentTypeError(f"must be {count} comma-separated numbers, got {text!r}")
     return values
 
   return parse

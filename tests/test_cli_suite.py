@@ -62,30 +62,15 @@ def test_rollout_takes_as_many_numbers_as_the_state(pendulum, tmp_path):
     assert failed.returncode == 2 and needle in failed.stderr, failed.stderr
 
 
-def test_arm_options_are_refused_for_other_domains(tmp_path):
-  result = run(
-    "solve",
-    "--domain",
-    "pendulum",
-    "--task",
-    "swingup",
-    "--angle-cores=0,90",
-    "--output",
-    str(tmp_path / "x.npz"),
-    check=False,
-  )
-  assert result.returncode == 2 and "only for two_link_arm" in result.stderr
-  result = run(
-    "solve",
-    "--domain",
-    "pendulum",
-    "--task",
-    "spin",
-    "--output",
-    str(tmp_path / "x.npz"),
-    check=False,
-  )
-  assert result.returncode == 2 and "registered" in result.stderr
+@pytest.mark.parametrize(
+  "task, extra, needle",
+  [("swingup", ["--angle-cores=0,90"], "only for two_link_arm"), ("spin", [], "registered")],
+)
+def test_arm_options_and_unknown_problems_are_refused(task, extra, needle, tmp_path):
+  output = str(tmp_path / "x.npz")
+  args = ["solve", "--domain", "pendulum", "--task", task, *extra, "--output", output]
+  result = run(*args, check=False)
+  assert result.returncode == 2 and needle in result.stderr, result.stderr
 
 
 def test_leaderboard_quick_writes_everything_and_resumes(tmp_path):

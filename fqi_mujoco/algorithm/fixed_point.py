@@ -103,7 +103,7 @@ def fixed_point(
           theta=theta,
           residual=residual,
           sweeps=n,
-          distance_bound=residual / (1 - gamma) if gamma < 1 else np.inf,
+          distance_bound=residual / (1 - gamma),
         )
       if stalled:
         break

@@ -74,8 +74,7 @@ _non_negative_int = _int_where(lambda v: v >= 0, ">= 0")
 _levels = _ints_where(lambda v: v in (0, 1, 2, 3), "levels 0 to 3")
 
 
-def _ints() -> Callable[[str], tuple[int, ...]]:
-  return _ints_where(lambda v: v >= 2, "all >= 2")
+_sizes = _ints_where(lambda v: v >= 2, "all >= 2")
 
 
 def _floats() -> Callable[[str], tuple[float, ...]]:
@@ -225,7 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
     "--max-iterations", type=_positive_int, default=None, help="default: the problem's"
   )
   overrides = (  # (option, type, metavar, help); each defaults to the problem's own value.
-    ("--sizes", _ints(), "N,...", "cores per state dimension, qpos then qvel"),
+    ("--sizes", _sizes, "N,...", "cores per state dimension, qpos then qvel"),
     ("--velocity-bounds", _floats(), "V,...", "+-bound per velocity dimension, one or one each"),
     ("--spacing", str, "even|packed[,...]", "core spacing, for all dimensions or one each"),
     ("--action-repeat", _positive_int, "K", "the model's period in the env's control steps"),

@@ -145,9 +145,7 @@ def _problem(args: argparse.Namespace) -> problems.Problem:
     w = tuple(float(v) for v in np.deg2rad(velocities))
     problem = problem.with_overrides(
       sizes=(len(a), len(a), len(w), len(w)),
-    )
-    problem = problem.with_overrides(
-      cores=(("shoulder", a), ("elbow", a), ("shoulder'", w), ("elbow'", w))
+      cores=(("shoulder", a), ("elbow", a), ("shoulder'", w), ("elbow'", w)),
     )
   return problem
 

@@ -228,10 +228,7 @@ def run(
   }
   json_file.write_json(out / LEADERBOARD_JSON, payload)
   table = markdown_table(rows)
-  from fqi_mujoco.storage.atomic import atomic_path  # noqa: PLC0415
-
-  with atomic_path(out / "leaderboard.md") as tmp:
-    tmp.write_text(table)
+  json_file.write_text(out / "leaderboard.md", table)
   from fqi_mujoco.rendering import figures  # noqa: PLC0415
 
   figures.returns_figure(rows, out / "returns.png", episodes=episodes)

@@ -111,7 +111,7 @@ class Problem:
           f"sizes of {self.name} must have {len(self.sizes)} entries (qpos then qvel), "
           f"got {len(changes['sizes'])}"
         )
-      changes["cores"] = ()  # Explicit cores belong to the sizes they came with.
+      changes.setdefault("cores", ())  # Explicit cores belong to the sizes they came with.
     if velocity_bounds is not None:
       if isinstance(velocity_bounds, (int, float)):
         changes["velocity_bounds"] = float(velocity_bounds)

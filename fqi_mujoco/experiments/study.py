@@ -296,11 +296,9 @@ def run(
   }
   json_file.write_json(out / STUDY_JSON, payload)
   from fqi_mujoco.rendering import figures  # noqa: PLC0415
-  from fqi_mujoco.storage.atomic import atomic_path  # noqa: PLC0415
 
   figures.consistency_figure(rows, out / "consistency.png")
-  with atomic_path(out / "consistency.md") as tmp:
-    tmp.write_text(markdown_table(rows))
+  json_file.write_text(out / "consistency.md", markdown_table(rows))
   return payload
 
 

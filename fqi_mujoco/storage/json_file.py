@@ -1,4 +1,4 @@
-"""JSON files, written atomically."""
+"""JSON and text files, written atomically."""
 
 import json
 import os
@@ -7,7 +7,7 @@ from typing import Any
 
 from fqi_mujoco.storage.atomic import atomic_path
 
-__all__ = ["write_json"]
+__all__ = ["write_json", "write_text"]
 
 
 def write_json(path: str | os.PathLike[str], payload: Any) -> pathlib.Path:
@@ -16,7 +16,11 @@ def write_json(path: str | os.PathLike[str], payload: Any) -> pathlib.Path:
   Raises:
     ValueError: payload holds a NaN or an infinity, which JSON cannot represent.
   """
-  text = json.dumps(payload, indent=1, allow_nan=False) + "\n"
+  return write_text(path, json.dumps(payload, indent=1, allow_nan=False) + "\n")
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> pathlib.Path:
+  """Writes text atomically (temporary file, then rename)."""
   with atomic_path(path) as tmp:
     tmp.write_text(text)
   return pathlib.Path(path)

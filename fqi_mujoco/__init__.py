@@ -1,8 +1,72 @@
-"""fqi-mujoco: fuzzy Q-iteration (Busoniu et al., FUZZ-IEEE 2007) on MuJoCo and dm_control."""
+"""fqi-mujoco: fuzzy Q-iteration (Busoniu et al., FUZZ-IEEE 2007) on MuJoCo and dm_control.
 
+The package's face is the handful of names a user needs, importable from here:
+
+  import fqi_mujoco as fqi
+  partition = fqi.partition_from_physics(env.physics, sizes=(41, 41), velocity_bounds=12.0)
+  model = fqi.build_model(env, partition, fqi.bound_levels(env.action_spec()))
+  result = fqi.serial_q_iteration(model, gamma=0.99)
+  policy = fqi.InterpolatedPolicy(partition, result.theta, model.actions).bound_to(env)
+
+Each name is imported on first use (PEP 562), so `import fqi_mujoco` stays cheap for the
+command line, which needs only a few of them.
+"""
+
+import importlib
 import importlib.metadata
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # What the lazy names below are, for type checkers and editors.
+  from fqi_mujoco.algorithm.actions import action_grid, bound_levels
+  from fqi_mujoco.algorithm.builder import build_model
+  from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
+  from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
+  from fqi_mujoco.algorithm.physics_partition import Spacing, partition_from_physics
+  from fqi_mujoco.algorithm.policy import GreedyPolicy, InterpolatedPolicy
+  from fqi_mujoco.algorithm.q_iteration import parallel_q_iteration, serial_q_iteration
+  from fqi_mujoco.errors import ValidationError
+  from fqi_mujoco.experiments.evaluation import evaluate
+  from fqi_mujoco.storage.saved_model import load, save, save_result
+  from fqi_mujoco.tasks import load as load_task
 
 try:
   __version__ = importlib.metadata.version("fqi-mujoco")  # The one home: pyproject.toml.
 except importlib.metadata.PackageNotFoundError:  # Imported from a tree that is not installed.
   __version__ = "0+unknown"
+
+# name -> the module that defines it.
+_FACE = {
+  "load_task": "fqi_mujoco.tasks",
+  "ProductPartition": "fqi_mujoco.algorithm.partition",
+  "TriangularPartition": "fqi_mujoco.algorithm.partition",
+  "partition_from_physics": "fqi_mujoco.algorithm.physics_partition",
+  "Spacing": "fqi_mujoco.algorithm.physics_partition",
+  "bound_levels": "fqi_mujoco.algorithm.actions",
+  "action_grid": "fqi_mujoco.algorithm.actions",
+  "build_model": "fqi_mujoco.algorithm.builder",
+  "FuzzyModel": "fqi_mujoco.algorithm.fuzzy_model",
+  "serial_q_iteration": "fqi_mujoco.algorithm.q_iteration",
+  "parallel_q_iteration": "fqi_mujoco.algorithm.q_iteration",
+  "InterpolatedPolicy": "fqi_mujoco.algorithm.policy",
+  "GreedyPolicy": "fqi_mujoco.algorithm.policy",
+  "save": "fqi_mujoco.storage.saved_model",
+  "save_result": "fqi_mujoco.storage.saved_model",
+  "load": "fqi_mujoco.storage.saved_model",
+  "evaluate": "fqi_mujoco.experiments.evaluation",
+  "ValidationError": "fqi_mujoco.errors",
+}
+_RENAMED = {"load_task": "load"}  # fqi_mujoco.tasks.load, named apart from saved_model.load.
+
+__all__ = sorted(_FACE)
+
+
+def __getattr__(name: str) -> Any:
+  if name not in _FACE:
+    raise AttributeError(f"module 'fqi_mujoco' has no attribute {name!r}")
+  value = getattr(importlib.import_module(_FACE[name]), _RENAMED.get(name, name))
+  globals()[name] = value  # Later look-ups skip this function.
+  return value
+
+
+def __dir__() -> list[str]:
+  return sorted([*globals(), *_FACE])

@@ -6,7 +6,7 @@ from dm_control.suite import base
 import numpy as np
 import pytest
 
-from fqi_mujoco.algorithm import actions, fuzzy_model
+from fqi_mujoco.algorithm import actions, builder
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
 from fqi_mujoco.experiments import paper_setup
@@ -36,7 +36,7 @@ class _PlainTask(base.Task):
 
 
 def _compare_to_reference(env, partition, acts):
-  model = fuzzy_model.build_model(env, partition, acts, chunk_size=97)
+  model = builder.build_model(env, partition, acts, chunk_size=97)
   next_states, rewards = reference.transitions(env, partition, acts)
   np.testing.assert_array_equal(model.next_states, next_states)
   np.testing.assert_array_equal(model.rewards, rewards)
@@ -82,9 +82,9 @@ def test_paper_model_shape_and_the_nine_goal_pairs():
 def test_strict_goal_faces_leave_one_goal_pair():
   env = arm_env(goal_faces="outside")
   partition = paper_setup.arm_partition((-180, -5, 0, 5), (-360, 0, 360))
-  model = fuzzy_model.build_model(env, partition, actions.bound_levels(env.action_spec()))
+  model = builder.build_model(env, partition, actions.bound_levels(env.action_spec()))
   assert (model.rewards == 0).sum() == 1
-  inside = fuzzy_model.build_model(arm_env(), partition, actions.bound_levels(env.action_spec()))
+  inside = builder.build_model(arm_env(), partition, actions.bound_levels(env.action_spec()))
   assert (inside.rewards == 0).sum() == 9
 
 
@@ -96,7 +96,7 @@ def test_diverging_transition_names_core_and_action():
     [TriangularPartition([-1.0, 1.0], None, "x"), TriangularPartition([-1.0, 1.0], None, "v")]
   )
   with pytest.raises(ValueError, match=r"core 0 .* action 0"):
-    fuzzy_model.build_model(env, partition, np.array([[1.0], [-1.0]]))
+    builder.build_model(env, partition, np.array([[1.0], [-1.0]]))
 
 
 @pytest.mark.parametrize(
@@ -110,13 +110,13 @@ def test_diverging_transition_names_core_and_action():
 )
 def test_bad_actions(acts, match):
   with pytest.raises(ValueError, match=match):
-    fuzzy_model.build_model(arm_env(), small_partition(), acts)
+    builder.build_model(arm_env(), small_partition(), acts)
 
 
 def test_partition_must_cover_the_state():
   partition = ProductPartition([TriangularPartition([0.0, 1.0])])
   with pytest.raises(ValueError, match="4 state dimensions"):
-    fuzzy_model.build_model(arm_env(), partition, np.zeros((1, 2)))
+    builder.build_model(arm_env(), partition, np.zeros((1, 2)))
 
 
 def test_action_grid_is_the_papers_nine():

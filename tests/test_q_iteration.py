@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from fqi_mujoco.algorithm import q_iteration, sweeps
-from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel, compress_memberships
+from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
 from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
+from fqi_mujoco.algorithm.transitions import compress_memberships
 from support import reference
 from support.problems import paper_model, small_model
 

@@ -11,8 +11,12 @@ _README = (pathlib.Path(__file__).resolve().parents[1] / "README.md").read_text(
 _EXAMPLES = re.findall(r"```python\n(.*?)```", _README, flags=re.S)
 
 
-def test_the_readme_has_examples():
-  assert len(_EXAMPLES) >= 2
+def test_own_model_example_needs_only_the_public_face():
+  # The example a user copies first imports dm_control and the package root, nothing deeper.
+  section = _README.split("## On your own MuJoCo model", 1)[1].split("\n## ", 1)[0]
+  (example,) = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+  imports = re.findall(r"^(?:from \S+ )?import .*$", example, flags=re.M)
+  assert imports == ["from dm_control import suite", "import fqi_mujoco as fqi"]
 
 
 @pytest.mark.parametrize("index", range(len(_EXAMPLES)))

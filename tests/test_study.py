@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from fqi_mujoco import tasks
-from fqi_mujoco.algorithm import actions, fuzzy_model
+from fqi_mujoco.algorithm import actions, builder
 from fqi_mujoco.experiments import cells, study
 from fqi_mujoco.tasks import two_link_arm
 
@@ -109,16 +109,13 @@ def test_ray_build_is_bit_identical_to_the_local_build():
   make = lambda: tasks.load("two_link_arm", "stabilize")  # noqa: E731
   env = make()
   acts = actions.bound_levels(env.action_spec())
-  local = fuzzy_model.build_model(env, part, acts, chunk_size=1 << 14)
+  chunk = 1 << 14  # Small chunks, so that the 63,504 transitions make four blocks.
+  local = builder.build_model(env, part, acts, chunk_size=chunk)
+  assert len(ray_engine.block_bounds(local.n_transitions, 4, chunk)) == 4
   ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
   try:
-    assert len(ray_engine.block_bounds(local.n_transitions, 3)) == 1  # One chunk of 65536.
-    # Smaller chunks so that there really are several blocks.
-    ray_engine._CHUNK = 1 << 14
-    assert len(ray_engine.block_bounds(local.n_transitions, 4, 1 << 14)) == 4
-    distributed = ray_engine.build_model(make, part, acts, chunks=4)
+    distributed = ray_engine.build_model(make, part, acts, chunks=4, chunk_size=chunk)
   finally:
-    ray_engine._CHUNK = 1 << 16
     ray.shutdown()
   for name in ("rewards", "next_states", "indptr", "indices", "degrees", "clipped"):
     np.testing.assert_array_equal(getattr(distributed, name), getattr(local, name), err_msg=name)

@@ -9,15 +9,13 @@ from dm_control.suite import base
 import numpy as np
 import pytest
 
-from fqi_mujoco.algorithm import fuzzy_model, physics_partition
+from fqi_mujoco.algorithm import builder, fuzzy_model, model_rewards, physics_partition
 from fqi_mujoco.algorithm.physics_partition import Spacing
 from fqi_mujoco.algorithm.policy import InterpolatedPolicy
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import evaluation, leaderboard, problems, suite_rewards
 from fqi_mujoco.storage import saved_model
 from support import reference
-
-_SUITE = [key for key in problems.PROBLEMS if key[0] != "two_link_arm"]
 
 
 def _small(problem):
@@ -48,22 +46,26 @@ def test_every_registered_problem_builds_solves_and_evaluates(key, tmp_path):
     assert np.isfinite(scored.scores[kind].mean)
 
 
-@pytest.mark.parametrize("key", _SUITE, ids="/".join)
-def test_sampled_transitions_equal_env_step(key):
-  # State and reward, bit for bit, with the problem's action repeat and batch rewards.
-  problem = _small(problems.PROBLEMS[key])
+@pytest.mark.parametrize("repeat", [1, 2])
+@pytest.mark.parametrize("key", sorted(problems.PROBLEMS), ids="/".join)
+def test_sampled_transitions_equal_env_step(key, repeat):
+  # State and reward, bit for bit, with batch rewards, for one and two control steps a
+  # transition: the arm normalises (wraps, saturates) after every step, as env.step does.
+  problem = _small(problems.PROBLEMS[key]).with_overrides(action_repeat=repeat)
   env = problem.environment()
   partition, acts = problem.partition(env), problem.actions(env)
   with warnings.catch_warnings():
     warnings.simplefilter("ignore", fuzzy_model.ClippedStatesWarning)
-    model = fuzzy_model.build_model(
+    model = builder.build_model(
       env,
       partition,
       acts,
       action_repeat=problem.action_repeat,
-      rewards=suite_rewards.batch_rewards(problem.domain, env),
+      rewards=suite_rewards.batch_rewards(problem.domain, problem.task, env),
     )
-  rows = np.random.default_rng(0).choice(model.n_transitions, 80, replace=False)
+  rows = np.random.default_rng(0).choice(
+    model.n_transitions, min(400, model.n_transitions), replace=False
+  )
   states, rewards = reference.transitions(
     problem.environment(), partition, acts, problem.action_repeat, rows=rows
   )
@@ -82,11 +84,11 @@ def test_shared_physics_reuses_the_model_with_the_other_reward():
   # Balance and swingup differ only in their starts; a sparse task has another reward,
   # which relabelling computes as a fresh build would.
   sparse = suite.load("cartpole", "balance_sparse")
-  rewards = suite_rewards.batch_rewards("cartpole", sparse)
-  relabelled = fuzzy_model.relabel_rewards(first.model, sparse, rewards=rewards)
+  rewards = suite_rewards.batch_rewards("cartpole", "balance_sparse", sparse)
+  relabelled = model_rewards.relabel_rewards(first.model, sparse, rewards=rewards)
   with warnings.catch_warnings():
     warnings.simplefilter("ignore", fuzzy_model.ClippedStatesWarning)
-    built = fuzzy_model.build_model(
+    built = builder.build_model(
       sparse, first.model.partition, first.model.actions, action_repeat=5, rewards=rewards
     )
   np.testing.assert_array_equal(relabelled.rewards, built.rewards)
@@ -166,7 +168,7 @@ def test_state_outside_qpos_qvel_is_refused(make, match):
     env.physics, sizes=sizes, velocity_bounds=1.0, position_bounds={}
   )
   with pytest.raises(ValidationError, match=match):
-    fuzzy_model.build_model(env, part, np.array([[-1.0] * env.action_spec().shape[0]]))
+    builder.build_model(env, part, np.array([[-1.0] * env.action_spec().shape[0]]))
 
 
 def test_a_model_is_built_from_the_episodes_dynamics_not_the_xml():
@@ -182,8 +184,8 @@ def test_a_model_is_built_from_the_episodes_dynamics_not_the_xml():
   acts = np.array([[0.0, 0.0], [1.0, -1.0]])
   with warnings.catch_warnings():
     warnings.simplefilter("ignore", fuzzy_model.ClippedStatesWarning)
-    from_fresh = fuzzy_model.build_model(fresh, part, acts)
-    from_reset = fuzzy_model.build_model(reset, part, acts)
+    from_fresh = builder.build_model(fresh, part, acts)
+    from_reset = builder.build_model(reset, part, acts)
   np.testing.assert_array_equal(from_fresh.next_states, from_reset.next_states)
   assert float(fresh.physics.named.model.dof_damping["hinge"][0]) != xml_damping
 
@@ -192,7 +194,7 @@ def test_clipped_next_states_are_reported_and_warned_about():
   env = suite.load("pendulum", "swingup")
   tight = physics_partition.partition_from_physics(env.physics, sizes=(8, 5), velocity_bounds=0.5)
   with pytest.warns(fuzzy_model.ClippedStatesWarning, match=r"hinge' \d+\.\d%"):
-    model = fuzzy_model.build_model(env, tight, np.array([[-1.0], [0.0], [1.0]]))
+    model = builder.build_model(env, tight, np.array([[-1.0], [0.0], [1.0]]))
   assert model.clipped[0] == 0.0  # The angle is cyclic: nothing to clip.
   outside = np.abs(model.next_states[:, 1]) > 0.5
   assert model.clipped[1] == pytest.approx(outside.mean())
@@ -236,3 +238,16 @@ def test_evaluation_protocol_is_seeded_and_at_the_suites_rate(tmp_path):
 def test_unknown_problem_lists_the_registered_ones():
   with pytest.raises(ValidationError, match="pendulum/swingup"):
     problems.get("pendulum", "spin")
+
+
+def test_copied_dm_control_constants_are_dm_controls_own():
+  # dm_control keeps these private; suite_rewards copies them. A change upstream fails here.
+  from dm_control.suite import cartpole, pendulum
+
+  assert suite_rewards.PENDULUM_COSINE_BOUND == pendulum._COSINE_BOUND
+  assert suite_rewards.CARTPOLE_CART_RANGE == cartpole.Balance._CART_RANGE
+  assert suite_rewards.CARTPOLE_ANGLE_COSINE_RANGE == cartpole.Balance._ANGLE_COSINE_RANGE
+  env = suite.load("pendulum", "swingup", task_kwargs={"random": 3})
+  env.reset()
+  pole = env.physics.model.name2id("pole", "body")
+  assert env.physics.data.xmat[pole, suite_rewards.XMAT_ZZ] == env.physics.pole_vertical()

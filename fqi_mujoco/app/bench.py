@@ -23,7 +23,7 @@ import scipy.sparse
 
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import actions as actions_lib
-from fqi_mujoco.algorithm import fuzzy_model, q_iteration, state, sweeps
+from fqi_mujoco.algorithm import builder, fuzzy_model, q_iteration, state, sweeps
 from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import paper_setup
@@ -118,8 +118,8 @@ def _build_section(
 ) -> tuple[dict[str, Any], fuzzy_model.FuzzyModel]:
   log(f"model building: {partition.n_sets} sets x {len(acts)} actions")
   n_threads = len(os.sched_getaffinity(0))
-  model = fuzzy_model.build_model(env, partition, acts)  # Warm-up.
-  build = _median(lambda: fuzzy_model.build_model(env, partition, acts), repeats)
+  model = builder.build_model(env, partition, acts)  # Warm-up.
+  build = _median(lambda: builder.build_model(env, partition, acts), repeats)
   substeps = state.n_substeps(env)
   step = _step_cost(env, 200_000 if repeats > 1 else 20_000)
   floor = model.n_transitions * substeps * step / n_threads
@@ -196,7 +196,7 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   acts = actions_lib.bound_levels(env.action_spec())
   serial, parallel = sweeps.kernels(len(acts))
   start = time.perf_counter()
-  model = fuzzy_model.build_model(env, partition, acts)
+  model = builder.build_model(env, partition, acts)
   build = time.perf_counter() - start
   theta = np.zeros((model.n_sets, model.n_actions))
   args = (model.rewards, paper_setup.GAMMA, model.indptr, model.indices, model.degrees)
@@ -250,12 +250,12 @@ def _suite_build_section(quick: bool, log: Log) -> dict[str, Any]:
   datas = [mujoco.MjData(model) for _ in range(threads)]
   with rollout.Rollout(nthread=threads) as pool:
     rollout_s = _median(lambda: pool.rollout(model, datas, initial, controls, nstep=nstep), 1)
-  rewards = suite_rewards.batch_rewards(problem.domain, env)
+  rewards = suite_rewards.batch_rewards(problem.domain, problem.task, env)
 
   def build(batch: bool) -> None:
     with warnings.catch_warnings():
       warnings.simplefilter("ignore", fuzzy_model.ClippedStatesWarning)
-      fuzzy_model.build_model(
+      builder.build_model(
         env,
         partition,
         acts,

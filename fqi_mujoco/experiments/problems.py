@@ -18,7 +18,7 @@ from dm_control.rl import control
 import numpy as np
 
 from fqi_mujoco.algorithm import actions as actions_lib
-from fqi_mujoco.algorithm import fuzzy_model, q_iteration
+from fqi_mujoco.algorithm import builder, fuzzy_model, model_rewards, q_iteration
 from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.algorithm.physics_partition import Spacing, partition_from_physics
 from fqi_mujoco.algorithm.q_iteration import Algorithm
@@ -169,9 +169,9 @@ def solve(
   """
   env = problem.environment()
   start = time.perf_counter()
-  rewards = suite_rewards.batch_rewards(problem.domain, env)
+  rewards = suite_rewards.batch_rewards(problem.domain, problem.task, env)
   if model is None:
-    model = fuzzy_model.build_model(
+    model = builder.build_model(
       env,
       problem.partition(env),
       problem.actions(env),
@@ -180,7 +180,7 @@ def solve(
       progress=lambda d, n: progress("model", d, n),
     )
   else:
-    model = fuzzy_model.relabel_rewards(model, env, rewards=rewards)
+    model = model_rewards.relabel_rewards(model, env, rewards=rewards)
   build = time.perf_counter() - start
   result = q_iteration.q_iteration(
     model,

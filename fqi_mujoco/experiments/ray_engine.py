@@ -1,10 +1,11 @@
 """The distributed model build on Ray: blocks of whole chunks of cores as Ray tasks.
 
 Each task makes its own environment from a picklable factory, resets it for building as
-`build_model` does, and builds its block with `fuzzy_model.build_block`; the driver gathers
-the blocks in order and assembles them. Block bounds are multiples of the chunk size, so
-every chunk holds the rows a local build's chunk holds, and the model is bit-identical to
-the local build (tested). Imported only when Ray is asked for.
+`builder.build_model` does, and builds its block with `transitions.build_block`; the driver
+gathers the blocks in order and assembles them. Block bounds are multiples of the chunk
+size, so every chunk holds the rows a local build's chunk holds, and the model is
+bit-identical to the local build with the same chunk size (tested). Imported only when Ray
+is asked for.
 """
 
 from collections.abc import Callable
@@ -13,15 +14,20 @@ import math
 from dm_control.rl import control
 import numpy as np
 
-from fqi_mujoco.algorithm import fuzzy_model, representable, state
+from fqi_mujoco.algorithm import (
+  builder,
+  fuzzy_model,
+  model_rewards,
+  representable,
+  state,
+  transitions,
+)
 from fqi_mujoco.algorithm.partition import ProductPartition
 
 __all__ = ["build_model", "block_bounds"]
 
-_CHUNK = 1 << 16  # Transitions per chunk: the local builder's default.
 
-
-def block_bounds(total: int, blocks: int, chunk_size: int = _CHUNK) -> list[tuple[int, int]]:
+def block_bounds(total: int, blocks: int, chunk_size: int) -> list[tuple[int, int]]:
   """[start, stop) of up to `blocks` blocks of whole chunks covering 0..total."""
   n_chunks = math.ceil(total / chunk_size)
   per = math.ceil(n_chunks / max(1, blocks))
@@ -37,22 +43,23 @@ def _block(
   actions: np.ndarray,
   start: int,
   stop: int,
-  n_substeps: int,
-  rewards: fuzzy_model.RewardFunction | None,
-) -> fuzzy_model.Block:
+  action_repeat: int,
+  rewards: model_rewards.RewardFunction | None,
+  chunk_size: int,
+) -> transitions.Block:
   env = make_env()
   representable.reset_for_building(env)
   # One thread: Ray gives each task one CPU and runs as many tasks as there are CPUs.
-  return fuzzy_model.build_block(
+  return transitions.build_block(
     env,
     partition,
     actions,
     start,
     stop,
-    n_substeps=n_substeps,
+    action_repeat=action_repeat,
     rewards=rewards,
     n_threads=1,
-    chunk_size=_CHUNK,
+    chunk_size=chunk_size,
   )
 
 
@@ -63,27 +70,36 @@ def build_model(
   *,
   chunks: int,
   action_repeat: int = 1,
-  rewards: fuzzy_model.RewardFunction | None = None,
+  rewards: model_rewards.RewardFunction | None = None,
+  chunk_size: int = builder.DEFAULT_CHUNK,
 ) -> fuzzy_model.FuzzyModel:
-  """`fuzzy_model.build_model(make_env(), ...)`, its blocks built as Ray tasks.
+  """`builder.build_model(make_env(), ...)`, its blocks built as Ray tasks.
+
+  The same checks as the local build run first, in the driver, before any task starts.
 
   Args:
     make_env: makes the environment (it is called once here and once per task).
     chunks: the number of Ray tasks to split the transitions into.
+    chunk_size: transitions per rollout call; blocks hold whole chunks.
   """
   import ray  # noqa: PLC0415
 
   env = make_env()
-  representable.check_state_is_qpos_qvel(env)
+  actions = builder.check_build(
+    env, partition, actions, action_repeat=action_repeat, chunk_size=chunk_size
+  )
   representable.reset_for_building(env)
-  n_substeps = state.n_substeps(env) * action_repeat
   total = partition.n_sets * len(actions)
   remote = ray.remote(_block)
   refs = [
-    remote.remote(make_env, partition, actions, a, b, n_substeps, rewards)
-    for a, b in block_bounds(total, chunks)
+    remote.remote(make_env, partition, actions, a, b, action_repeat, rewards, chunk_size)
+    for a, b in block_bounds(total, chunks, chunk_size)
   ]
   blocks = ray.get(refs)
   return fuzzy_model.assemble(
-    partition, actions, blocks, n_substeps=n_substeps, action_repeat=action_repeat
+    partition,
+    actions,
+    blocks,
+    n_substeps=state.n_substeps(env) * action_repeat,
+    action_repeat=action_repeat,
   )

@@ -10,7 +10,7 @@ import numpy as np
 
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import actions as actions_lib
-from fqi_mujoco.algorithm import closed_loop, fixed_point, fuzzy_model, memory, q_iteration
+from fqi_mujoco.algorithm import builder, closed_loop, fixed_point, memory, q_iteration
 from fqi_mujoco.algorithm.policy import InterpolatedPolicy
 from fqi_mujoco.experiments import convergence, paper_setup
 from fqi_mujoco.rendering.video import VideoSettings
@@ -125,9 +125,7 @@ def run(
   )
   with ResultsDirectory(settings.out, option=names["out"]) as results:
     start = time.perf_counter()
-    model = fuzzy_model.build_model(
-      env, partition, acts, progress=lambda d, n: progress("model", d, n)
-    )
+    model = builder.build_model(env, partition, acts, progress=lambda d, n: progress("model", d, n))
     build_seconds = time.perf_counter() - start
     log(f"model: {model.n_sets} sets x {model.n_actions} actions in {build_seconds:.2f} s")
 

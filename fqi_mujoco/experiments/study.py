@@ -29,7 +29,7 @@ import numpy as np
 
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import actions as actions_lib
-from fqi_mujoco.algorithm import closed_loop, fuzzy_model, memory, q_iteration
+from fqi_mujoco.algorithm import builder, closed_loop, memory, model_rewards, q_iteration
 from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.algorithm.policy import InterpolatedPolicy
 from fqi_mujoco.errors import ValidationError
@@ -161,14 +161,14 @@ class StudyCell:
         lambda: _environment(self.ts), part, acts, chunks=self.build_chunks
       )
     else:
-      model = fuzzy_model.build_model(env, part, acts)
+      model = builder.build_model(env, part, acts)
     build = time.perf_counter() - start
     out = []
     for reward in self.rewards:
       solved_model = (
         model
         if reward == "box"
-        else fuzzy_model.relabel_rewards(model, env, rewards=quadratic_rewards)
+        else model_rewards.relabel_rewards(model, env, rewards=quadratic_rewards)
       )
       log(f"solving the {reward} reward")
       result = q_iteration.serial_q_iteration(solved_model, gamma=self.gamma, eps=_EPS)

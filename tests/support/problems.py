@@ -6,7 +6,7 @@ from typing import Any
 from dm_control.rl import control
 
 from fqi_mujoco import tasks
-from fqi_mujoco.algorithm import actions, fuzzy_model
+from fqi_mujoco.algorithm import actions, builder, fuzzy_model
 from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.experiments import paper_setup
 
@@ -22,7 +22,7 @@ def small_partition() -> ProductPartition:
 @functools.cache
 def paper_model() -> fuzzy_model.FuzzyModel:
   env = arm_env()
-  return fuzzy_model.build_model(
+  return builder.build_model(
     env, paper_setup.arm_partition(), actions.bound_levels(env.action_spec())
   )
 
@@ -30,4 +30,4 @@ def paper_model() -> fuzzy_model.FuzzyModel:
 @functools.cache
 def small_model() -> fuzzy_model.FuzzyModel:
   env = arm_env()
-  return fuzzy_model.build_model(env, small_partition(), actions.bound_levels(env.action_spec()))
+  return builder.build_model(env, small_partition(), actions.bound_levels(env.action_spec()))

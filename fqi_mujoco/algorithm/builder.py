@@ -1,0 +1,141 @@
+"""Building the model of a dm_control environment: checks first, then the rollouts.
+
+`check_build` is the one place that refuses what the builder cannot represent or this
+machine cannot hold; the local build (`build_model`) and the distributed one
+(`fqi_mujoco.experiments.ray_engine`) both call it before any rollout.
+"""
+
+from collections.abc import Callable
+import os
+
+from dm_control.rl import control
+import mujoco
+import numpy as np
+
+from fqi_mujoco.algorithm import actions as actions_lib
+from fqi_mujoco.algorithm import memory, representable, state
+from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel, assemble
+from fqi_mujoco.algorithm.model_rewards import RewardFunction
+from fqi_mujoco.algorithm.partition import ProductPartition
+from fqi_mujoco.algorithm.transitions import build_block
+from fqi_mujoco.errors import ValidationError
+
+__all__ = ["build_model", "check_build", "DEFAULT_CHUNK"]
+
+DEFAULT_CHUNK = 1 << 16  # Transitions per rollout call: bounds the intermediates' memory.
+
+
+def check_build(
+  env: control.Environment,
+  partition: ProductPartition,
+  actions: np.ndarray,
+  *,
+  action_repeat: int,
+  chunk_size: int = DEFAULT_CHUNK,
+) -> np.ndarray:
+  """Refuses a build that cannot be represented or would not fit; returns the checked actions.
+
+  Raises:
+    ValidationError: a task whose state is more than (qpos, qvel), bad arguments, or a
+      model (with its rollout buffers) too large for this machine's memory.
+  """
+  representable.check_state_is_qpos_qvel(env)
+  if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
+    raise ValidationError(f"action_repeat must be a positive integer, got {action_repeat!r}")
+  if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+    raise ValidationError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+  dim = state.state_size(env.physics.model)
+  if partition.ndim != dim:
+    raise ValidationError(
+      f"partition must cover the {dim} state dimensions (nq + nv), got {partition.ndim}"
+    )
+  actions = actions_lib.check_actions(actions, env.action_spec())
+  model = state.raw_model(env.physics.model)
+  # A rollout returns every physics step's full state: (rows, steps, nstate) float64. A task
+  # without post-step normalisation rolls all repeats out in one call (see transitions).
+  steps = state.n_substeps(env) * action_repeat
+  rows = min(chunk_size, partition.n_sets * len(actions))
+  buffer = rows * steps * mujoco.mj_stateSize(model, state.FULL_PHYSICS) * 8
+  memory.check_fits(
+    memory.model_bytes(partition.n_sets, len(actions), dim) + buffer,
+    what=f"a model of {partition.n_sets:,} sets x {len(actions)} actions with {steps:,} "
+    f"physics steps per transition",
+  )
+  return actions
+
+
+def build_model(
+  env: control.Environment,
+  partition: ProductPartition,
+  actions: np.ndarray,
+  *,
+  n_threads: int | None = None,
+  chunk_size: int = DEFAULT_CHUNK,
+  action_repeat: int = 1,
+  rewards: RewardFunction | None = None,
+  progress: Callable[[int, int], object] | None = None,
+) -> FuzzyModel:
+  """Builds the fuzzy Q-iteration model of a dm_control environment.
+
+  Sets MuJoCo's state to each core and steps each discrete action for the model's control
+  period, in batches through `mujoco.rollout`, exactly as `env.step` would (the task's
+  post-step normalisation after every control step). The environment is reset first,
+  twice: an episode's set-up may change the model (finger's sets its hinge damping), so a
+  model built before any reset would be wrong, and set-ups that change the model
+  differently each episode are refused (see `representable`).
+
+  Args:
+    env: a dm_control environment whose state is (qpos, qvel): no free or ball joints, no
+      activation state, no mocap bodies, the same model every episode; its task sets
+      actions as controls (`base.Task.before_step`). It is reset.
+    partition: a partition of the D = nq + nv dimensional state.
+    actions: (M, n_actuators) discrete actions within env's action spec.
+    n_threads: rollout threads, default the usable cores.
+    chunk_size: transitions per rollout call; bounds the memory of the intermediates.
+    action_repeat: the model's control period in control steps of env: each transition
+      holds its action this many of env's periods, and its reward is the task's at the end.
+    rewards: rewards(states, actions, next_states) -> (n,), the task's reward for a batch
+      of transitions, used instead of the task's own (it must equal get_reward; see
+      `fqi_mujoco.experiments.suite_rewards`).
+    progress: called as progress(done, total) after each chunk.
+
+  Returns:
+    The model, with the fraction of next states clipped at each dimension's bounds (a
+    `ClippedStatesWarning` is issued when one exceeds 10%). The task's `normalize_states`
+    and `transition_rewards` (see `BatchTask`) are used when it has them, else the state
+    is left as is and rewards come from the task's get_reward, one transition at a time.
+
+  Raises:
+    ValidationError: bad arguments, a task whose state is more than (qpos, qvel), a model
+      too large for this machine's memory, or a non-finite next state (naming the core and
+      action).
+  """
+  n_threads = n_threads or len(os.sched_getaffinity(0))
+  actions = check_build(
+    env,
+    partition,
+    actions,
+    action_repeat=action_repeat,
+    chunk_size=chunk_size,
+  )
+  representable.reset_for_building(env)
+  total = partition.n_sets * len(actions)
+  block = build_block(
+    env,
+    partition,
+    actions,
+    0,
+    total,
+    action_repeat=action_repeat,
+    rewards=rewards,
+    n_threads=n_threads,
+    chunk_size=chunk_size,
+    progress=progress,
+  )
+  return assemble(
+    partition,
+    actions,
+    [block],
+    n_substeps=state.n_substeps(env) * action_repeat,
+    action_repeat=action_repeat,
+  )

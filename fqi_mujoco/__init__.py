@@ -57,7 +57,26 @@ _FACE = {
 }
 _RENAMED = {"load_task": "load"}  # fqi_mujoco.tasks.load, named apart from saved_model.load.
 
-__all__ = sorted(_FACE)
+__all__ = [  # The face; a test checks it is exactly _FACE.
+  "FuzzyModel",
+  "GreedyPolicy",
+  "InterpolatedPolicy",
+  "ProductPartition",
+  "Spacing",
+  "TriangularPartition",
+  "ValidationError",
+  "action_grid",
+  "bound_levels",
+  "build_model",
+  "evaluate",
+  "load",
+  "load_task",
+  "parallel_q_iteration",
+  "partition_from_physics",
+  "save",
+  "save_result",
+  "serial_q_iteration",
+]
 
 
 def __getattr__(name: str) -> Any:

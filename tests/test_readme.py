@@ -44,3 +44,14 @@ def test_two_commands_each_one_line_from_a_fresh_clone():
   assert main.startswith("python3 -m venv .venv && ") and "fqi-mujoco reproduce" in main
   assert tests.startswith("python3 -m venv .venv && ") and "pytest" in tests
   assert "bash .ci/checks" in tests  # The static checks run before the tests, in CI too.
+
+
+def test_the_public_face_resolves_every_name():
+  import fqi_mujoco
+
+  assert sorted(fqi_mujoco.__all__) == sorted(fqi_mujoco._FACE)
+  for name in fqi_mujoco.__all__:
+    assert getattr(fqi_mujoco, name) is not None
+  assert fqi_mujoco.load_task.__module__ == "fqi_mujoco.tasks"
+  with pytest.raises(AttributeError, match="no attribute 'build_block'"):
+    fqi_mujoco.build_block  # noqa: B018  # Internals stay internal.

@@ -157,11 +157,96 @@ def test_interrupted_at_any_moment_leaves_a_whole_run(tmp_path, signum, delays):
 def test_interrupted_first_run_leaves_no_folder(tmp_path):
   out = tmp_path / "new" / "out"
   process = _start(out)
-  time.sleep(1.0)
+  # Interrupt once the run is under way (its staging folder exists), long before its end.
+  deadline = time.monotonic() + 60
+  while not list((tmp_path / "new").glob(".out.staging-*")) and time.monotonic() < deadline:
+    time.sleep(0.01)
   process.send_signal(signal.SIGINT)
   process.communicate(timeout=120)
-  if process.returncode == 130:  # Interrupted before the end: nothing is left.
-    assert not (tmp_path / "new").exists()
-  else:  # It had finished: a whole run.
-    assert check_listed_files(out) == []
-  assert os.listdir(tmp_path) in ([], ["new"])
+  assert process.returncode == 130
+  assert os.listdir(tmp_path) == []
+
+
+# The fallback swap (no renameat2), forced, with a SIGKILL at the n-th rename of the swap.
+_KILLED_SWAP = """
+import os, signal, sys
+from fqi_mujoco.storage import results_dir
+results_dir._exchange = lambda a, b: False
+kill_at, calls, rename = int(sys.argv[2]), [0], os.rename
+def renamed(a, b):
+  calls[0] += 1
+  if calls[0] == kill_at:
+    os.kill(os.getpid(), signal.SIGKILL)
+  rename(a, b)
+with results_dir.ResultsDirectory(sys.argv[1]) as results:
+  path = results.path("a.txt")
+  path.write_text("second a.txt")
+  results.add("a.txt", path)
+  os.rename = renamed
+  results.commit({"marker": "second"})
+"""
+
+
+@pytest.mark.parametrize("kill_at, expected", [(1, "first"), (2, "first"), (3, "second")])
+def test_fallback_swap_killed_between_its_renames_loses_no_run(tmp_path, kill_at, expected):
+  # 1: before the old run moves aside; 2: between the two renames, when the directory is
+  # briefly missing; 3: killed never (only two renames), the new run lands.
+  out = tmp_path / "out"
+  _fake_run(out, ["a.txt", "b.txt"], "first")
+  result = subprocess.run(
+    [sys.executable, "-c", _KILLED_SWAP, str(out), str(kill_at)], capture_output=True
+  )
+  assert result.returncode == (-signal.SIGKILL if kill_at < 3 else 0), result.stderr
+  if kill_at == 2:
+    assert not out.exists() and (tmp_path / ".out.previous").is_dir()
+  with ResultsDirectory(out):  # The next run puts the previous one back first.
+    pass
+  payload = json.loads((out / "results.json").read_text())
+  assert payload["marker"] == expected and check_listed_files(out) == []
+  assert _hidden(tmp_path) == []
+
+
+def test_fallback_swap_replaces_the_old_run_whole(tmp_path, monkeypatch):
+  monkeypatch.setattr(results_dir, "_exchange", lambda a, b: False)
+  out = tmp_path / "out"
+  _fake_run(out, ["a.txt", "trajectory.mp4"], "first")
+  _fake_run(out, ["a.txt"], "second")
+  assert sorted(p.name for p in out.iterdir()) == ["a.txt", "results.json"]
+  assert (out / "a.txt").read_text() == "second a.txt"
+  assert check_listed_files(out) == [] and _hidden(tmp_path) == []
+
+
+def test_resumable_run_keeps_its_partial_stage_and_prunes_stale_files(tmp_path):
+  out = tmp_path / "out"
+  with ResultsDirectory(out, manifest="grid.json", resumable=True) as results:
+    for name in ("cells/a.json", "cells/b.json"):
+      results.path(name).write_text(name)
+      results.add(name, results.path(name))
+    results.commit({})
+  with (
+    pytest.raises(RuntimeError),
+    ResultsDirectory(out, manifest="grid.json", resumable=True) as r,
+  ):
+    assert (r.root / "cells" / "a.json").read_text() == "cells/a.json"  # Seeded from out.
+    r.path("videos/.x.partial.mp4").write_text("half")
+    raise RuntimeError("killed")
+  assert _hidden(tmp_path) == [".out.partial"]  # Kept, for the next run to resume.
+  with ResultsDirectory(out, manifest="grid.json", resumable=True) as results:
+    assert (results.root / "videos" / ".x.partial.mp4").exists()  # Resumed.
+    results.add("cells/b.json", results.path("cells/b.json"))
+    results.commit({})
+  assert check_listed_files(out, manifest="grid.json") == []
+  assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*")) == [
+    "cells",
+    "cells/b.json",
+    "grid.json",
+  ]  # a.json and the half-written video are gone: not listed.
+  assert _hidden(tmp_path) == []
+
+
+def test_out_under_a_regular_file_is_refused_in_one_line(tmp_path):
+  (tmp_path / "file").write_text("x")
+  with pytest.raises(ValidationError, match="is under .* not a directory"):
+    ResultsDirectory(tmp_path / "file" / "out")
+  with pytest.raises(ValidationError, match="exists and is not a directory"):
+    ResultsDirectory(tmp_path / "file")

@@ -1,13 +1,24 @@
 """A results directory that holds one run, whole: staged beside it, swapped in at the end.
 
-A run writes every file into a hidden sibling folder, then results.json (which lists each
-file with its SHA-256), then swaps the folder into place in one rename. So, whatever
-moment a run is interrupted at (SIGINT, SIGTERM, SIGKILL, power loss):
+A run writes every file into a hidden sibling folder, then its manifest (results.json,
+or the command's own JSON, which lists each file with its SHA-256), then swaps the folder
+into place in one atomic exchange (`renameat2`). So, whatever moment a run is interrupted
+at (SIGINT, SIGTERM, SIGKILL, power loss):
 - the directory holds either the previous complete run or the new complete run, and every
-  file its results.json lists matches its hash;
-- no file of an earlier run survives unless the current results.json lists it.
+  file its manifest lists matches its hash;
+- no file of an earlier run survives unless the current manifest lists it.
 A lock file beside the directory keeps a second run from writing into it at the same time.
-Leftovers of a killed run (its staging folder) are removed by the next run.
+
+Where the exchange is missing (not Linux >= 3.15, or a file system that refuses it), the
+swap is two renames, the old run first moved to `.NAME.previous`. A kill between them
+leaves no directory for that instant, and the previous run whole beside it: the next run
+(under the lock, before anything else) renames it back.
+
+A resumable run (the leaderboard, the study: grids of cells that take minutes to hours)
+stages in `.NAME.partial`, which survives a kill, so the next run resumes from its finished
+cells; its first stage starts as a copy of the previous complete run. At commit, every
+staged file the manifest does not list (a cell of a problem no longer asked for, a video
+half-written when the run was killed) is deleted, so nothing stale is kept.
 """
 
 import ctypes
@@ -40,14 +51,23 @@ def sha256(path: str | os.PathLike[str]) -> str:
   return h.hexdigest()
 
 
-def check_listed_files(directory: str | os.PathLike[str]) -> list[str]:
+def _relative_files(directory: pathlib.Path) -> list[str]:
+  """Every file below directory, as paths relative to it (with / between folders)."""
+  return sorted(
+    path.relative_to(directory).as_posix() for path in directory.rglob("*") if not path.is_dir()
+  )
+
+
+def check_listed_files(
+  directory: str | os.PathLike[str], *, manifest: str = RESULTS_JSON
+) -> list[str]:
   """Problems of a results directory: listed files missing or changed, unlisted files.
 
   Returns:
-    One line per problem; empty when results.json's `files` is exactly what is there.
+    One line per problem; empty when the manifest's `files` is exactly what is there.
   """
   directory = pathlib.Path(directory)
-  payload = json.loads((directory / RESULTS_JSON).read_text())
+  payload = json.loads((directory / manifest).read_text())
   listed = {entry["path"]: entry["sha256"] for entry in payload["files"].values()}
   problems = []
   for name, digest in listed.items():
@@ -55,10 +75,19 @@ def check_listed_files(directory: str | os.PathLike[str]) -> list[str]:
       problems.append(f"{name} is listed but missing")
     elif sha256(directory / name) != digest:
       problems.append(f"{name} does not match its listed SHA-256")
-  for path in directory.iterdir():
-    if path.name != RESULTS_JSON and path.name not in listed:
-      problems.append(f"{path.name} is not listed in {RESULTS_JSON}")
+  for name in _relative_files(directory):
+    if name != manifest and name not in listed:
+      problems.append(f"{name} is not listed in {manifest}")
   return problems
+
+
+def _listed(directory: pathlib.Path, manifest: str) -> dict[str, str] | None:
+  """The manifest's files (path -> sha256), or None where there is no readable manifest."""
+  try:
+    payload = json.loads((directory / manifest).read_text())
+    return {entry["path"]: entry["sha256"] for entry in payload["files"].values()}
+  except (OSError, ValueError, KeyError, TypeError, AttributeError):
+    return None
 
 
 def _exchange(a: pathlib.Path, b: pathlib.Path) -> bool:
@@ -77,19 +106,35 @@ class ResultsDirectory:
 
   Usage:
     with ResultsDirectory(out, option="--out") as results:
-      path = results.path("figure.png")   # write the file there
+      path = results.path("figure.png")   # write the file there ("models/a.npz" works too)
       results.add("figure", path)
-      results.commit(payload)             # writes results.json and swaps it all in
+      results.commit(payload)             # writes the manifest and swaps it all in
   Leaving the block without commit() (an exception, Ctrl-C) discards the staged files and
-  leaves `out` as it was.
+  leaves `out` as it was; a resumable run keeps them in `.NAME.partial` for the next run.
+
+  Args:
+    out: the directory.
+    option: the command-line option that named it, for error messages.
+    manifest: the file name of the manifest (JSON with `files`).
+    resumable: stage in `.NAME.partial`, kept across failures and seeded from the
+      previous complete run; unlisted staged files are deleted at commit.
   """
 
-  def __init__(self, out: str | os.PathLike[str], *, option: str = "out"):
+  def __init__(
+    self,
+    out: str | os.PathLike[str],
+    *,
+    option: str = "out",
+    manifest: str = RESULTS_JSON,
+    resumable: bool = False,
+  ):
     text = os.fspath(out)
     if not text.strip():
       raise ValidationError(f"{option} must name a directory, got {text!r}")
     self.out = pathlib.Path(text).absolute()
     self._option = option
+    self.manifest = manifest
+    self.resumable = resumable
     cwd = pathlib.Path.cwd().resolve()
     resolved = self.out.resolve()
     if resolved == cwd or resolved in cwd.parents or resolved == pathlib.Path(resolved.anchor):
@@ -97,8 +142,10 @@ class ResultsDirectory:
         f"{option} {text!r} is the current directory or one of its "
         f"parents; name a directory of its own, e.g. results/"
       )
-    if self.out.exists() and not self.out.is_dir():
-      raise ValidationError(f"{option} {text!r} exists and is not a directory")
+    for path in (self.out, *self.out.parents):
+      if path.exists() and not path.is_dir():
+        what = "exists" if path == self.out else f"is under {str(path)!r}, which exists"
+        raise ValidationError(f"{option} {text!r} {what} and is not a directory")
     self._check_only_earlier_results()
     self._files: dict[str, dict[str, str]] = {}
     self._lock_fd: int | None = None
@@ -110,14 +157,10 @@ class ResultsDirectory:
     """Refuses a directory that holds files no fqi-mujoco run listed: the swap would drop them."""
     if not self.out.is_dir():
       return
-    present = sorted(p.name for p in self.out.iterdir())
+    present = _relative_files(self.out)
     if not present:
       return
-    try:
-      payload = json.loads((self.out / RESULTS_JSON).read_text())
-      listed = {entry["path"] for entry in payload["files"].values()} | {RESULTS_JSON}
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
-      listed = set()
+    listed = set(_listed(self.out, self.manifest) or ()) | {self.manifest}
     foreign = [name for name in present if name not in listed]
     if foreign:
       shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
@@ -141,9 +184,9 @@ class ResultsDirectory:
     self._created = sorted(missing, key=lambda p: len(p.parts), reverse=True)
     try:
       self._lock()
+      self._recover_previous()
       self._remove_leftovers()
-      self._stage = parent / f".{self.out.name}.staging-{os.getpid()}"
-      self._stage.mkdir()
+      self._stage = self._open_stage()
     except OSError as e:
       self._release()
       raise ValidationError(
@@ -177,40 +220,97 @@ class ResultsDirectory:
         pass
       os.close(fd)
 
+  def _previous(self) -> pathlib.Path:
+    return self.out.parent / f".{self.out.name}.previous"
+
+  def _partial(self) -> pathlib.Path:
+    return self.out.parent / f".{self.out.name}.partial"
+
+  def _recover_previous(self) -> None:
+    """Puts back a run that a kill left between the fallback's two renames (we hold the lock)."""
+    previous = self._previous()
+    if not previous.exists():
+      return
+    if self.out.exists():  # Killed after the second rename: the new run is in place.
+      shutil.rmtree(previous)
+    else:
+      os.rename(previous, self.out)
+
   def _remove_leftovers(self) -> None:
     """Staging folders of killed runs into the same directory (we hold the lock)."""
     for path in self.out.parent.glob(f".{self.out.name}.staging-*"):
       shutil.rmtree(path, ignore_errors=True)
+    if not self.resumable:
+      shutil.rmtree(self._partial(), ignore_errors=True)
+
+  def _open_stage(self) -> pathlib.Path:
+    """The folder this run writes into: fresh, or a resumable run's partial one."""
+    if not self.resumable:
+      stage = self.out.parent / f".{self.out.name}.staging-{os.getpid()}"
+      stage.mkdir()
+      return stage
+    stage = self._partial()
+    if not stage.exists():
+      # The previous complete run's files, so that its finished cells can be reused.
+      tmp = self.out.parent / f".{self.out.name}.staging-{os.getpid()}"
+      if self.out.is_dir():
+        shutil.copytree(self.out, tmp)
+        (tmp / self.manifest).unlink(missing_ok=True)
+      else:
+        tmp.mkdir()
+      os.rename(tmp, stage)
+    return stage
+
+  @property
+  def root(self) -> pathlib.Path:
+    """The staging folder itself (where a resumable run's cells live)."""
+    if self._stage is None:
+      raise RuntimeError("ResultsDirectory.root outside its with-block")
+    return self._stage
 
   def path(self, name: str) -> pathlib.Path:
-    """Where to write the file `name` of this run (inside the staging folder)."""
+    """Where to write the file `name` ("a.png", or "models/a.npz") of this run, staged."""
     if self._stage is None:
       raise RuntimeError("ResultsDirectory.path() outside its with-block")
-    if pathlib.Path(name).name != name or name == RESULTS_JSON:
-      raise ValueError(f"name must be a plain file name other than {RESULTS_JSON}, got {name!r}")
-    return self._stage / name
+    parts = pathlib.PurePosixPath(name).parts
+    if not parts or name.startswith("/") or ".." in parts or name == self.manifest:
+      raise ValueError(
+        f"name must be a relative file path inside the run, other than {self.manifest}, "
+        f"got {name!r}"
+      )
+    path = self._stage.joinpath(*parts)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
 
   def add(self, key: str, path: pathlib.Path) -> None:
-    """Records a written file under `key` in results.json's `files`, with its SHA-256."""
-    self._files[key] = {"path": path.name, "sha256": sha256(path)}
+    """Records a written file under `key` in the manifest's `files`, with its SHA-256."""
+    if self._stage is None:
+      raise RuntimeError("ResultsDirectory.add() outside its with-block")
+    relative = path.relative_to(self._stage).as_posix()
+    self._files[key] = {"path": relative, "sha256": sha256(path)}
 
   @property
   def files(self) -> dict[str, dict[str, str]]:
     return dict(self._files)
 
   def commit(self, payload: dict[str, Any]) -> pathlib.Path:
-    """Writes results.json (payload plus `files`) and swaps the run into `out`.
+    """Writes the manifest (payload plus `files`) and swaps the run into `out`.
 
     Returns:
-      The path of results.json in `out`.
+      The path of the manifest in `out`.
     """
     if self._stage is None:
       raise RuntimeError("ResultsDirectory.commit() outside its with-block")
-    unlisted = {p.name for p in self._stage.iterdir()} - {e["path"] for e in self._files.values()}
-    if unlisted:
-      raise RuntimeError(f"files written but not added to results.json: {sorted(unlisted)}")
-    json_file.write_json(self._stage / RESULTS_JSON, {**payload, "files": self._files})
-    for path in self._stage.iterdir():
+    unlisted = set(_relative_files(self._stage)) - {e["path"] for e in self._files.values()}
+    if unlisted and not self.resumable:
+      raise RuntimeError(f"files written but not added to {self.manifest}: {sorted(unlisted)}")
+    for name in unlisted:  # A resumable run's stale files: earlier cells, half-written videos.
+      (self._stage / name).unlink()
+    for folder in sorted(self._stage.rglob("*"), key=lambda p: len(p.parts), reverse=True):
+      if folder.is_dir() and not any(folder.iterdir()):
+        folder.rmdir()
+    json_file.write_json(self._stage / self.manifest, {**payload, "files": self._files})
+    for path in self._stage.rglob("*"):
       _fsync(path)
     _fsync(self._stage)
     # Ctrl-C and SIGTERM wait until the swap and its bookkeeping are done.
@@ -219,17 +319,19 @@ class ResultsDirectory:
       self._swap()
     finally:
       signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
-    return self.out / RESULTS_JSON
+    return self.out / self.manifest
 
   def _swap(self) -> None:
     assert self._stage is not None
     if self.out.exists():
       if not _exchange(self._stage, self.out):
-        # No atomic exchange here: two renames, with the old run kept until the second.
-        old = self.out.parent / f".{self.out.name}.staging-old-{os.getpid()}"
-        os.rename(self.out, old)
+        # No atomic exchange here: two renames. The old run waits whole at .NAME.previous
+        # until the new one is in place; a kill between them is undone by the next run.
+        previous = self._previous()
+        os.rename(self.out, previous)
+        _fsync(self.out.parent)
         os.rename(self._stage, self.out)
-        self._stage = old
+        self._stage = previous
     else:
       os.rename(self._stage, self.out)
       self._stage = None
@@ -243,7 +345,9 @@ class ResultsDirectory:
 
   def _release(self) -> None:
     if self._stage is not None:
-      shutil.rmtree(self._stage, ignore_errors=True)  # The new run's files, or the old run's.
+      # The old run's files after a swap; else the new run's, kept if it can resume.
+      if self._committed or not self.resumable:
+        shutil.rmtree(self._stage, ignore_errors=True)
       self._stage = None
     if self._lock_fd is not None:
       # Removed while still held, so that the folder keeps no hidden files between runs.

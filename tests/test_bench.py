@@ -21,7 +21,7 @@ def test_quick_bench_reports_every_key(tmp_path):
       "--quick",
       "--json",
       str(out),
-      "--sizes",
+      "--growth",
       "6:3,8:3",
     ],
     capture_output=True,
@@ -67,10 +67,10 @@ def test_quick_bench_reports_every_key(tmp_path):
 
 def test_bad_sizes_are_a_one_line_error():
   result = subprocess.run(
-    [sys.executable, "-m", "fqi_mujoco", "bench", "--quick", "--sizes", "12x7"],
+    [sys.executable, "-m", "fqi_mujoco", "bench", "--quick", "--growth", "12x7"],
     capture_output=True,
     text=True,
     timeout=120,
   )
   assert result.returncode == 2
-  assert len(result.stderr.strip().splitlines()) == 1 and "--sizes" in result.stderr
+  assert len(result.stderr.strip().splitlines()) == 1 and "--growth" in result.stderr

@@ -128,49 +128,10 @@ def test_rollout_and_solve_and_specs(reproduced, tmp_path):
   with Image.open(tmp_path / "r.gif") as gif:
     assert gif.n_frames == 11 and gif.size == (64, 48)
   solved = tmp_path / "solved.npz"
-  result = run("solve", "--output", str(solved), "--algorithm", "parallel", *_COARSE, "--quiet")
+  result = run("solve", "--out", str(solved), "--algorithm", "parallel", *_COARSE, "--quiet")
   assert "parallel" in result.stdout
   assert saved_model.load(solved).algorithm == "parallel"
   assert "control timestep" in run("specs").stdout
-
-
-@pytest.mark.parametrize(
-  "args, option",
-  [
-    (["reproduce", "--eps", "-1"], "--eps"),
-    (["reproduce", "--gamma", "1.0"], "--gamma"),
-    (["reproduce", "--max-iterations", "0"], "--max-iterations"),
-    (["reproduce", "--angle-cores", "a,b"], "--angle-cores"),
-    (["rollout", "missing.npz", "--x0", "1,a"], "--x0"),
-    (["reproduce", "--angle-cores=10,0,-10", "--no-video"], "strictly increasing"),
-    (["reproduce", "--seconds", "0.07", "--no-video"], "seconds"),
-    (["reproduce", "--fps", "33"], "fps"),
-    (["reproduce", "--camera", "side"], "camera"),
-    (["reproduce", "--width", "4000"], "width"),
-  ],
-)
-def test_bad_options_give_one_line_and_nonzero_exit(args, option, tmp_path):
-  if args[0] == "reproduce":
-    args = args + ["--out", str(tmp_path / "out")]
-  result = run(*args, check=False)
-  assert result.returncode == 2
-  lines = result.stderr.strip().splitlines()
-  assert len(lines) == 1 and option in lines[0], result.stderr
-  assert "Traceback" not in result.stderr
-
-
-def test_unwritable_out_directory(tmp_path):
-  blocker = tmp_path / "a_file"
-  blocker.write_text("not a directory")
-  result = run("reproduce", "--out", str(blocker / "out"), "--no-video", check=False)
-  assert result.returncode == 2
-  lines = result.stderr.strip().splitlines()
-  assert len(lines) == 1 and "--out" in lines[0] and "writable" in lines[0]
-
-
-def test_missing_model_file_is_a_one_line_error(tmp_path):
-  result = run("rollout", str(tmp_path / "none.npz"), check=False)
-  assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
 
 
 def test_no_gl_backend_is_a_clear_error(monkeypatch):

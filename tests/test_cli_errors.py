@@ -2,28 +2,20 @@
 
 import os
 import pathlib
+import shutil
 import signal
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-from fqi_mujoco.algorithm import sweeps
 from fqi_mujoco.app import cli, commands
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.rendering import gl_backend
-from support.cli import require_gl, run
+from support.cli import one_line_error, require_gl, run
 
 _COARSE = ["--angle-cores=-180,-90,0,5,90", "--velocity-cores=-360,0,360"]
-
-
-def _one_line_error(result, *needles):
-  assert result.returncode == 2, result.stderr
-  lines = result.stderr.strip().splitlines()
-  assert len(lines) == 1, result.stderr
-  assert "Traceback" not in result.stderr
-  for needle in needles:
-    assert needle in lines[0], lines[0]
-  return lines[0]
 
 
 @pytest.mark.parametrize(
@@ -36,12 +28,21 @@ def _one_line_error(result, *needles):
     (["reproduce", "--no-video", "--velocity-cores=-36000,0,36000"], ["--velocity-cores", "deg/s"]),
     (["reproduce", "--no-video", "--seconds", "1e12"], ["trajectory", "GiB"]),
     (["rollout", "m.npz", "--x0", "1,b"], ["--x0"]),
+    (["reproduce", "--eps", "-1"], ["--eps"]),
+    (["reproduce", "--gamma", "1.0"], ["--gamma"]),
+    (["reproduce", "--max-iterations", "0"], ["--max-iterations"]),
+    (["reproduce", "--angle-cores", "a,b"], ["--angle-cores"]),
+    (["reproduce", "--seconds", "0.07", "--no-video"], ["--seconds"]),
+    (["reproduce", "--fps", "33"], ["fps"]),
+    (["reproduce", "--camera", "side"], ["camera"]),
+    (["reproduce", "--width", "4000"], ["width"]),
+    (["rollout", "none.npz"], ["none.npz"]),
   ],
 )
 def test_bad_values_are_one_line(args, needles, tmp_path):
   if "--out" not in args and args[0] == "reproduce":
     args = [*args, "--out", str(tmp_path / "out")]
-  _one_line_error(run(*args, check=False), *needles)
+  one_line_error(run(*args, check=False), *needles)
   assert not (tmp_path / "out").exists()
 
 
@@ -57,35 +58,35 @@ def test_a_partition_too_large_is_refused_with_its_size(tmp_path):
     f"--velocity-cores={velocities}",
     check=False,
   )
-  line = _one_line_error(result, "400,000,000 sets", "GiB")
+  line = one_line_error(result, "400,000,000 sets", "GiB")
   assert "available" in line
   assert not (tmp_path / "out").exists()
 
 
 def test_solve_output_that_is_a_directory(tmp_path):
   (tmp_path / "d.npz").mkdir()
-  result = run("solve", "--output", str(tmp_path / "d.npz"), *_COARSE, check=False)
-  _one_line_error(result, "--output", "directory")
+  result = run("solve", "--out", str(tmp_path / "d.npz"), *_COARSE, check=False)
+  one_line_error(result, "--out", "directory")
 
 
 def test_rollout_refuses_a_start_the_task_refuses(tmp_path):
   model = tmp_path / "m.npz"
-  run("solve", "--output", str(model), *_COARSE, "--quiet")
+  run("solve", "--out", str(model), *_COARSE, "--quiet")
   result = run("rollout", str(model), "--x0", "0,0,7,0", check=False)
-  _one_line_error(result, "--x0", "2 pi")
+  one_line_error(result, "--x0", "2 pi")
 
 
 def test_damaged_model_file_through_the_command_line(tmp_path):
   bad = tmp_path / "bad.npz"
   bad.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(100))
-  _one_line_error(run("rollout", str(bad), check=False), "bad.npz", "PNG")
+  one_line_error(run("rollout", str(bad), check=False), "bad.npz", "PNG")
 
 
 @pytest.mark.parametrize("value", ["invalid", "EGL2"])
 def test_unknown_mujoco_gl_is_one_line(value, tmp_path, monkeypatch):
   monkeypatch.setenv("MUJOCO_GL", value)
   for args in (["specs"], ["reproduce", "--out", str(tmp_path / "out")]):
-    _one_line_error(run(*args, check=False), "MUJOCO_GL", value)
+    one_line_error(run(*args, check=False), "MUJOCO_GL", value)
   assert not (tmp_path / "out").exists()
 
 
@@ -96,7 +97,7 @@ def test_user_backend_that_cannot_render_fails_before_any_work(tmp_path, monkeyp
   monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
   out = tmp_path / "out"
   result = run("reproduce", "--out", str(out), *_COARSE, check=False)
-  _one_line_error(result, "MUJOCO_GL=glfw", "OpenGL context")
+  one_line_error(result, "MUJOCO_GL=glfw", "OpenGL context")
   assert not out.exists() and not list(tmp_path.iterdir())
   # Without rendering, the backend is not used at all, so the run goes ahead.
   assert run("specs", check=False).returncode == 0
@@ -108,19 +109,31 @@ def test_mujoco_gl_osmesa_is_used_or_refused_in_one_line(tmp_path, monkeypatch):
     "rollout", "none.npz", "--video", str(tmp_path / "v.mp4"), check=False
   )  # Fails at the model file if OSMesa works, at the backend if not: one line either way.
   works, _ = gl_backend.works("osmesa")
-  _one_line_error(result, "none.npz" if works else "MUJOCO_GL=osmesa")
+  one_line_error(result, "none.npz" if works else "MUJOCO_GL=osmesa")
 
 
-def test_unwritable_kernel_cache_falls_back_then_errors(tmp_path, monkeypatch):
+def test_unwritable_kernel_cache_falls_back_then_errors(tmp_path):
+  # Through the command line, in a child process whose temporary folder is tmp_path's own,
+  # so nothing is left in the machine's /tmp.
   blocker = tmp_path / "a_file"
   blocker.write_text("")
-  monkeypatch.setenv("FQI_MUJOCO_CACHE", str(blocker / "cache"))
-  # The temporary folder is the fallback: the kernels are written and found there.
-  path = sweeps._write_once("probe.py", "x = 1\n")
-  assert path.parent != blocker / "cache" and path.read_text() == "x = 1\n"
-  monkeypatch.setattr(sweeps.tempfile, "gettempdir", lambda: str(blocker / "tmp"))
-  with pytest.raises(ValidationError, match="FQI_MUJOCO_CACHE"):
-    sweeps._write_once("probe.py", "x = 1\n")
+  temporary = tmp_path / "tmp"
+  temporary.mkdir()
+  env = {**os.environ, "FQI_MUJOCO_CACHE": str(blocker / "cache"), "TMPDIR": str(temporary)}
+  solve = [
+    sys.executable, "-m", "fqi_mujoco", "solve", "--domain", "pendulum", "--task", "swingup",
+    "--sizes", "5,5", "--velocity-bounds", "200", "--quiet", "--out",
+  ]  # fmt: skip
+  fell_back = subprocess.run([*solve, str(tmp_path / "a.npz")], env=env, capture_output=True)
+  assert fell_back.returncode == 0, fell_back.stderr
+  assert list((temporary / "fqi_mujoco").glob("sweeps_m3_*.py"))  # The fallback folder.
+  shutil.rmtree(temporary / "fqi_mujoco")
+  (temporary / "fqi_mujoco").write_text("")  # The fallback cannot be a folder now either.
+  refused = subprocess.run(
+    [*solve, str(tmp_path / "b.npz")], env=env, capture_output=True, text=True
+  )
+  one_line_error(refused, "FQI_MUJOCO_CACHE")
+  assert not (tmp_path / "b.npz").exists()
 
 
 def test_a_bug_keeps_its_traceback_and_a_user_error_does_not(monkeypatch, capsys):
@@ -144,13 +157,6 @@ def test_a_bug_keeps_its_traceback_and_a_user_error_does_not(monkeypatch, capsys
     )
   finally:
     signal.signal(signal.SIGTERM, previous)
-
-
-def test_version_flag_is_the_package_metadata():
-  import importlib.metadata
-
-  result = run("--version")
-  assert result.stdout.strip() == f"fqi-mujoco {importlib.metadata.version('fqi-mujoco')}"
 
 
 def test_gl_error_through_the_command_line_when_nothing_renders(tmp_path, monkeypatch):
@@ -178,5 +184,5 @@ def test_gl_error_through_the_command_line_when_nothing_renders(tmp_path, monkey
     assert (out / "trajectory.mp4").is_file()
   else:
     result = run("reproduce", "--out", str(tmp_path / "out"), *_COARSE, check=False)
-    _one_line_error(result, "MUJOCO_GL=osmesa", "unset MUJOCO_GL")
+    one_line_error(result, "MUJOCO_GL=osmesa", "unset MUJOCO_GL")
     assert not pathlib.Path(tmp_path / "out").exists()

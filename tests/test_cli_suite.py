@@ -1,12 +1,16 @@
 """The command line on dm_control's own tasks: solve, evaluate, rollout, leaderboard."""
 
 import json
+import subprocess
+import sys
+import time
 
 import numpy as np
 from PIL import Image
 import pytest
 
 from fqi_mujoco.storage import saved_model
+from fqi_mujoco.storage.results_dir import check_listed_files
 from support.cli import decode_mp4, require_gl, run
 
 
@@ -23,7 +27,7 @@ def pendulum(tmp_path_factory):
     "21,15",
     "--velocity-bounds",
     "10",
-    "--output",
+    "--out",
     str(path),
     "--quiet",
   )
@@ -68,7 +72,7 @@ def test_rollout_takes_as_many_numbers_as_the_state(pendulum, tmp_path):
 )
 def test_arm_options_and_unknown_problems_are_refused(task, extra, needle, tmp_path):
   output = str(tmp_path / "x.npz")
-  args = ["solve", "--domain", "pendulum", "--task", task, *extra, "--output", output]
+  args = ["solve", "--domain", "pendulum", "--task", task, *extra, "--out", output]
   result = run(*args, check=False)
   assert result.returncode == 2 and needle in result.stderr, result.stderr
 
@@ -89,3 +93,83 @@ def test_leaderboard_quick_writes_everything_and_resumes(tmp_path):
   assert fps == pytest.approx(25) and frames.shape[1:] == (240, 320, 3)
   again = run("leaderboard", "--out", str(out), "--quick", "--problems", chosen, "--no-video")
   assert again.stderr.count("already done with the same settings") == 2
+
+
+def _wait_for(path_glob, folder, timeout=120):
+  deadline = time.monotonic() + timeout
+  while time.monotonic() < deadline:
+    found = list(folder.glob(path_glob))
+    if found:
+      return found
+    time.sleep(0.02)
+  raise AssertionError(f"{path_glob} never appeared in {folder}")
+
+
+def _start(*args):
+  return subprocess.Popen(
+    [sys.executable, "-m", "fqi_mujoco", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+  )
+
+
+def test_leaderboard_reuses_a_cell_only_with_the_files_it_computed(tmp_path):
+  out = tmp_path / "board"
+  both = "cartpole/balance,cartpole/swingup"  # One cell, cartpole-balance+swingup.
+  quick = ["leaderboard", "--out", str(out), "--quick", "--no-video", "--problems", both]
+  run(*quick)
+  model = out / "models" / "cartpole_balance.npz"
+  assert saved_model.load(model).theta.shape[0] == 5**4
+  # The full cartpole/balance alone (another cell, the same model file), killed once it has
+  # saved its 78,771-set model, before its end: its stage keeps the quick cell's record.
+  full = _start(
+    "leaderboard", "--out", str(out), "--no-video", "--episodes", "1",
+    "--problems", "cartpole/balance",
+  )  # fmt: skip
+  staged = tmp_path / ".board.partial" / "models" / "cartpole_balance.npz"
+  deadline = time.monotonic() + 240
+  while time.monotonic() < deadline and not (staged.is_file() and staged.stat().st_size > 100_000):
+    time.sleep(0.05)
+  full.kill()
+  full.communicate()
+  assert saved_model.load(staged).theta.shape[0] > 5**4
+  again = run(*quick)
+  assert "already done" not in again.stderr  # Its model file is not the one it computed.
+  board = json.loads((out / "leaderboard.json").read_text())
+  assert [r["sets"] for r in board["rows"]] == [5**4, 5**4]
+  assert saved_model.load(model).theta.shape[0] == 5**4
+  assert check_listed_files(out, manifest="leaderboard.json") == []
+  assert sorted(p.name for p in tmp_path.iterdir()) == ["board"]
+
+
+def test_leaderboard_keeps_nothing_of_problems_it_no_longer_lists(tmp_path):
+  out = tmp_path / "board"
+  run("leaderboard", "--out", str(out), "--quick", "--problems", "pendulum/swingup,point_mass/easy")
+  run("leaderboard", "--out", str(out), "--quick", "--problems", "pendulum/swingup")
+  files = sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file())
+  assert not any("point_mass" in name for name in files), files
+  assert check_listed_files(out, manifest="leaderboard.json") == []
+
+
+def test_leaderboard_and_study_refuse_a_second_writer(tmp_path):
+  for command in (
+    ["leaderboard", "--quick", "--no-video", "--problems", "pendulum/swingup"],
+    ["study", "consistency", "--levels", "0", "--rewards", "box"],
+  ):
+    out = tmp_path / command[0]
+    first = _start(*command, "--out", str(out))
+    _wait_for(f".{out.name}.lock", tmp_path)
+    second = run(*command, "--out", str(out), check=False)
+    assert second.returncode == 2 and "another fqi-mujoco run is writing" in second.stderr
+    assert first.wait(timeout=300) == 0
+    manifest = "leaderboard.json" if command[0] == "leaderboard" else "study.json"
+    assert check_listed_files(out, manifest=manifest) == []
+
+
+def test_leaderboard_refuses_a_folder_with_a_users_file(tmp_path):
+  out = tmp_path / "board"
+  out.mkdir()
+  (out / "notes.txt").write_text("mine")
+  result = run("leaderboard", "--out", str(out), "--quick", "--no-video", check=False)
+  assert result.returncode == 2 and "notes.txt" in result.stderr
+  assert (out / "notes.txt").read_text() == "mine"
+  dot = run("leaderboard", "--out", ".", "--quick", "--no-video", check=False)
+  assert dot.returncode == 2 and "current directory" in dot.stderr

@@ -118,7 +118,7 @@ def test_wheel_in_a_fresh_virtual_environment_runs_from_another_directory(dist, 
   assert specs.returncode == 0 and "control timestep" in specs.stdout, specs.stderr
   solved = run(
     "solve",
-    "--output",
+    "--out",
     "small.npz",
     "--angle-cores=-180,-90,0,5,90",
     "--velocity-cores=-360,0,360",

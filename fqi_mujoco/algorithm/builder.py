@@ -52,14 +52,16 @@ def check_build(
   actions = actions_lib.check_actions(actions, env.action_spec())
   model = state.raw_model(env.physics.model)
   # A rollout returns every physics step's full state: (rows, steps, nstate) float64. A task
-  # without post-step normalisation rolls all repeats out in one call (see transitions).
+  # without post-step normalisation rolls all repeats out in one call (see transitions);
+  # one that normalises needs only a control step's, so this is its upper bound.
   steps = state.n_substeps(env) * action_repeat
   rows = min(chunk_size, partition.n_sets * len(actions))
   buffer = rows * steps * mujoco.mj_stateSize(model, state.FULL_PHYSICS) * 8
   memory.check_fits(
     memory.model_bytes(partition.n_sets, len(actions), dim) + buffer,
-    what=f"a model of {partition.n_sets:,} sets x {len(actions)} actions with {steps:,} "
-    f"physics steps per transition",
+    what=f"a model of {partition.n_sets:,} sets x {len(actions)} actions, with its rollouts "
+    f"of {steps:,} physics steps,",
+    advice="use fewer cores, actions or action repeats",
   )
   return actions
 

@@ -94,6 +94,22 @@ def trajectory_bytes(n_steps: int, n_dims: int, n_actuators: int) -> int:
   return 8 * (n_steps + 1) * (n_dims + n_actuators + 3)
 
 
+def check_trajectory_fits(env: control.Environment, seconds: float) -> int:
+  """The number of control steps in `seconds`, refused when its trajectory cannot fit.
+
+  Raises:
+    ValidationError: seconds is not a whole number of control steps, or too long.
+  """
+  n_steps = control_steps(env, seconds)
+  dim = state.state_size(env.physics.model)
+  memory.check_fits(
+    trajectory_bytes(n_steps, dim, env.action_spec().shape[0]),
+    what=f"a trajectory of {n_steps:,} control steps (seconds={seconds:g})",
+    advice="use fewer seconds",
+  )
+  return n_steps
+
+
 def closed_loop(
   env: control.Environment,
   policy: Callable[[np.ndarray], np.ndarray],
@@ -120,11 +136,7 @@ def closed_loop(
   x0 = np.asarray(initial_state, dtype=float)
   if x0.shape != (dim,) or not np.isfinite(x0).all():
     raise ValidationError(f"initial_state must be a finite array of shape ({dim},), got {x0}")
-  n_steps = control_steps(env, seconds)
-  memory.check_fits(
-    trajectory_bytes(n_steps, dim, env.action_spec().shape[0]),
-    what=f"a trajectory of {n_steps:,} control steps (seconds={seconds:g})",
-  )
+  n_steps = check_trajectory_fits(env, seconds)
   if not 0.0 <= gamma <= 1.0:
     raise ValidationError(f"gamma must lie in [0, 1], got {gamma}")
   if isinstance(task, BatchTask):

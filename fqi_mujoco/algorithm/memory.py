@@ -32,12 +32,17 @@ def model_bytes(n_sets: int, n_actions: int, n_dims: int) -> int:
   return transitions * per_transition + 2 * 8 * transitions
 
 
-def check_fits(n_bytes: int, *, what: str) -> None:
-  """Raises ValidationError, naming `what` and both sizes, unless n_bytes fits in memory."""
+def check_fits(n_bytes: int, *, what: str, advice: str) -> None:
+  """Raises ValidationError unless n_bytes fits in memory.
+
+  Args:
+    n_bytes: the estimate.
+    what: what needs it ("a model of 7,056 sets x 9 actions").
+    advice: what the caller can change to make it fit ("use fewer cores or actions").
+  """
   free = available_bytes()
   if n_bytes > free:
     raise ValidationError(
       f"{what} needs about {n_bytes / 2**30:,.1f} GiB of memory, but "
-      f"only {free / 2**30:,.1f} GiB is available; use fewer cores or "
-      f"actions"
+      f"only {free / 2**30:,.1f} GiB is available; {advice}"
     )

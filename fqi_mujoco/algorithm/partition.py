@@ -129,6 +129,7 @@ class ProductPartition:
     memory.check_fits(
       2 * 8 * n_sets * len(dimensions),
       what=f"a partition of {n_sets:,} sets over {len(dimensions)} dimensions",
+      advice="use fewer cores per dimension",
     )
     self.strides = np.cumprod((1,) + self.shape[:-1]).astype(np.int64)
     grids = np.meshgrid(*[d.cores for d in dimensions], indexing="ij")

@@ -1,10 +1,14 @@
-"""The command line: `fqi-mujoco reproduce | solve | rollout | specs | bench`.
+"""The command line: `fqi-mujoco reproduce | solve | rollout | evaluate | leaderboard |
+study | specs | bench`.
 
 Option defaults and choices come from the settings dataclasses and enums of the layers
-below (their one home). A `ValidationError` (a bad option, file or environment) is reported
-in one line with exit status 2; any other exception is a bug and keeps its traceback.
-Heavy imports (mujoco, dm_control, numba) wait for the start-up step, which chooses the GL
-backend first: MuJoCo reads MUJOCO_GL once, when it is first imported.
+below (their one home). No option can be abbreviated, in any subcommand. Exit status: 0
+when the command did its work (a solver that did not converge is a warning on stderr and
+`converged: false` in what it wrote), 2 for a mistake you can fix (a `ValidationError`: a
+bad option, file or environment, reported in one line, naming the option), 130 when
+interrupted, and 1 for a bug, which keeps its traceback. Heavy imports (mujoco,
+dm_control, numba) wait for the start-up step, which chooses the GL backend first: MuJoCo
+reads MUJOCO_GL once, when it is first imported.
 """
 
 import argparse
@@ -13,7 +17,7 @@ import math
 import pathlib
 import sys
 import tempfile
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from fqi_mujoco import __version__
 from fqi_mujoco.app import startup
@@ -91,20 +95,29 @@ def _floats() -> Callable[[str], tuple[float, ...]]:
 
 
 def _output_file(path: pathlib.Path, option: str) -> None:
-  """Refuses an output file path that cannot be written, before any work."""
+  """Refuses an output file path that cannot be written, before any work.
+
+  Creates nothing: missing parent folders are made when the file is written, at the end,
+  so a run that fails leaves none behind.
+  """
   if path.is_dir():
     raise ValidationError(f"{option} {str(path)!r} is a directory; name a file")
-  parent = path.parent
+  existing = next(p for p in path.absolute().parents if p.exists())
+  if not existing.is_dir():
+    raise ValidationError(f"{option} {str(path)!r} is under {str(existing)!r}, a file")
   try:
-    parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryFile(dir=parent):
+    with tempfile.TemporaryFile(dir=existing):
       pass
   except OSError as e:
     raise ValidationError(f"{option} {str(path)!r} cannot be written: {e.strerror or e}") from None
 
 
 class _Parser(argparse.ArgumentParser):
-  """Usage errors in one line (`fqi-mujoco reproduce --help` shows the usage)."""
+  """No abbreviated options; usage errors in one line (`--help` shows the usage)."""
+
+  def __init__(self, *args: Any, **kwargs: Any) -> None:
+    kwargs["allow_abbrev"] = False  # Subcommands' parsers too, not only the top one.
+    super().__init__(*args, **kwargs)
 
   def error(self, message: str) -> NoReturn:
     self.exit(2, f"{self.prog}: error: {message}\n")
@@ -123,7 +136,6 @@ def build_parser() -> argparse.ArgumentParser:
   goal_faces = [g.value for g in GoalFaces]
   parser = _Parser(
     prog="fqi-mujoco",
-    allow_abbrev=False,
     description="Fuzzy Q-iteration (Busoniu et al., 2007) on MuJoCo.",
   )
   parser.add_argument("--version", action="version", version=f"fqi-mujoco {__version__}")
@@ -211,10 +223,15 @@ def build_parser() -> argparse.ArgumentParser:
   video_options(p)
   quiet(p)
 
-  p = sub.add_parser("solve", help="solve a registered problem (default: the paper's), save .npz")
-  p.add_argument("--output", type=pathlib.Path, required=True, help="the .npz to write")
-  p.add_argument("--domain", default="two_link_arm", help="a registered problem's domain")
-  p.add_argument("--task", default="stabilize", help="a registered problem's task")
+  p = sub.add_parser("solve", help="solve a problem (default: the paper's), save .npz")
+  p.add_argument("--out", type=pathlib.Path, required=True, help="the .npz to write")
+  p.add_argument(
+    "--domain",
+    default="two_link_arm",
+    help="a registered problem's domain, or any dm_control suite domain with --sizes and "
+    "--velocity-bounds (an ad-hoc problem)",
+  )
+  p.add_argument("--task", default="stabilize", help="the task of --domain")
   p.add_argument(
     "--algorithm", choices=[a.value for a in Algorithm], default=None, help="default: the problem's"
   )
@@ -268,12 +285,14 @@ def build_parser() -> argparse.ArgumentParser:
     metavar="DOMAIN/TASK,...",
     help="a subset of the registered problems (default: all)",
   )
-  p.add_argument("--episodes", type=_positive_int, default=10, help="episodes (default 10)")
+  p.add_argument(
+    "--episodes", type=_positive_int, default=None, help="episodes (default 10; 1 with --quick)"
+  )
   p.add_argument("--seed", type=_non_negative_int, default=0, help="first episode's seed")
   p.add_argument(
     "--quick",
     action="store_true",
-    help="5 cores a dimension and 1 episode: a smoke run of the pipeline",
+    help="5 cores a dimension (and 1 episode unless --episodes is given): a smoke run",
   )
   p.add_argument("--no-video", action="store_true", help="skip the videos")
   ray_option(p)
@@ -325,16 +344,17 @@ def build_parser() -> argparse.ArgumentParser:
     "--build-chunks",
     type=_positive_int,
     default=None,
-    help="with --ray: Ray tasks per model build (default 4)",
+    help="with --ray: split each model build into this many Ray tasks (if not given: 4)",
   )
   quiet(p)
 
-  sub.add_parser("specs", help="print the environment's specs and timing")
+  p = sub.add_parser("specs", help="print the environment's specs and timing")
+  quiet(p)
 
   p = sub.add_parser("bench", help="time every stage against baselines (see README)")
   p.add_argument("--quick", action="store_true", help="a seconds-long smoke run at small sizes")
   p.add_argument(
-    "--sizes",
+    "--growth",
     type=str,
     default=None,
     metavar="NA:NV,...",
@@ -342,6 +362,7 @@ def build_parser() -> argparse.ArgumentParser:
   )
   p.add_argument("--repeats", type=_positive_int, default=None, help="repetitions per timing")
   p.add_argument("--json", type=pathlib.Path, help="also write the figures as JSON")
+  quiet(p)
   return parser
 
 
@@ -372,14 +393,15 @@ def main(argv: list[str] | None = None) -> int:
   from fqi_mujoco.app import commands  # noqa: PLC0415  # Imported by the start-up step.
 
   try:
-    for option in ("output", "video", "json"):
+    files = ("video", "json", *(("out",) if args.command == "solve" else ()))
+    for option in files:
       target = getattr(args, option, None)
       if target is not None:
         _output_file(target, f"--{option}")
     return int(getattr(commands, args.command)(args, reporter))
   except ValidationError as e:
     reporter.end_line()
-    print(f"fqi-mujoco {args.command}: error: {e}", file=sys.stderr)
+    print(f"fqi-mujoco {args.command}: error: {_as_options(str(e), args)}", file=sys.stderr)
     return 2
   except KeyboardInterrupt:
     reporter.end_line()
@@ -387,11 +409,22 @@ def main(argv: list[str] | None = None) -> int:
     return 130
 
 
+def _as_options(message: str, args: argparse.Namespace) -> str:
+  """The message with a leading Python parameter name (`velocity_bounds must ...`) written
+  as the option the user typed (`--velocity-bounds must ...`)."""
+  first = message.split(" ", 1)[0]
+  if first in vars(args) and first not in ("command", "study"):
+    return "--" + first.replace("_", "-") + message[len(first) :]
+  return message
+
+
 def _what_is_complete(args: argparse.Namespace) -> str:
-  if args.command == "reproduce":
+  manifests = {"reproduce": "results.json", "leaderboard": "leaderboard.json"}
+  manifest = "study.json" if args.command == "study" else manifests.get(args.command)
+  if manifest is not None:
     return (
       f"{args.out!r} holds the previous complete run or this one, never a mix of the two "
-      f"(its results.json lists every file with its SHA-256)"
+      f"(its {manifest} lists every file with its SHA-256)"
     )
   return "every file is written atomically, so each output is complete or was not written"
 

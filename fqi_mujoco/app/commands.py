@@ -1,9 +1,11 @@
 """The subcommands behind `fqi-mujoco`: parsed options in, settings to the layers below."""
 
 import argparse
+import logging
 import pathlib
 import time
 
+from dm_control.rl import control
 import numpy as np
 
 from fqi_mujoco import tasks
@@ -19,6 +21,8 @@ from fqi_mujoco.storage import json_file, saved_model
 from fqi_mujoco.tasks import two_link_arm
 
 __all__ = ["reproduce", "solve", "rollout", "evaluate", "leaderboard", "study", "specs", "bench"]
+
+_PROTOCOL_OPTIONS = ("--episodes", "--seed")
 
 # How errors name the settings on the command line.
 _OPTION_NAMES = {
@@ -94,18 +98,52 @@ def reproduce(args: argparse.Namespace, reporter: Reporter) -> int:
   return 0
 
 
-def _problem(args: argparse.Namespace) -> problems.Problem:
-  """The registered problem of --domain/--task with the options given on the command line."""
-  problem = problems.get(args.domain, args.task)
+def _base_problem(args: argparse.Namespace) -> problems.Problem:
+  """The registered problem of --domain/--task, or an ad-hoc one for another task."""
   arm = args.domain == paper_setup.DOMAIN
+  cores_given = args.angle_cores is not None or args.velocity_cores is not None
+  if arm and cores_given:
+    if args.sizes is not None:
+      raise ValidationError(
+        "--sizes and --angle-cores/--velocity-cores both set the arm's partition; give one"
+      )
+    return problems.arm_problem(
+      args.angle_cores or paper_setup.ANGLE_CORES_DEG,
+      args.velocity_cores or paper_setup.VELOCITY_CORES_DEG,
+      angle_option="--angle-cores",
+      velocity_option="--velocity-cores",
+    )
+  if (args.domain, args.task) in problems.PROBLEMS:
+    return problems.get(args.domain, args.task)
+  if args.sizes is None or args.velocity_bounds is None:
+    problems.get(args.domain, args.task)  # Refuses, saying how to give an ad-hoc problem.
+  try:
+    return problems.ad_hoc(
+      args.domain, args.task, sizes=args.sizes, velocity_bounds=_bounds(args.velocity_bounds)
+    )
+  except ValidationError as e:
+    raise ValidationError(f"--domain {args.domain} --task {args.task}: {e}") from None
+
+
+def _bounds(values: tuple[float, ...]) -> float | tuple[float, ...]:
+  return values[0] if len(values) == 1 else values
+
+
+def _problem(args: argparse.Namespace) -> problems.Problem:
+  """The problem of --domain/--task with the options given on the command line."""
   arm_only = {
     "--angle-cores": args.angle_cores,
     "--velocity-cores": args.velocity_cores,
     "--goal-faces": args.goal_faces,
   }
   given = [name for name, value in arm_only.items() if value is not None]
-  if given and not arm:
+  if given and args.domain != paper_setup.DOMAIN:
     raise ValidationError(f"{', '.join(given)}: only for two_link_arm, not {args.domain}")
+  if args.velocity_bounds is not None and not all(0 < v < 1e6 for v in args.velocity_bounds):
+    raise ValidationError(
+      f"--velocity-bounds must be positive and below 1e6, got {list(args.velocity_bounds)}"
+    )
+  problem = _base_problem(args)
   changes: dict[str, object] = {}
   for option in ("algorithm", "eps", "gamma", "max_iterations", "action_repeat", "action_levels"):
     if getattr(args, option) is not None:
@@ -125,37 +163,22 @@ def _problem(args: argparse.Namespace) -> problems.Problem:
   if args.goal_faces is not None:
     changes["task_kwargs"] = (("goal_faces", args.goal_faces),)
   try:
-    problem = problem.with_overrides(
-      sizes=args.sizes,
-      velocity_bounds=None
-      if args.velocity_bounds is None
-      else (args.velocity_bounds[0] if len(args.velocity_bounds) == 1 else args.velocity_bounds),
+    return problem.with_overrides(
+      sizes=None if args.angle_cores or args.velocity_cores else args.sizes,
+      velocity_bounds=None if args.velocity_bounds is None else _bounds(args.velocity_bounds),
       spacing=None if spacing is None else (spacing[0] if len(spacing) == 1 else spacing),
       **changes,
     )
   except ValidationError as e:
     raise ValidationError(f"--sizes: {e}") from None
-  if arm and (args.angle_cores is not None or args.velocity_cores is not None):
-    angles = args.angle_cores or paper_setup.ANGLE_CORES_DEG
-    velocities = args.velocity_cores or paper_setup.VELOCITY_CORES_DEG
-    paper_setup.arm_partition(
-      angles, velocities, angle_option="--angle-cores", velocity_option="--velocity-cores"
-    )  # Checks them, in degrees.
-    a = tuple(float(v) for v in np.deg2rad(angles))
-    w = tuple(float(v) for v in np.deg2rad(velocities))
-    problem = problem.with_overrides(
-      sizes=(len(a), len(a), len(w), len(w)),
-      cores=(("shoulder", a), ("elbow", a), ("shoulder'", w), ("elbow'", w)),
-    )
-  return problem
 
 
 def solve(args: argparse.Namespace, reporter: Reporter) -> int:
-  if args.output.suffix != ".npz":
-    raise ValidationError(f"--output must end in .npz, got {str(args.output)!r}")
+  if args.out.suffix != ".npz":
+    raise ValidationError(f"--out must end in .npz, got {str(args.out)!r}")
   problem = _problem(args)
   solved = problems.solve(problem, progress=reporter.progress)
-  solved.save(args.output)
+  solved.save(args.out)
   result = solved.result
   if not result.converged:
     reporter.warn(f"warning: not converged within --max-iterations {problem.max_iterations}")
@@ -176,11 +199,11 @@ def solve(args: argparse.Namespace, reporter: Reporter) -> int:
           ", ".join(f"{d.name} {c:.1%}" for d, c in zip(solved.model.partition.dimensions, clipped))
           or "none",
         ),
-        ("saved", str(args.output)),
+        ("saved", str(args.out)),
       ]
     )
   )
-  return 0 if result.converged else 1
+  return 0  # Not converged is a warning (above) and `converged` False in the file.
 
 
 def _start_state(args: argparse.Namespace, saved: saved_model.SavedModel) -> tuple[float, ...]:
@@ -212,9 +235,19 @@ def rollout(args: argparse.Namespace, reporter: Reporter) -> int:
     from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
 
     video.check_video_settings(env, args.video, settings)
-  trajectory = closed_loop.closed_loop(
-    env, saved.policy(args.policy), np.array(x0), seconds=args.seconds, gamma=saved.gamma
-  )
+  # dm_control logs a diverging state's MuJoCo warning before raising PhysicsError, whose
+  # message holds it too: the one-line error below says it once.
+  absl_logger = logging.getLogger("absl")
+  level = absl_logger.level
+  absl_logger.setLevel(logging.ERROR)
+  try:
+    trajectory = closed_loop.closed_loop(
+      env, saved.policy(args.policy), np.array(x0), seconds=args.seconds, gamma=saved.gamma
+    )
+  except control.PhysicsError as e:
+    raise ValidationError(f"--x0 {list(x0)}: the physics diverged from there ({e})") from None
+  finally:
+    absl_logger.setLevel(level)
   if args.video is not None:
     video.render_trajectory(
       env, trajectory, args.video, settings, progress=lambda d, n: reporter.progress("video", d, n)
@@ -252,6 +285,7 @@ def rollout(args: argparse.Namespace, reporter: Reporter) -> int:
 
 
 def evaluate(args: argparse.Namespace, reporter: Reporter) -> int:
+  evaluation.check_protocol(episodes=args.episodes, seed=args.seed, names=_PROTOCOL_OPTIONS)
   saved = saved_model.load(args.model)
   settings = _video_settings(args)
   env = environments.load(
@@ -287,15 +321,13 @@ def evaluate(args: argparse.Namespace, reporter: Reporter) -> int:
 
 
 def leaderboard(args: argparse.Namespace, reporter: Reporter) -> int:
-  if not args.out.strip():
-    raise ValidationError(f"--out must name a directory, got {args.out!r}")
   chosen = list(problems.PROBLEMS.values())
   if args.problems is not None:
     chosen = [problems.get(*_domain_task(name)) for name in args.problems.split(",")]
-  episodes = args.episodes
+  episodes = args.episodes if args.episodes is not None else (1 if args.quick else 10)
+  evaluation.check_protocol(episodes=episodes, seed=args.seed, names=_PROTOCOL_OPTIONS)
   if args.quick:
     chosen = [leaderboard_lib.quick_problem(p) for p in chosen]
-    episodes = 1
   payload = leaderboard_lib.run(
     pathlib.Path(args.out),
     chosen=chosen,
@@ -304,6 +336,7 @@ def leaderboard(args: argparse.Namespace, reporter: Reporter) -> int:
     videos=not args.no_video,
     engine="local" if args.ray is None else "ray",
     ray_address=args.ray or None,
+    option="--out",
     log=reporter.log,
   )
   reporter.end_line()
@@ -312,8 +345,6 @@ def leaderboard(args: argparse.Namespace, reporter: Reporter) -> int:
 
 
 def study(args: argparse.Namespace, reporter: Reporter) -> int:
-  if not args.out.strip():
-    raise ValidationError(f"--out must name a directory, got {args.out!r}")
   if args.build_chunks is not None and args.ray is None:
     raise ValidationError("--build-chunks splits the model builds into Ray tasks: it needs --ray")
   from fqi_mujoco.experiments import study as study_lib  # noqa: PLC0415
@@ -332,6 +363,7 @@ def study(args: argparse.Namespace, reporter: Reporter) -> int:
     engine=engine,
     ray_address=args.ray or None,
     build_chunks=chunks,
+    option="--out",
     log=reporter.log,
   )
   reporter.end_line()
@@ -375,9 +407,9 @@ def specs(args: argparse.Namespace, reporter: Reporter) -> int:
 
 
 def bench(args: argparse.Namespace, reporter: Reporter) -> int:
-  sizes = None if args.sizes is None else args.sizes.split(",")
+  sizes = None if args.growth is None else args.growth.split(",")
   report = bench_lib.run(
-    quick=args.quick, sizes=sizes, repeats=args.repeats, log=reporter.log, option="--sizes"
+    quick=args.quick, sizes=sizes, repeats=args.repeats, log=reporter.log, option="--growth"
   )
   print(bench_lib.format_table(report))
   if args.json is not None:

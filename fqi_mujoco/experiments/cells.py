@@ -2,9 +2,12 @@
 
 The leaderboard and the consistency study are both grids of cells. A cell has a stable
 key, the settings that decide its result, and a `run()` that returns a JSON-able dict.
-The runner keeps each result as it finishes (`STORE/KEY.json`, written atomically, with the
-settings), and skips a cell whose stored settings are the same, so an interrupted grid
-resumes where it stopped.
+A result may name files the cell wrote (`outputs`: paths relative to the run's root, such
+as its saved models). The runner keeps each result as it finishes (`STORE/KEY.json`,
+written atomically, with the settings and the SHA-256 of each output), and skips a cell
+whose stored settings are the same and whose outputs are still the files it computed, so
+an interrupted grid resumes where it stopped and a file overwritten since (by a run with
+other settings) makes its cell run again.
 
 Locally the cells run one after the other in this process (each one already uses both
 cores); no Ray module is imported. With `engine="ray"`, each cell is a Ray task
@@ -21,8 +24,11 @@ from typing import Any, Protocol
 
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage import json_file
+from fqi_mujoco.storage.results_dir import sha256
 
-__all__ = ["Cell", "run_cells", "TIMING_KEYS", "without_timings", "ray_available"]
+__all__ = ["Cell", "run_cells", "check_engine", "TIMING_KEYS", "without_timings", "OUTPUTS"]
+
+OUTPUTS = "outputs"  # A result's list of the files it wrote, relative to the run's root.
 
 # Keys whose values are measurements of the machine, not results: left out of comparisons.
 TIMING_KEYS = ("build_seconds", "solve_seconds", "seconds", "peak_mb", "evaluate_seconds", "worker")
@@ -61,7 +67,31 @@ def ray_available() -> bool:
   return importlib.util.find_spec("ray") is not None
 
 
-def _stored(store: pathlib.Path, cell: Cell) -> dict[str, Any] | None:
+def check_engine(engine: str, ray_address: str | None = None) -> None:
+  """Refuses an engine that cannot run here, in seconds, before a grid starts.
+
+  Raises:
+    ValidationError: an unknown engine, Ray asked for but not installed, or a Ray address
+      nothing answers at.
+  """
+  if engine not in ("local", "ray"):
+    raise ValidationError(f"engine must be 'local' or 'ray', got {engine!r}")
+  if engine == "ray" and not ray_available():
+    raise ValidationError("Ray is not installed: pip install -e '.[ray]', or run without --ray")
+  if engine == "ray" and ray_address not in (None, "auto"):
+    _check_reachable(ray_address)
+
+
+def _hashes(root: pathlib.Path, result: dict[str, Any]) -> dict[str, str | None]:
+  """path -> SHA-256 of each output file the result names (None where it is missing)."""
+  out: dict[str, str | None] = {}
+  for name in result.get(OUTPUTS, []):
+    path = root / name
+    out[name] = sha256(path) if path.is_file() else None
+  return out
+
+
+def _stored(store: pathlib.Path, root: pathlib.Path, cell: Cell) -> dict[str, Any] | None:
   path = store / f"{cell.key}.json"
   try:
     record = json.loads(path.read_text())
@@ -70,11 +100,18 @@ def _stored(store: pathlib.Path, cell: Cell) -> dict[str, Any] | None:
   if not isinstance(record, dict) or record.get("settings") != cell.settings():
     return None
   result = record.get("result")
-  return result if isinstance(result, dict) else None
+  if not isinstance(result, dict) or record.get("files") != _hashes(root, result):
+    return None  # Its outputs are gone or were overwritten since: not what it computed.
+  return result
 
 
-def _keep(store: pathlib.Path, cell: Cell, result: dict[str, Any]) -> None:
-  json_file.write_json(store / f"{cell.key}.json", {"settings": cell.settings(), "result": result})
+def _keep(store: pathlib.Path, root: pathlib.Path, cell: Cell, result: dict[str, Any]) -> None:
+  hashes = _hashes(root, result)
+  missing = [name for name, digest in hashes.items() if digest is None]
+  if missing:
+    raise RuntimeError(f"cell {cell.key} names outputs it did not write: {missing}")
+  record = {"settings": cell.settings(), "result": result, "files": hashes}
+  json_file.write_json(store / f"{cell.key}.json", record)
 
 
 def _prefixed(log: Callable[[str], object], where: str) -> Callable[[str], object]:
@@ -91,6 +128,7 @@ def run_cells(
   cells: Sequence[Cell],
   *,
   store: pathlib.Path,
+  root: pathlib.Path | None = None,
   engine: str = "local",
   ray_address: str | None = None,
   log: Callable[[str], object] = lambda _: None,
@@ -100,6 +138,7 @@ def run_cells(
   Args:
     cells: the grid; keys must be unique.
     store: where results are kept as they finish.
+    root: the folder the results' `outputs` are relative to (default store's parent).
     engine: "local" (this process) or "ray" (Ray tasks).
     ray_address: with engine="ray": None starts a local Ray instance, else an address
       to join (e.g. "ray://head:10001" or "auto").
@@ -111,15 +150,13 @@ def run_cells(
   keys = [c.key for c in cells]
   if len(set(keys)) != len(keys):
     raise ValidationError(f"cell keys must be unique, got {keys}")
-  if engine not in ("local", "ray"):
-    raise ValidationError(f"engine must be 'local' or 'ray', got {engine!r}")
-  if engine == "ray" and not ray_available():
-    raise ValidationError("Ray is not installed: pip install -e '.[ray]', or run without --ray")
+  check_engine(engine, ray_address)
   store.mkdir(parents=True, exist_ok=True)
+  root = store.parent if root is None else root
   results: dict[str, dict[str, Any]] = {}
   todo = []
   for cell in cells:
-    done = _stored(store, cell)
+    done = _stored(store, root, cell)
     if done is not None:
       results[cell.key] = done
       log(f"cell {len(results)}/{len(cells)}: {cell.key} already done with the same settings")
@@ -130,17 +167,42 @@ def run_cells(
       where = f"cell {len(results) + 1}/{len(cells)}: {cell.key}"
       log(f"{where} running")
       results[cell.key] = _run_one(cell, _prefixed(log, where))
-      _keep(store, cell, results[cell.key])
+      _keep(store, root, cell, results[cell.key])
       log(f"cell {len(results)}/{len(cells)}: {cell.key} done")
   elif todo:
-    _run_on_ray(todo, results, store, len(cells), ray_address, log)
+    _run_on_ray(todo, results, store, root, len(cells), ray_address, log)
   return [results[k] for k in keys]
+
+
+_CONNECT_TIMEOUT_S = 5.0  # Ray itself retries an unreachable address for minutes.
+
+
+def _check_reachable(address: str) -> None:
+  """Refuses, within a few seconds, a Ray address nothing answers at (host:port, ray://)."""
+  import socket  # noqa: PLC0415
+  from urllib.parse import urlsplit  # noqa: PLC0415
+
+  parts = urlsplit(address if "://" in address else f"ray://{address}")
+  try:
+    host, port = parts.hostname, parts.port
+  except ValueError:
+    host, port = None, None
+  if not host or port is None:
+    raise ValidationError(f"--ray must be HOST:PORT, ray://HOST:PORT or auto, got {address!r}")
+  try:
+    socket.create_connection((host, port), timeout=_CONNECT_TIMEOUT_S).close()
+  except OSError as e:
+    raise ValidationError(
+      f"--ray {address}: no Ray cluster answers there within {_CONNECT_TIMEOUT_S:g} s "
+      f"({e.strerror or e})"
+    ) from None
 
 
 def _run_on_ray(
   todo: list[Cell],
   results: dict[str, dict[str, Any]],
   store: pathlib.Path,
+  root: pathlib.Path,
   total: int,
   address: str | None,
   log: Callable[[str], object],
@@ -149,7 +211,13 @@ def _run_on_ray(
 
   started_here = not ray.is_initialized()
   if started_here:
-    ray.init(address=address, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    try:
+      ray.init(
+        address=address, include_dashboard=False, log_to_driver=False, configure_logging=False
+      )
+    except (ConnectionError, RuntimeError, ValueError) as e:
+      first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+      raise ValidationError(f"--ray {address or ''}: cannot start or join Ray: {first}") from None
   try:
     remote = ray.remote(_run_one)
     pending = {remote.remote(cell): cell for cell in todo}
@@ -158,7 +226,7 @@ def _run_on_ray(
       ready, _ = ray.wait(list(pending), num_returns=1)
       cell = pending.pop(ready[0])
       results[cell.key] = ray.get(ready[0])
-      _keep(store, cell, results[cell.key])
+      _keep(store, root, cell, results[cell.key])
       log(f"cell {len(results)}/{total}: {cell.key} done on {results[cell.key]['worker']}")
   finally:
     if started_here:

@@ -18,7 +18,9 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import environments
 from fqi_mujoco.storage.saved_model import SavedModel
 
-__all__ = ["PolicyScore", "Evaluation", "evaluate"]
+__all__ = ["PolicyScore", "Evaluation", "evaluate", "check_protocol", "MAX_SEED"]
+
+MAX_SEED = 2**32 - 1  # dm_control seeds numpy's RandomState, which takes 0 .. 2**32 - 1.
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,6 +83,28 @@ class Evaluation:
     }
 
 
+def check_protocol(
+  *, episodes: int, seed: int, names: tuple[str, str] = ("episodes", "seed")
+) -> None:
+  """Refuses counts the protocol cannot run: seeds seed .. seed + episodes - 1 must be valid.
+
+  Args:
+    names: how to call the two in messages (the command line's "--episodes", "--seed").
+
+  Raises:
+    ValidationError: episodes < 1, seed < 0, or a last seed past MAX_SEED.
+  """
+  if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+    raise ValidationError(f"{names[0]} must be a positive integer, got {episodes!r}")
+  if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+    raise ValidationError(f"{names[1]} must be a non-negative integer, got {seed!r}")
+  if seed + episodes - 1 > MAX_SEED:
+    raise ValidationError(
+      f"{names[1]} + {names[0]} - 1 must be at most {MAX_SEED} (episode k is seeded with "
+      f"{names[1]} + k), got {seed} + {episodes} - 1 = {seed + episodes - 1}"
+    )
+
+
 def evaluate(
   saved: SavedModel,
   *,
@@ -93,10 +117,7 @@ def evaluate(
   Raises:
     ValidationError: bad counts, or an environment whose dynamics are not the model's.
   """
-  if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
-    raise ValidationError(f"episodes must be a positive integer, got {episodes!r}")
-  if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-    raise ValidationError(f"seed must be a non-negative integer, got {seed!r}")
+  check_protocol(episodes=episodes, seed=seed)
   kinds = [PolicyKind(p) for p in policies]
   scores = {}
   for kind in kinds:

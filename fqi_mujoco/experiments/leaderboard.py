@@ -4,7 +4,9 @@ Problems that share the physics, the partition and the action repeat (cartpole b
 and swingup) form one cell, which builds the transitions once and recomputes only the
 rewards for the others. Each cell saves its solutions (`models/DOMAIN_TASK.npz`) and scores
 them by the evaluation protocol; the runner (`cells.run_cells`) keeps each result as it
-finishes. Then the table, the bar chart and one short video per problem are written.
+finishes, with the SHA-256 of its models. Then the table, the bar chart and one short video
+per problem are written, and the folder is committed whole (`storage.results_dir`, resumable:
+a killed run resumes from its finished cells; leaderboard.json lists every file).
 """
 
 from collections.abc import Callable, Sequence
@@ -22,6 +24,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import cells, environments, evaluation, problems
 from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.storage import json_file, markdown, provenance, saved_model
+from fqi_mujoco.storage.results_dir import ResultsDirectory
 
 __all__ = ["ProblemCell", "run", "markdown_table", "quick_problem", "LEADERBOARD_JSON"]
 
@@ -72,13 +75,14 @@ class ProblemCell:
   Attributes:
     problems: sharing physics, partition and action repeat (the first builds the model).
     episodes, seed: the evaluation protocol.
-    models_dir: where the solutions are saved (shared storage on a multi-machine cluster).
+    root: the run's folder; solutions are saved in root/models (shared storage on a
+      multi-machine cluster).
   """
 
   problems: tuple[Problem, ...]
   episodes: int
   seed: int
-  models_dir: str
+  root: str
 
   @property
   def key(self) -> str:
@@ -100,7 +104,9 @@ class ProblemCell:
       solved = problems.solve(problem, model=model)
       reused = model is not None
       model = solved.model
-      path = pathlib.Path(self.models_dir) / f"{problem.domain}_{problem.task}.npz"
+      model_file = f"models/{problem.domain}_{problem.task}.npz"
+      path = pathlib.Path(self.root) / model_file
+      path.parent.mkdir(parents=True, exist_ok=True)
       solved.save(path)
       log(f"evaluating {problem.name}: {self.episodes} episodes")
       scored = evaluation.evaluate(saved_model.load(path), episodes=self.episodes, seed=self.seed)
@@ -129,20 +135,20 @@ class ProblemCell:
           if solved.model.clipped is not None
           else {},
           "target": problem.target,
-          "model_file": f"models/{path.name}",
+          "model_file": model_file,
           **scored.as_dict(),
         }
       )
-    return {"rows": rows}
+    return {"rows": rows, cells.OUTPUTS: [row["model_file"] for row in rows]}
 
 
 def _cells(
-  chosen: Sequence[Problem], episodes: int, seed: int, models_dir: pathlib.Path
+  chosen: Sequence[Problem], episodes: int, seed: int, root: pathlib.Path
 ) -> list[ProblemCell]:
   groups: dict[tuple[Any, ...], list[Problem]] = {}
   for problem in chosen:
     groups.setdefault(_share_key(problem), []).append(problem)
-  return [ProblemCell(tuple(group), episodes, seed, str(models_dir)) for group in groups.values()]
+  return [ProblemCell(tuple(group), episodes, seed, str(root)) for group in groups.values()]
 
 
 _HEADER = (  # The markdown table's header row.
@@ -172,18 +178,18 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
   return markdown.table(_HEADER, cells)
 
 
-def _video(row: dict[str, Any], out: pathlib.Path, seed: int) -> pathlib.Path:
+def _video(row: dict[str, Any], results: ResultsDirectory, seed: int) -> pathlib.Path:
   """One episode of the interpolated policy, its first seconds, from the task's own start."""
   from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
 
-  saved = saved_model.load(out / row["model_file"])
+  saved = saved_model.load(results.root / row["model_file"])
   env = environments.load(
     saved.domain, saved.task, task_kwargs={**saved.task_kwargs, "random": seed}
   )
   trajectory = closed_loop.episode(env, saved.policy(PolicyKind.INTERPOLATED).bound_to(env))
   trajectory = trajectory.head(_VIDEO_SECONDS)
   settings = video.VideoSettings(width=320, height=240, fps=_VIDEO_FPS)
-  path = out / "videos" / f"{saved.domain}_{saved.task}.mp4"
+  path = results.path(f"videos/{saved.domain}_{saved.task}.mp4")
   return video.render_trajectory(env, trajectory, path, settings)
 
 
@@ -196,44 +202,60 @@ def run(
   videos: bool = True,
   engine: str = "local",
   ray_address: str | None = None,
+  option: str = "out",
   log: Callable[[str], object] = lambda _: None,
 ) -> dict[str, Any]:
   """Solves and scores each problem (default: all registered) and writes the leaderboard.
 
-  Writes into `out`: leaderboard.json, leaderboard.md, returns.png, models/*.npz,
-  videos/*.mp4 (unless videos is False) and cells/ (each cell's kept result).
+  Writes into `out`, as one whole run: leaderboard.json (the manifest), leaderboard.md,
+  returns.png, models/*.npz, videos/*.mp4 (unless videos is False) and cells/ (each
+  cell's kept result).
 
   Raises:
-    ValidationError: bad arguments, or a problem too large for this machine.
+    ValidationError: bad arguments (`option` names the folder's), a problem listed twice,
+      a problem too large for this machine, or a folder another run is writing into.
   """
   chosen = list(problems.PROBLEMS.values()) if chosen is None else list(chosen)
   if not chosen:
     raise ValidationError("there must be at least one problem")
-  models_dir = out / "models"
-  models_dir.mkdir(parents=True, exist_ok=True)
-  results = cells.run_cells(
-    _cells(chosen, episodes, seed, models_dir),
-    store=out / "cells",
-    engine=engine,
-    ray_address=ray_address,
-    log=log,
-  )
-  by_name = {row["problem"]: row for result in results for row in result["rows"]}
-  rows = [by_name[p.name] for p in chosen]
-  payload = {
-    "episodes": episodes,
-    "seeds": list(range(seed, seed + episodes)),
-    "rows": rows,
-    "versions": provenance.versions(),
-  }
-  json_file.write_json(out / LEADERBOARD_JSON, payload)
-  table = markdown_table(rows)
-  json_file.write_text(out / "leaderboard.md", table)
-  from fqi_mujoco.rendering import figures  # noqa: PLC0415
+  names = [p.name for p in chosen]
+  twice = sorted({n for n in names if names.count(n) > 1})
+  if twice:
+    raise ValidationError(f"problems must be listed once each, got {', '.join(twice)} twice")
+  evaluation.check_protocol(episodes=episodes, seed=seed)
+  cells.check_engine(engine, ray_address)
+  with ResultsDirectory(out, option=option, manifest=LEADERBOARD_JSON, resumable=True) as results:
+    root = results.root
+    grid = _cells(chosen, episodes, seed, root)
+    outcome = cells.run_cells(
+      grid,
+      store=root / "cells",
+      root=root,
+      engine=engine,
+      ray_address=ray_address,
+      log=log,
+    )
+    for result, cell in zip(outcome, grid, strict=True):
+      results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
+      for name in result[cells.OUTPUTS]:
+        results.add(name, root / name)
+    by_name = {row["problem"]: row for result in outcome for row in result["rows"]}
+    rows = [by_name[name] for name in names]
+    payload = {
+      "episodes": episodes,
+      "seeds": list(range(seed, seed + episodes)),
+      "rows": rows,
+      "versions": provenance.versions(),
+    }
+    json_file.write_text(results.path("leaderboard.md"), markdown_table(rows))
+    results.add("table", results.path("leaderboard.md"))
+    from fqi_mujoco.rendering import figures  # noqa: PLC0415
 
-  figures.returns_figure(rows, out / "returns.png", episodes=episodes)
-  if videos:
-    for row in rows:
-      log(f"video: {row['problem']}")
-      _video(row, out, seed)
-  return payload
+    figures.returns_figure(rows, results.path("returns.png"), episodes=episodes)
+    results.add("returns_figure", results.path("returns.png"))
+    if videos:
+      for row in rows:
+        log(f"video: {row['problem']}")
+        results.add(f"videos/{row['problem']}", _video(row, results, seed))
+    results.commit(payload)
+  return {**payload, "files": results.files}

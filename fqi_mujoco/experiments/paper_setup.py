@@ -16,6 +16,7 @@ __all__ = [
   "TASK",
   "N_ACTIONS",
   "FIG4_TOLERANCE",
+  "arm_cores",
   "arm_partition",
   "scaled_arm_partition",
 ]
@@ -30,6 +31,40 @@ N_ACTIONS = 9  # {-tau_max, 0, tau_max} per joint.
 FIG4_TOLERANCE = 1e-5  # Fig. 4's plotted tolerance on ||theta_l - theta*||_inf.
 
 
+def arm_cores(
+  angle_cores_deg: Sequence[float] | np.ndarray = ANGLE_CORES_DEG,
+  velocity_cores_deg: Sequence[float] | np.ndarray = VELOCITY_CORES_DEG,
+  *,
+  angle_option: str = "angle_cores_deg",
+  velocity_option: str = "velocity_cores_deg",
+) -> tuple[tuple[str, tuple[float, ...]], ...]:
+  """The arm's cores, checked and in radians, per joint dimension (qpos then qvel).
+
+  The one place the arm's cores in degrees become radians: `arm_partition`, the
+  registered problem and `solve --angle-cores` all go through it.
+
+  Args:
+    angle_cores_deg: strictly increasing angle cores, deg, within one turn.
+    velocity_cores_deg: strictly increasing velocity cores, deg/s, within the arm's
+      velocity bound +-360 deg/s (the saturation), which the outer cores may reach.
+    angle_option, velocity_option: the names errors report (the command line passes its
+      option names), in the units the cores were given in.
+
+  Returns:
+    ((joint, cores), ...) for shoulder, elbow, shoulder', elbow' (rad, rad/s).
+
+  Raises:
+    ValidationError: bad cores, naming the option and in its units.
+  """
+  angles = np.asarray(angle_cores_deg, dtype=float)
+  velocities = np.asarray(velocity_cores_deg, dtype=float)
+  _check_cores(angles, angle_option, "deg", period=360.0)
+  _check_cores(velocities, velocity_option, "deg/s", bound=_MAX_VELOCITY_DEG_S)
+  a = tuple(float(v) for v in np.deg2rad(angles))
+  w = tuple(float(v) for v in np.deg2rad(velocities))
+  return (("shoulder", a), ("elbow", a), ("shoulder'", w), ("elbow'", w))
+
+
 def arm_partition(
   angle_cores_deg: Sequence[float] | np.ndarray = ANGLE_CORES_DEG,
   velocity_cores_deg: Sequence[float] | np.ndarray = VELOCITY_CORES_DEG,
@@ -39,27 +74,16 @@ def arm_partition(
 ) -> ProductPartition:
   """The 4-D partition over [a1, a2, a1', a2']: cyclic angles, bounded velocities.
 
-  Args:
-    angle_cores_deg: strictly increasing angle cores, deg, within one turn.
-    velocity_cores_deg: strictly increasing velocity cores, deg/s, within the arm's
-      velocity bound +-360 deg/s (the saturation), which the outer cores may reach.
-    angle_option, velocity_option: the names errors report (the command line passes its
-      option names), in the units the cores were given in.
-
-  Raises:
-    ValidationError: bad cores, naming the option and in its units.
+  Args and raises: as `arm_cores`.
   """
-  angles = np.asarray(angle_cores_deg, dtype=float)
-  velocities = np.asarray(velocity_cores_deg, dtype=float)
-  _check_cores(angles, angle_option, "deg", period=360.0)
-  _check_cores(velocities, velocity_option, "deg/s", bound=_MAX_VELOCITY_DEG_S)
-  angles, velocities = np.deg2rad(angles), np.deg2rad(velocities)
+  cores = arm_cores(
+    angle_cores_deg, velocity_cores_deg, angle_option=angle_option, velocity_option=velocity_option
+  )
+  names = ("a1", "a2", "a1'", "a2'")
   return ProductPartition(
     [
-      TriangularPartition(angles, 2 * np.pi, "a1"),
-      TriangularPartition(angles, 2 * np.pi, "a2"),
-      TriangularPartition(velocities, None, "a1'"),
-      TriangularPartition(velocities, None, "a2'"),
+      TriangularPartition(np.array(c), 2 * np.pi if d < 2 else None, name)
+      for d, ((_, c), name) in enumerate(zip(cores, names))
     ]
   )
 

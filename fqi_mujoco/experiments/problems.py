@@ -193,20 +193,23 @@ def solve(
   return Solved(problem, env, model, result, build, result.solve_seconds)
 
 
-def _paper_arm() -> Problem:
-  angles = tuple(float(v) for v in np.deg2rad(paper_setup.ANGLE_CORES_DEG))
-  velocities = tuple(float(v) for v in np.deg2rad(paper_setup.VELOCITY_CORES_DEG))
+def arm_problem(
+  angle_cores_deg: Sequence[float] = paper_setup.ANGLE_CORES_DEG,
+  velocity_cores_deg: Sequence[float] = paper_setup.VELOCITY_CORES_DEG,
+  *,
+  angle_option: str = "angle_cores_deg",
+  velocity_option: str = "velocity_cores_deg",
+) -> Problem:
+  """The arm's problem with these cores (default: the paper's, Section VI)."""
+  cores = paper_setup.arm_cores(
+    angle_cores_deg, velocity_cores_deg, angle_option=angle_option, velocity_option=velocity_option
+  )
   return Problem(
-    "two_link_arm",
-    "stabilize",
-    sizes=(12, 12, 7, 7),
+    paper_setup.DOMAIN,
+    paper_setup.TASK,
+    sizes=tuple(len(c) for _, c in cores),
     velocity_bounds=2 * np.pi,
-    cores=(
-      ("shoulder", angles),
-      ("elbow", angles),
-      ("shoulder'", velocities),
-      ("elbow'", velocities),
-    ),
+    cores=cores,
     gamma=paper_setup.GAMMA,
     target=None,
   )
@@ -230,7 +233,7 @@ def _cartpole(task: str, *, target: float) -> Problem:
 PROBLEMS: Mapping[tuple[str, str], Problem] = {
   (p.domain, p.task): p
   for p in (
-    _paper_arm(),
+    arm_problem(),
     Problem(
       "pendulum",
       "swingup",
@@ -275,8 +278,32 @@ def get(domain: str, task: str) -> Problem:
   """The registered problem of (domain, task).
 
   Raises:
-    ValidationError: none is registered (the message lists those that are).
+    ValidationError: none is registered (the message lists those that are, and how to
+      solve another task).
   """
   if (domain, task) not in PROBLEMS:
-    raise ValidationError(f"no problem is registered for {domain}/{task}; registered: {names()}")
+    raise ValidationError(
+      f"no problem is registered for {domain}/{task}; registered: {names()}; for another "
+      f"task give its partition (--sizes and --velocity-bounds), an ad-hoc problem"
+    )
   return PROBLEMS[(domain, task)]
+
+
+def ad_hoc(
+  domain: str, task: str, *, sizes: Sequence[int], velocity_bounds: float | Sequence[float]
+) -> Problem:
+  """An unregistered (domain, task) with the given partition and the defaults of the rest.
+
+  Its environment is made (and so checked) here, and the partition read from its physics,
+  so a task that does not exist, or sizes that do not fit its state, are refused at once;
+  `builder.build_model` then applies its own refusals (activation state, mocap bodies,
+  model changes between episodes).
+
+  Raises:
+    ValidationError: an unknown domain or task, or a partition that does not fit.
+  """
+  problem = Problem(domain, task, sizes=(), velocity_bounds=0.0)
+  problem = dataclasses.replace(problem, sizes=tuple(int(s) for s in sizes))
+  problem = problem.with_overrides(velocity_bounds=velocity_bounds)
+  problem.partition(problem.environment())
+  return problem

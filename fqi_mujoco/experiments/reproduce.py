@@ -101,6 +101,7 @@ def run(
   memory.check_fits(
     memory.model_bytes(n_sets, paper_setup.N_ACTIONS, 4),
     what=f"a model of {n_sets:,} sets x {paper_setup.N_ACTIONS} actions",
+    advice="use fewer cores",
   )
   partition = paper_setup.arm_partition(
     settings.angle_cores_deg,
@@ -110,11 +111,7 @@ def run(
   )
   acts = actions_lib.bound_levels(env.action_spec())
   # Settings that would fail only at the end, checked before the slow work.
-  n_steps = closed_loop.control_steps(env, settings.seconds)
-  memory.check_fits(
-    closed_loop.trajectory_bytes(n_steps, partition.ndim, acts.shape[1]),
-    what=f"a trajectory of {n_steps:,} control steps (seconds={settings.seconds:g})",
-  )
+  closed_loop.check_trajectory_fits(env, settings.seconds)
   if settings.video:
     from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
 

@@ -35,6 +35,7 @@ from fqi_mujoco.algorithm.policy import InterpolatedPolicy
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import cells, paper_setup
 from fqi_mujoco.storage import json_file, markdown, provenance
+from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.tasks import two_link_arm
 
 __all__ = [
@@ -257,15 +258,18 @@ def run(
   engine: str = "local",
   ray_address: str | None = None,
   build_chunks: int = 0,
+  option: str = "out",
   log: Callable[[str], object] = lambda _: None,
 ) -> dict[str, Any]:
-  """Runs the study's cells (resuming those already kept in out/cells) and writes its files.
+  """Runs the study's cells (resuming those a killed or earlier run kept) and writes its files.
 
-  Writes: out/study.json (`cells`: one entry per level, reward and Ts mode),
-  out/consistency.png and out/consistency.md.
+  Writes into `out`, as one whole run (`storage.results_dir`, resumable): study.json (the
+  manifest; `cells`: one entry per level, reward and Ts mode), consistency.png,
+  consistency.md and cells/.
 
   Raises:
-    ValidationError: unknown levels or rewards, or Ray asked for without the extra.
+    ValidationError: unknown levels or rewards, Ray asked for without the extra, or a
+      folder another run is writing into (`option` names it in messages).
   """
   levels = sorted(set(int(level) for level in levels))
   for level in levels:
@@ -277,6 +281,7 @@ def run(
   if build_chunks and engine != "ray":
     raise ValidationError("build_chunks splits the build into Ray tasks: it needs engine='ray'")
   grid = [StudyCell(level, rewards, False, build_chunks) for level in levels]
+  cells.check_engine(engine, ray_address)
   if refine_ts:
     grid += [StudyCell(level, rewards, True, build_chunks) for level in levels]
   for cell in grid:
@@ -284,22 +289,29 @@ def run(
     memory.check_fits(
       memory.model_bytes(n_sets, paper_setup.N_ACTIONS, 4),
       what=f"level {cell.level}'s model of {n_sets:,} sets",
+      advice="run fewer levels",
     )
-  results = cells.run_cells(
-    grid, store=out / "cells", engine=engine, ray_address=ray_address, log=log
-  )
-  rows = [entry for result in results for entry in result["cells"]]
-  payload = {
-    "protocol": __doc__.split("\n\n", 1)[1].strip(),
-    "cells": rows,
-    "versions": provenance.versions(),
-  }
-  json_file.write_json(out / STUDY_JSON, payload)
-  from fqi_mujoco.rendering import figures  # noqa: PLC0415
+  with ResultsDirectory(out, option=option, manifest=STUDY_JSON, resumable=True) as results:
+    root = results.root
+    outcome = cells.run_cells(
+      grid, store=root / "cells", root=root, engine=engine, ray_address=ray_address, log=log
+    )
+    for cell in grid:
+      results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
+    rows = [entry for result in outcome for entry in result["cells"]]
+    payload = {
+      "protocol": __doc__.split("\n\n", 1)[1].strip(),
+      "cells": rows,
+      "versions": provenance.versions(),
+    }
+    from fqi_mujoco.rendering import figures  # noqa: PLC0415
 
-  figures.consistency_figure(rows, out / "consistency.png")
-  json_file.write_text(out / "consistency.md", markdown_table(rows))
-  return payload
+    figures.consistency_figure(rows, results.path("consistency.png"))
+    results.add("figure", results.path("consistency.png"))
+    json_file.write_text(results.path("consistency.md"), markdown_table(rows))
+    results.add("table", results.path("consistency.md"))
+    results.commit(payload)
+  return {**payload, "files": results.files}
 
 
 def partition_sizes(level: int) -> int:

@@ -38,3 +38,14 @@ def require_gl():
   if os.environ.get("CI"):
     pytest.fail("no OpenGL backend (EGL or OSMesa) loads on this CI machine")
   pytest.skip("no OpenGL backend (EGL or OSMesa) loads on this machine")
+
+
+def one_line_error(result, *needles):
+  """Asserts exit status 2 and one line on stderr holding every needle; returns the line."""
+  assert result.returncode == 2, result.stderr
+  lines = result.stderr.strip().splitlines()
+  assert len(lines) == 1, result.stderr
+  assert "Traceback" not in result.stderr
+  for needle in needles:
+    assert needle in lines[0], lines[0]
+  return lines[0]

@@ -7,12 +7,12 @@ from typing import Any
 
 from dm_control import mujoco
 from dm_control.rl import control
-from dm_control.suite import base
 from dm_control.utils import containers
 import numpy as np
 
 from fqi_mujoco import models
 from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.tasks import base
 
 CONTROL_TIMESTEP = 0.05  # s, the paper's sampling period Ts.
 _SUBSTEPS = 5  # RK4 steps a control period, as the MJCF's 0.01 s timestep gives at Ts.

@@ -6,6 +6,8 @@ import inside a function counts as much as one at the top.
 
 import ast
 import pathlib
+import subprocess
+import sys
 
 import pytest
 
@@ -92,3 +94,15 @@ def test_solver_and_files_know_no_domain(module):
   # The solver works on any dm_control task: it must not import ours.
   edges = [why for part, target, why in _edges() if part == module and target == "tasks"]
   assert edges == []
+
+
+def test_lazy_imports_are_lazy():
+  # The command line's start-up imports no renderer, plotting, scipy or suite domain: each
+  # is imported where it is used (filming, figures, the bench, a suite task).
+  code = (
+    "import sys, fqi_mujoco.app.commands, fqi_mujoco.tasks\n"
+    "heavy = ['mediapy', 'matplotlib', 'scipy', 'dm_control.suite', 'ray']\n"
+    "print(sorted(m for m in heavy if m in sys.modules))\n"
+  )
+  result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+  assert result.stdout.strip() == "[]"

@@ -96,6 +96,7 @@ def q_iteration(
   max_iterations: int = DEFAULT_MAX_ITERATIONS,
   theta0: np.ndarray | None = None,
   callback: Callback | None = None,
+  n_threads: int | None = None,
 ) -> QIterationResult:
   """Runs fuzzy Q-iteration until ||theta_{l+1} - theta_l||_inf <= eps.
 
@@ -107,6 +108,9 @@ def q_iteration(
     max_iterations: at most this many sweeps, >= 1.
     theta0: (N, M) initial parameters, default zeros.
     callback: called as callback(l, theta_l) after sweep l with a read-only view.
+    n_threads: threads of the parallel sweep (default all of numba's); the serial sweep
+      is sequential by its nature and always uses one. The setting is numba's, per
+      calling thread, and restored on return.
 
   Returns:
     The result; not converging within max_iterations is its status, not an exception.
@@ -140,6 +144,20 @@ def q_iteration(
       raise ValidationError(f"theta0 must have shape {shape}, got {theta.shape}")
     if not np.isfinite(theta).all():
       raise ValidationError("theta0 must be finite")
+  serial_sweep, parallel_sweep = sweeps.kernels(model.n_actions)
+  with sweeps.threads(n_threads):
+    return _iterate(model, algorithm, theta, gamma, eps, max_iterations, callback)
+
+
+def _iterate(
+  model: FuzzyModel,
+  algorithm: Algorithm,
+  theta: np.ndarray,
+  gamma: float,
+  eps: float,
+  max_iterations: int,
+  callback: Callback | None,
+) -> QIterationResult:
   serial_sweep, parallel_sweep = sweeps.kernels(model.n_actions)
   spare = np.empty_like(theta)
   args = (model.rewards, gamma, model.indptr, model.indices, model.degrees)

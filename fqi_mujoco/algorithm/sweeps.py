@@ -10,7 +10,8 @@ module's. The pure-Python twins in the tests do the same operations in the same 
 results are bit-identical (no fastmath: no reassociation, no fused multiply-adds).
 """
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+import contextlib
 import functools
 import hashlib
 import importlib.util
@@ -27,7 +28,7 @@ import numpy as np
 from fqi_mujoco.algorithm import sweep_loops
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["kernels", "cache_dir", "generated_source"]
+__all__ = ["kernels", "cache_dir", "generated_source", "threads"]
 
 _compile_lock = threading.Lock()  # The start-up's warm-up thread may be loading them.
 
@@ -156,3 +157,29 @@ def _write_once(name: str, source: str) -> pathlib.Path:
     f"cannot write the generated sweep kernels to any of {tried}; set "
     f"FQI_MUJOCO_CACHE to a writable folder"
   )
+
+
+@contextlib.contextmanager
+def threads(n: int | None) -> Iterator[None]:
+  """The parallel sweep's thread count inside the block, for the calling thread only.
+
+  numba keeps the count per thread, so a solve on another Python thread (reproduce runs
+  the parallel solve beside the serial one) can use one thread while this one uses more.
+
+  Raises:
+    ValidationError: n is not an integer from 1 to numba's thread count.
+  """
+  if n is None:
+    yield
+    return
+  import numba  # noqa: PLC0415  # Loaded by kernels() already; imported here for its config.
+
+  limit = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # Set at import.
+  if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= limit:
+    raise ValidationError(f"n_threads must be an integer from 1 to {limit}, got {n!r}")
+  previous = numba.get_num_threads()
+  numba.set_num_threads(n)
+  try:
+    yield
+  finally:
+    numba.set_num_threads(previous)

@@ -10,13 +10,12 @@ import numpy as np
 
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import closed_loop, physics_partition, q_iteration, state
-from fqi_mujoco.app import bench as bench_lib
 from fqi_mujoco.app.reporter import Reporter
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import environments, evaluation, paper_setup, problems
 from fqi_mujoco.experiments import leaderboard as leaderboard_lib
 from fqi_mujoco.experiments import reproduce as repro
-from fqi_mujoco.rendering.video import VideoSettings
+from fqi_mujoco.rendering.video_settings import VideoSettings
 from fqi_mujoco.storage import json_file, saved_model
 from fqi_mujoco.tasks import two_link_arm
 
@@ -407,6 +406,8 @@ def specs(args: argparse.Namespace, reporter: Reporter) -> int:
 
 
 def bench(args: argparse.Namespace, reporter: Reporter) -> int:
+  from fqi_mujoco.app import bench as bench_lib  # noqa: PLC0415  # scipy: only for the bench.
+
   sizes = None if args.growth is None else args.growth.split(",")
   report = bench_lib.run(
     quick=args.quick, sizes=sizes, repeats=args.repeats, log=reporter.log, option="--growth"

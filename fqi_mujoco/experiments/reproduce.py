@@ -1,6 +1,7 @@
 """The paper's experiment end to end: model, both solvers, theta*, closed loop, figures, video."""
 
 from collections.abc import Callable
+import concurrent.futures
 import dataclasses
 import pathlib
 import time
@@ -13,7 +14,7 @@ from fqi_mujoco.algorithm import actions as actions_lib
 from fqi_mujoco.algorithm import builder, closed_loop, fixed_point, memory, q_iteration
 from fqi_mujoco.algorithm.policy import InterpolatedPolicy
 from fqi_mujoco.experiments import convergence, paper_setup
-from fqi_mujoco.rendering.video import VideoSettings
+from fqi_mujoco.rendering.video_settings import VideoSettings
 from fqi_mujoco.storage import provenance, saved_model
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.tasks.two_link_arm import GoalFaces
@@ -64,6 +65,21 @@ def iterations_to_tolerance(distances: np.ndarray, tolerance: float) -> int | No
   return int(below[0]) + 1 if below.size else None
 
 
+@dataclasses.dataclass(frozen=True)
+class _Solved:
+  """Both solvers' results, theta*, and each one's distances to theta* per iteration."""
+
+  serial: q_iteration.QIterationResult
+  parallel: q_iteration.QIterationResult
+  star: fixed_point.FixedPoint
+  star_seconds: float
+  distances: dict[str, np.ndarray]
+
+  @property
+  def by_name(self) -> dict[str, q_iteration.QIterationResult]:
+    return {"parallel": self.parallel, "serial": self.serial}
+
+
 def run(
   settings: Settings,
   *,
@@ -89,12 +105,52 @@ def run(
     "velocity_cores_deg": "velocity_cores_deg",
     **(option_names or {}),
   }
+  env, partition, acts = _checked_setup(settings, names)
+  with ResultsDirectory(settings.out, option=names["out"]) as results:
+    start = time.perf_counter()
+    model = builder.build_model(env, partition, acts, progress=lambda d, n: progress("model", d, n))
+    build_seconds = time.perf_counter() - start
+    log(f"model: {model.n_sets} sets x {model.n_actions} actions in {build_seconds:.2f} s")
+    solved = _solve_both(model, settings, log=log, progress=progress)
+    for name, r in solved.by_name.items():
+      if not r.converged:
+        warn(
+          f"warning: {name} fuzzy Q-iteration did not converge within max_iterations "
+          f"{settings.max_iterations} (last step {r.deltas[-1]:.3g} > eps {settings.eps:g})"
+        )
+    policy = InterpolatedPolicy(partition, solved.star.theta, acts)
+    trajectory = closed_loop.closed_loop(
+      env,
+      policy,
+      np.array(settings.x0, dtype=float),
+      seconds=settings.seconds,
+      gamma=settings.gamma,
+    )
+    goal = trajectory.time_to_goal_s
+    log(
+      "closed loop from x0: "
+      + ("not in the goal for good" if goal is None else f"in the goal for good from {goal:.2f} s")
+    )
+    to_tolerance = {
+      name: iterations_to_tolerance(d, settings.tolerance) for name, d in solved.distances.items()
+    }
+    _write_files(results, settings, env, model, solved, trajectory, to_tolerance, progress)
+    payload = _payload(settings, model, build_seconds, solved, trajectory, to_tolerance)
+    results.commit(payload)
+  return {**payload, "files": results.files}
+
+
+def _checked_setup(settings: Settings, names: dict[str, str]) -> tuple[Any, Any, np.ndarray]:
+  """The environment, partition and actions; every setting that could fail late, checked now."""
   goal_faces = GoalFaces(settings.goal_faces)
-  task_kwargs = {"goal_faces": goal_faces.value}
   env = tasks.load(
     paper_setup.DOMAIN,
     paper_setup.TASK,
-    task_kwargs={**task_kwargs, "time_limit": settings.seconds, "initial_state": settings.x0},
+    task_kwargs={
+      "goal_faces": goal_faces.value,
+      "time_limit": settings.seconds,
+      "initial_state": settings.x0,
+    },
   )
   # Refused before anything is allocated when it cannot fit: 4 dimensions, 9 actions.
   n_sets = len(settings.angle_cores_deg) ** 2 * len(settings.velocity_cores_deg) ** 2
@@ -110,150 +166,162 @@ def run(
     velocity_option=names["velocity_cores_deg"],
   )
   acts = actions_lib.bound_levels(env.action_spec())
-  # Settings that would fail only at the end, checked before the slow work.
   closed_loop.check_trajectory_fits(env, settings.seconds)
   if settings.video:
     from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
 
     video.check_video_settings(env, settings.out / "trajectory.mp4", settings.video_settings)
+  return env, partition, acts
 
+
+def _solve_both(
+  model: Any,
+  settings: Settings,
+  *,
+  log: Callable[[str], object],
+  progress: Callable[[str, int, int | None], object],
+) -> _Solved:
+  """Algorithms 2 and 1 from theta_0 = 0, and theta* from the serial result.
+
+  The serial sweep runs on one core, so the parallel solve runs beside it on a second
+  thread, its sweeps on one core too (two would wait at every sweep's end for the core the
+  serial solve holds): the kernels release the GIL, and neither solve reads the other's
+  arrays, so the results are bit for bit those of one after the other. Both keep their
+  steps in float32; their distances to theta* are summed backwards once theta* is known.
+  """
   solve: dict[str, Any] = dict(
     gamma=settings.gamma, eps=settings.eps, max_iterations=settings.max_iterations
   )
-  with ResultsDirectory(settings.out, option=names["out"]) as results:
-    start = time.perf_counter()
-    model = builder.build_model(env, partition, acts, progress=lambda d, n: progress("model", d, n))
-    build_seconds = time.perf_counter() - start
-    log(f"model: {model.n_sets} sets x {model.n_actions} actions in {build_seconds:.2f} s")
-
-    # Serial first, keeping its steps in float32; theta* then comes from its last iterate,
-    # and the parallel run measures its distances to theta* on the fly.
-    steps = convergence.StepRecorder(np.zeros((model.n_sets, model.n_actions)))
+  zeros = np.zeros((model.n_sets, model.n_actions))
+  steps = {name: convergence.StepRecorder(zeros) for name in ("serial", "parallel")}
+  with concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="fqi-parallel") as pool:
+    pending = pool.submit(
+      q_iteration.parallel_q_iteration,
+      model,
+      callback=_recording(steps["parallel"], "parallel", progress),
+      n_threads=1,
+      **solve,
+    )
     serial = q_iteration.serial_q_iteration(
-      model, callback=_recording(steps, "serial", progress), **solve
+      model, callback=_recording(steps["serial"], "serial", progress), **solve
     )
     log(f"serial: {_outcome(serial)}")
     start = time.perf_counter()
     star = fixed_point.fixed_point(model, gamma=settings.gamma, theta0=serial.theta)
     star_seconds = time.perf_counter() - start
     log(f"theta*: Bellman residual {star.residual:.1e} after {star.sweeps} more serial sweeps")
-    distances = convergence.DistanceRecorder(star.theta)
-    parallel = q_iteration.parallel_q_iteration(
-      model, callback=_recording(distances, "parallel", progress), **solve
-    )
-    log(f"parallel: {_outcome(parallel)}")
-    solved = {"parallel": parallel, "serial": serial}
-    distance = {"parallel": np.array(distances.distances), "serial": steps.distances_to(star.theta)}
-    for name, r in solved.items():
-      if not r.converged:
-        warn(
-          f"warning: {name} fuzzy Q-iteration did not converge within max_iterations "
-          f"{settings.max_iterations} (last step {r.deltas[-1]:.3g} > eps {settings.eps:g})"
-        )
+    parallel = pending.result()
+  log(f"parallel: {_outcome(parallel)}")
+  distances = {name: recorder.distances_to(star.theta) for name, recorder in steps.items()}
+  return _Solved(serial, parallel, star, star_seconds, distances)
 
-    policy = InterpolatedPolicy(partition, star.theta, acts)
-    trajectory = closed_loop.closed_loop(
+
+def _write_files(
+  results: ResultsDirectory,
+  settings: Settings,
+  env: Any,
+  model: Any,
+  solved: _Solved,
+  trajectory: closed_loop.Trajectory,
+  to_tolerance: dict[str, int | None],
+  progress: Callable[[str, int, int | None], object],
+) -> None:
+  """Figs. 3 and 4, both solutions, and the video."""
+  # Imported here: the start-up step imports matplotlib on a second thread meanwhile.
+  from fqi_mujoco.rendering import figures  # noqa: PLC0415
+
+  title = (
+    f"Interpolated policy of theta* from x0 = {_format_state(settings.x0)} ({model.n_sets} sets)"
+  )
+  results.add(
+    "figure3",
+    figures.trajectory_figure(trajectory, results.path("figure3_trajectory.png"), title=title),
+  )
+  results.add(
+    "figure4",
+    figures.convergence_figure(
+      solved.distances,
+      results.path("figure4_convergence.png"),
+      tolerance=settings.tolerance,
+      iterations_to_tolerance=to_tolerance,
+    ),
+  )
+  for name, r in solved.by_name.items():
+    path = saved_model.save_result(
+      results.path(f"theta_{name}.npz"),
+      r,
+      model,
+      domain=paper_setup.DOMAIN,
+      task=paper_setup.TASK,
+      task_kwargs={"goal_faces": GoalFaces(settings.goal_faces).value},
+      env=env,
+    )
+    results.add(f"theta_{name}", path)
+  if settings.video:
+    from fqi_mujoco.rendering import video  # noqa: PLC0415
+
+    path = video.render_trajectory(
       env,
-      policy,
-      np.array(settings.x0, dtype=float),
-      seconds=settings.seconds,
-      gamma=settings.gamma,
+      trajectory,
+      results.path("trajectory.mp4"),
+      settings.video_settings,
+      progress=lambda d, n: progress("video", d, n),
     )
-    goal = trajectory.time_to_goal_s
-    log(
-      "closed loop from x0: "
-      + ("not in the goal for good" if goal is None else f"in the goal for good from {goal:.2f} s")
-    )
-    # Imported here: the start-up step imports matplotlib on a second thread meanwhile.
-    from fqi_mujoco.rendering import figures  # noqa: PLC0415
+    results.add("video", path)
 
-    title = (
-      f"Interpolated policy of theta* from x0 = {_format_state(settings.x0)} ({model.n_sets} sets)"
-    )
-    results.add(
-      "figure3",
-      figures.trajectory_figure(trajectory, results.path("figure3_trajectory.png"), title=title),
-    )
-    to_tolerance = {
-      name: iterations_to_tolerance(d, settings.tolerance) for name, d in distance.items()
-    }
-    results.add(
-      "figure4",
-      figures.convergence_figure(
-        distance,
-        results.path("figure4_convergence.png"),
-        tolerance=settings.tolerance,
-        iterations_to_tolerance=to_tolerance,
-      ),
-    )
-    for name, r in solved.items():
-      results.add(
-        f"theta_{name}",
-        saved_model.save_result(
-          results.path(f"theta_{name}.npz"),
-          r,
-          model,
-          domain=paper_setup.DOMAIN,
-          task=paper_setup.TASK,
-          task_kwargs=task_kwargs,
-          env=env,
-        ),
-      )
-    if settings.video:
-      results.add(
-        "video",
-        video.render_trajectory(
-          env,
-          trajectory,
-          results.path("trajectory.mp4"),
-          settings.video_settings,
-          progress=lambda d, n: progress("video", d, n),
-        ),
-      )
 
-    payload = {
-      "paper": "Busoniu, Ernst, De Schutter, Babuska, FUZZ-IEEE 2007, Section VI",
-      "domain": paper_setup.DOMAIN,
-      "task": paper_setup.TASK,
-      "goal_faces": goal_faces.value,
-      "n_sets": model.n_sets,
-      "n_actions": model.n_actions,
-      "n_transitions": model.n_transitions,
-      "gamma": settings.gamma,
-      "eps": settings.eps,
-      "max_iterations": settings.max_iterations,
-      "build_seconds": build_seconds,
-      "sweep_order": SWEEP_ORDER,
-      "converged": all(r.converged for r in solved.values()),
-      "tolerance": settings.tolerance,
-      "theta_star_residual": star.residual,
-      "theta_star_sweeps": star.sweeps,
-      "theta_star_seconds": star_seconds,
-      "max_abs_difference_parallel_serial": float(np.abs(parallel.theta - serial.theta).max()),
-      **{
-        name: {
-          "iterations": r.iterations,
-          "converged": r.converged,
-          "iterations_to_tolerance": to_tolerance[name],
-          "solve_seconds": r.solve_seconds,
-          "delta": r.deltas.tolist(),
-          "distance_to_optimum": distance[name].tolist(),
-        }
-        for name, r in solved.items()
-      },
-      "closed_loop": {
-        "x0": list(settings.x0),
-        "seconds": settings.seconds,
-        "policy": "interpolated, from theta*",
-        "time_to_goal_s": trajectory.time_to_goal_s,
-        "first_entry_s": trajectory.first_entry_s,
-        "stays_in_goal": trajectory.stays_in_goal,
-        "discounted_return": trajectory.discounted_return,
-      },
-      "versions": provenance.versions(),
-    }
-    results.commit(payload)
-  return {**payload, "files": results.files}
+def _payload(
+  settings: Settings,
+  model: Any,
+  build_seconds: float,
+  solved: _Solved,
+  trajectory: closed_loop.Trajectory,
+  to_tolerance: dict[str, int | None],
+) -> dict[str, Any]:
+  """results.json, less its `files` (the results directory adds them)."""
+  return {
+    "paper": "Busoniu, Ernst, De Schutter, Babuska, FUZZ-IEEE 2007, Section VI",
+    "domain": paper_setup.DOMAIN,
+    "task": paper_setup.TASK,
+    "goal_faces": GoalFaces(settings.goal_faces).value,
+    "n_sets": model.n_sets,
+    "n_actions": model.n_actions,
+    "n_transitions": model.n_transitions,
+    "gamma": settings.gamma,
+    "eps": settings.eps,
+    "max_iterations": settings.max_iterations,
+    "build_seconds": build_seconds,
+    "sweep_order": SWEEP_ORDER,
+    "converged": all(r.converged for r in solved.by_name.values()),
+    "tolerance": settings.tolerance,
+    "theta_star_residual": solved.star.residual,
+    "theta_star_sweeps": solved.star.sweeps,
+    "theta_star_seconds": solved.star_seconds,
+    "max_abs_difference_parallel_serial": float(
+      np.abs(solved.parallel.theta - solved.serial.theta).max()
+    ),
+    **{
+      name: {
+        "iterations": r.iterations,
+        "converged": r.converged,
+        "iterations_to_tolerance": to_tolerance[name],
+        "solve_seconds": r.solve_seconds,
+        "delta": r.deltas.tolist(),
+        "distance_to_optimum": solved.distances[name].tolist(),
+      }
+      for name, r in solved.by_name.items()
+    },
+    "closed_loop": {
+      "x0": list(settings.x0),
+      "seconds": settings.seconds,
+      "policy": "interpolated, from theta*",
+      "time_to_goal_s": trajectory.time_to_goal_s,
+      "first_entry_s": trajectory.first_entry_s,
+      "stays_in_goal": trajectory.stays_in_goal,
+      "discounted_return": trajectory.discounted_return,
+    },
+    "versions": provenance.versions(),
+  }
 
 
 def _recording(

@@ -1,7 +1,6 @@
 """Off-screen video of a controlled trajectory: MuJoCo's renderer, mediapy, packaged ffmpeg."""
 
 from collections.abc import Callable
-import dataclasses
 import os
 import pathlib
 from typing import Any
@@ -16,6 +15,7 @@ from PIL import Image, ImageDraw, ImageFont
 from fqi_mujoco.algorithm import state
 from fqi_mujoco.algorithm.closed_loop import Trajectory
 from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.rendering.video_settings import VideoSettings
 from fqi_mujoco.storage.atomic import atomic_path
 
 __all__ = ["VideoSettings", "render_trajectory", "check_video_settings", "use_packaged_ffmpeg"]
@@ -26,23 +26,6 @@ def use_packaged_ffmpeg() -> str:
   path = imageio_ffmpeg.get_ffmpeg_exe()
   mediapy.set_ffmpeg(path)
   return path
-
-
-@dataclasses.dataclass(frozen=True)
-class VideoSettings:
-  """How a trajectory is filmed; the one home of these defaults.
-
-  Attributes:
-    camera: a camera name of the model, or None: the model's "top" camera if it has one,
-      else its first.
-    width, height: even frame size in pixels, within the model's offscreen buffer.
-    fps: frames per second; 1 / fps must be a multiple of the physics timestep.
-  """
-
-  camera: str | None = None
-  width: int = 640
-  height: int = 480
-  fps: float = 50.0
 
 
 def resolve_camera(model: Any, camera: str | None) -> str:

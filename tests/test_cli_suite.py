@@ -11,6 +11,7 @@ import pytest
 
 from fqi_mujoco.storage import saved_model
 from fqi_mujoco.storage.results_dir import check_listed_files
+from support import reference
 from support.cli import decode_mp4, require_gl, run
 
 
@@ -46,13 +47,22 @@ def test_solve_a_suite_problem_with_overrides(pendulum):
 def test_evaluate_writes_scores(pendulum, tmp_path):
   path, _ = pendulum
   out = tmp_path / "scores.json"
-  result = run("evaluate", str(path), "--episodes", "2", "--seed", "3", "--json", str(out))
+  video = tmp_path / "first.mp4"
+  result = run(
+    "evaluate", str(path), "--episodes", "2", "--seed", "3", "--json", str(out),
+    "--video", str(video), "--width", "160", "--height", "120", "--fps", "25",
+  )  # fmt: skip
   scores = json.loads(out.read_text())
   assert scores["seeds"] == [3, 4]
+  saved = saved_model.load(path)
   for kind in ("interpolated", "greedy"):
     entry = scores["policies"][kind]
-    assert len(entry["returns"]) == 2 and entry["min"] <= entry["mean"] <= entry["max"]
-    assert kind in result.stdout
+    expected = [r for r, _ in reference.protocol_returns(saved, kind, [3, 4])]
+    assert entry["returns"] == expected
+    assert entry["mean"] == pytest.approx(np.mean(expected)) and entry["min"] == min(expected)
+    assert f"mean {np.mean(expected):.1f}" in result.stdout
+  frames, fps = decode_mp4(video)  # The first episode's first 10 s, at 25 frames a second.
+  assert fps == pytest.approx(25) and frames.shape == (251, 120, 160, 3)
 
 
 def test_rollout_takes_as_many_numbers_as_the_state(pendulum, tmp_path):

@@ -52,9 +52,16 @@ def test_iterations_to_fig4_tolerance_are_the_papers(paper_star):
   assert counts["serial"] < counts["parallel"]
 
 
-def test_default_eps_guarantees_fig4_tolerance():
-  # ||theta_L - theta*|| <= gamma eps / (1 - gamma) must fall inside Fig. 4's 1e-5.
-  assert _GAMMA * q_iteration.DEFAULT_EPS / (1 - _GAMMA) < 1e-5
+def test_default_eps_guarantees_fig4_tolerance(paper_star):
+  # Both solvers stopped by the default eps end within gamma eps / (1 - gamma) of theta*,
+  # measured, and so inside Fig. 4's 1e-5.
+  model = paper_model()
+  bound = _GAMMA * q_iteration.DEFAULT_EPS / (1 - _GAMMA) + paper_star.residual / (1 - _GAMMA)
+  for algorithm in ("serial", "parallel"):
+    result = q_iteration.q_iteration(model, algorithm=algorithm, gamma=_GAMMA)
+    assert result.converged and result.eps == q_iteration.DEFAULT_EPS
+    distance = np.abs(result.theta - paper_star.theta).max()
+    assert distance <= bound < 1e-5, (algorithm, distance)
 
 
 def test_step_recorder_distances_to_one_millionth(paper_star):

@@ -94,7 +94,13 @@ def test_serial_uses_new_values_within_the_sweep():
   model = _chain_model()
   one_serial = q_iteration.serial_q_iteration(model, gamma=_GAMMA, max_iterations=1).theta
   one_parallel = q_iteration.parallel_q_iteration(model, gamma=_GAMMA, max_iterations=1).theta
-  assert not np.array_equal(one_serial, one_parallel)
+  # Against the twins written from Algorithms 2 (in place) and 1 (from the old theta).
+  in_place = np.zeros((model.n_sets, model.n_actions))
+  reference.serial_sweep(model, in_place, _GAMMA)
+  jacobi = reference.parallel_sweep(model, np.zeros_like(in_place), _GAMMA)
+  np.testing.assert_array_equal(one_serial, in_place)
+  np.testing.assert_array_equal(one_parallel, jacobi)
+  assert not np.array_equal(in_place, jacobi)  # The chain tells the two apart.
 
 
 @pytest.fixture(scope="module")

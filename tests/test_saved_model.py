@@ -162,10 +162,11 @@ def test_fingerprint_ignores_what_only_changes_pictures(tmp_path):
   loaded.check_matches(env)
   # The goal's colour changes every step with visualize_reward: still the same dynamics.
   shown = tasks.load("two_link_arm", "stabilize", visualize_reward=True)
+  before = shown.physics.model.mat_rgba.copy()
   shown.reset()
   shown.step([0.0, 0.0])
+  assert not np.array_equal(shown.physics.model.mat_rgba, before)  # The colour did change.
   loaded.check_matches(shown)
-  assert isinstance(shown, control.Environment)
 
 
 def test_save_refuses_bad_paths_and_theta(tmp_path):

@@ -76,14 +76,25 @@ def test_local_study_writes_its_files_without_ray(local_study):
     (0, "quadratic", "fixed"),
   ]
   for r in rows:
-    assert r["sets"] == 7056 and r["starts"] == 31 and 0 <= r["held"] <= 31
+    assert r["sets"] == 7056 and r["starts"] == 31
     assert r["converged"] and -1 / (1 - 0.98) <= r["mean_box_return"] <= 0
     assert len(r["box_returns"]) == 31
   box = rows[0]
+  # Where the two definitions part: an independent run of the same protocol counts 26 of
+  # the 31 starts held from their first entry under the box reward at level 0.
+  assert (box["held_at_end"], box["held_from_first_entry"]) == (29, 26)
   # The box reward's theta* is a discounted count of -1s: within [-1 / (1 - gamma), 0].
   assert -50 <= box["theta_min"] <= box["theta_max"] <= 0
   assert (out / "consistency.png").stat().st_size > 0
   assert "| 0 | 0.05 | box | 7,056 |" in (out / "consistency.md").read_text()
+
+
+def test_held_from_first_entry_does_not_count_chattering():
+  chatter = np.array([False, True, True, False, True, True])
+  assert not study.held_from_first_entry(chatter)  # Held at the end, but it left once.
+  assert study.held_from_first_entry(np.array([False, False, True, True]))
+  assert study.held_from_first_entry(np.array([False, False, False, True]))  # The last step.
+  assert not study.held_from_first_entry(np.zeros(4, dtype=bool))
 
 
 def test_a_rerun_resumes_from_the_kept_cells(local_study):

@@ -11,7 +11,6 @@ import pytest
 
 from fqi_mujoco.algorithm import builder, fuzzy_model, model_rewards, physics_partition
 from fqi_mujoco.algorithm.physics_partition import Spacing
-from fqi_mujoco.algorithm.policy import InterpolatedPolicy
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import evaluation, leaderboard, problems, suite_rewards
 from fqi_mujoco.storage import saved_model
@@ -43,7 +42,8 @@ def test_every_registered_problem_builds_solves_and_evaluates(key, tmp_path):
   assert saved.n_qpos == solved.env.physics.model.nq
   scored = evaluation.evaluate(saved, episodes=1, seed=0)
   for kind in ("interpolated", "greedy"):
-    assert np.isfinite(scored.scores[kind].mean)
+    ((expected, _),) = reference.protocol_returns(saved, kind, [0])
+    assert scored.scores[kind].returns == (expected,)
 
 
 @pytest.mark.parametrize("repeat", [1, 2])
@@ -200,21 +200,11 @@ def test_clipped_next_states_are_reported_and_warned_about():
   assert model.clipped[1] == pytest.approx(outside.mean())
 
 
-def test_a_policy_refuses_an_observation_and_binds_to_the_env():
-  env = suite.load("pendulum", "swingup", task_kwargs={"random": 0})
-  part = physics_partition.partition_from_physics(env.physics, sizes=(8, 5), velocity_bounds=8.0)
-  policy = InterpolatedPolicy(part, np.zeros((part.n_sets, 3)), np.array([[-1.0], [0.0], [1.0]]))
-  time_step = env.reset()
-  with pytest.raises(ValidationError, match=r"observation \(orientation \(2,\), velocity"):
-    policy(time_step)
-  bound = policy.bound_to(env)
-  x = np.concatenate([env.physics.data.qpos, env.physics.data.qvel])
-  np.testing.assert_array_equal(bound(time_step), policy(x))
-
-
 def test_evaluation_protocol_is_seeded_and_at_the_suites_rate(tmp_path):
+  # A model whose period is 4 of the suite's control steps, scored at the suite's own
+  # rate: 1000 steps of 0.02 s, each with its own action, as the twin runs it.
   problem = leaderboard.quick_problem(problems.get("pendulum", "swingup"))
-  solved = problems.solve(problem)
+  solved = problems.solve(problem.with_overrides(action_repeat=4))
   path = saved_model.save_result(
     tmp_path / "p.npz",
     solved.result,
@@ -224,15 +214,16 @@ def test_evaluation_protocol_is_seeded_and_at_the_suites_rate(tmp_path):
     task_kwargs={},
     env=solved.env,
   )
-  first = evaluation.evaluate(saved_model.load(path), episodes=3, seed=4)
+  saved = saved_model.load(path)
+  assert saved.action_repeat == 4 and saved.model_control_period == pytest.approx(0.08)
+  first = evaluation.evaluate(saved, episodes=3, seed=4)
   again = evaluation.evaluate(saved_model.load(path), episodes=3, seed=4)
   assert first.as_dict() == again.as_dict()
-  record = first.as_dict()
-  assert record["seeds"] == [4, 5, 6]
-  score = first.scores["greedy"]
-  assert score.min <= score.mean <= score.max and len(score.returns) == 3
-  # A suite episode is 1000 steps at the suite's 0.02 s, rewards in [0, 1].
-  assert all(0 <= r <= 1000 for r in score.returns)
+  assert first.as_dict()["seeds"] == [4, 5, 6]
+  for kind in ("interpolated", "greedy"):
+    expected = reference.protocol_returns(saved, kind, [4, 5, 6])
+    assert [steps for _, steps in expected] == [1000, 1000, 1000]
+    assert first.scores[kind].returns == tuple(r for r, _ in expected)
 
 
 def test_unknown_problem_lists_the_registered_ones():

@@ -11,8 +11,10 @@ The paper leaves this open (Section VII). The protocol is fixed so that results 
 - Solver: serial, to eps = 1e-8.
 - Starts: x0 = [-pi, -pi, 0, 0] and the 30 rest states a1 in {-150, -90, -30, 30, 90, 150}
   deg, a2 in {-144, -72, 0, 72, 144} deg; each run for 10 s with the interpolated policy.
-- Measures: `held` (starts that enter the goal box and stay to the end) and
-  `mean_box_return`, the mean over starts of sum_k gamma^k r_box(x_k+1), k = 0..199, on
+- Measures: `held_at_end` (starts in the goal box at the end, and from some time on to the
+  end: Real AI Gym's success), `held_from_first_entry` (starts that, once they enter the
+  box, never leave it: a controller that chatters on the box's faces, in and out, before it
+  settles counts for the first and not for this one), and `mean_box_return`, the mean over starts of sum_k gamma^k r_box(x_k+1), k = 0..199, on
   the 0.05 s grid, always with the box reward, so both rewards score on one scale.
 - `refine_ts`: Ts halves with each level, gamma^(Ts / 0.05) keeps the horizon; reported as
   their own cells (`ts` "refined"), never mixed with the fixed-Ts ones.
@@ -174,7 +176,7 @@ class StudyCell:
       log(f"solving the {reward} reward")
       result = q_iteration.serial_q_iteration(solved_model, gamma=self.gamma, eps=_EPS)
       log(f"running the {len(starts())} starts under the {reward} reward's policy")
-      held, returns = _score(self.ts, part, result.theta, acts, self.gamma)
+      held, held_first, returns = _score(self.ts, part, result.theta, acts, self.gamma)
       out.append(
         {
           "level": self.level,
@@ -188,7 +190,8 @@ class StudyCell:
           "converged": result.converged,
           "theta_min": float(result.theta.min()),
           "theta_max": float(result.theta.max()),
-          "held": held,
+          "held_at_end": held,
+          "held_from_first_entry": held_first,
           "starts": len(returns),
           "mean_box_return": float(np.mean(returns)),
           "box_returns": [float(r) for r in returns],
@@ -205,24 +208,34 @@ class StudyCell:
 def _score(
   ts: float, part: ProductPartition, theta: np.ndarray, acts: np.ndarray, gamma: float
 ) -> tuple[int, list[float]]:
-  """(held, box returns): every start run for 10 s, scored on the 0.05 s grid."""
+  """(held at the end, held from first entry, box returns): every start for 10 s.
+
+  Both counts read the whole trajectory at Ts; the returns are scored on the 0.05 s grid.
+  """
   env = _environment(ts, _SECONDS)
   policy = InterpolatedPolicy(part, theta, acts)
   stride = int(round(_BASE_TS / ts))
-  held, returns = 0, []
+  held, held_first, returns = 0, 0, []
   for x0 in starts():
     trajectory = closed_loop.closed_loop(env, policy, x0, seconds=_SECONDS, gamma=gamma)
     inside = two_link_arm.in_goal(trajectory.states)
     held += int(trajectory.time_to_goal_s is not None)
+    held_first += int(held_from_first_entry(inside))
     on_grid = inside[stride::stride][:_SCORE_STEPS]  # x_{k+1}, k = 0..199, every 0.05 s.
     box = np.where(on_grid, 0.0, -1.0)
     returns.append(float(np.sum(paper_setup.GAMMA ** np.arange(len(box)) * box)))
-  return held, returns
+  return held, held_first, returns
+
+
+def held_from_first_entry(inside: np.ndarray) -> bool:
+  """Whether a trajectory that entered the goal box never left it: (T + 1,) bool in_goal."""
+  entered = np.flatnonzero(inside)
+  return bool(entered.size) and bool(inside[entered[0] :].all())
 
 
 _HEADER = (  # The markdown table's header row.
-  "level | Ts, s | reward | sets | iterations | theta* range | held"
-  " | mean box return | build s | solve s | peak MB"
+  "level | Ts, s | reward | sets | iterations | theta* range | held at end"
+  " | held from first entry | mean box return | build s | solve s | peak MB"
 )
 
 
@@ -238,7 +251,8 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
         f"{r['sets']:,}",
         r["iterations"],
         f"[{r['theta_min']:.2f}, {r['theta_max']:.2f}]",
-        f"{r['held']}/{r['starts']}",
+        f"{r['held_at_end']}/{r['starts']}",
+        f"{r['held_from_first_entry']}/{r['starts']}",
         f"{r['mean_box_return']:.2f}",
         f"{r['build_seconds']:.1f}",
         f"{r['solve_seconds']:.1f}",

@@ -139,14 +139,14 @@ def returns_figure(
 def consistency_figure(
   rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]
 ) -> pathlib.Path:
-  """The study's answer: held fraction and mean box-return against sets, log x.
+  """The study's answer: both held fractions and the mean box return against sets, log x.
 
   One line per reward (and per Ts mode: refined-Ts cells dashed, never joined with the
   fixed-Ts ones).
   """
-  figure = Figure(figsize=(8.0, 7.0))
-  figure.subplots_adjust(left=0.11, right=0.97, top=0.93, bottom=0.08, hspace=0.25)
-  held_ax, return_ax = figure.subplots(2, 1, sharex=True)
+  figure = Figure(figsize=(8.0, 9.0))
+  figure.subplots_adjust(left=0.11, right=0.97, top=0.94, bottom=0.06, hspace=0.25)
+  end_ax, first_ax, return_ax = figure.subplots(3, 1, sharex=True)
   series: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
   for r in rows:
     series.setdefault((r["reward"], r["ts_mode"]), []).append(r)
@@ -155,13 +155,16 @@ def consistency_figure(
     sets = [e["sets"] for e in entries]
     style = "-o" if mode == "fixed" else "--s"
     label = f"{reward} reward" + ("" if mode == "fixed" else ", Ts halved per level")
-    held_ax.semilogx(sets, [e["held"] / e["starts"] for e in entries], style, label=label)
+    for ax, key in ((end_ax, "held_at_end"), (first_ax, "held_from_first_entry")):
+      ax.semilogx(sets, [e[key] / e["starts"] for e in entries], style, label=label)
     return_ax.semilogx(sets, [e["mean_box_return"] for e in entries], style, label=label)
-  held_ax.set_ylabel("held fraction of the 31 starts")
-  held_ax.set_ylim(-0.05, 1.05)
+  end_ax.set_ylabel("held at the end\n(fraction of starts)")
+  first_ax.set_ylabel("held from first entry\n(fraction of starts)")
+  for ax in (end_ax, first_ax):
+    ax.set_ylim(-0.05, 1.05)
   return_ax.set_ylabel("mean box return")
   return_ax.set_xlabel("fuzzy sets (log scale)")
-  for ax in (held_ax, return_ax):
+  for ax in (end_ax, first_ax, return_ax):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=9)
   figure.suptitle("Consistency: the controller as the cores get denser")

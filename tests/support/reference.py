@@ -11,7 +11,14 @@ from fqi_mujoco.algorithm import actions as actions_lib
 from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
 from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
 
-__all__ = ["triangle", "dense_memberships", "transitions", "serial_sweep", "parallel_sweep"]
+__all__ = [
+  "triangle",
+  "dense_memberships",
+  "transitions",
+  "serial_sweep",
+  "parallel_sweep",
+  "protocol_returns",
+]
 
 
 def triangle(dimension: TriangularPartition, k: int, x: float) -> float:
@@ -121,3 +128,28 @@ def parallel_sweep(model: FuzzyModel, theta: np.ndarray, gamma: float) -> np.nda
       for i in range(model.n_sets)
     ]
   )
+
+
+def protocol_returns(saved, kind: str, seeds) -> list[tuple[float, int]]:
+  """The evaluation protocol written out: (return, control steps) of one episode per seed.
+
+  A fresh environment per seed (task_kwargs random = seed), the policy on (qpos, qvel) read
+  from the physics at every one of the environment's own control steps, and the
+  undiscounted sum of its rewards to the episode's end (summed as numpy sums an array).
+  """
+  from fqi_mujoco.experiments import environments
+
+  policy = saved.policy(kind)
+  out = []
+  for seed in seeds:
+    env = environments.load(
+      saved.domain, saved.task, task_kwargs={**saved.task_kwargs, "random": seed}
+    )
+    time_step, rewards = env.reset(), []
+    while not time_step.last():
+      x = np.concatenate([env.physics.data.qpos, env.physics.data.qvel])
+      time_step = env.step(policy(x))
+      rewards.append(time_step.reward)
+    # Summed as numpy sums an array (pairwise), as the library's Trajectory does.
+    out.append((float(np.sum(rewards)), len(rewards)))
+  return out

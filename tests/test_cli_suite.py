@@ -183,3 +183,22 @@ def test_leaderboard_refuses_a_folder_with_a_users_file(tmp_path):
   assert (out / "notes.txt").read_text() == "mine"
   dot = run("leaderboard", "--out", ".", "--quick", "--no-video", check=False)
   assert dot.returncode == 2 and "current directory" in dot.stderr
+
+
+def test_solve_and_rollout_options_reach_the_model_and_the_policy(tmp_path):
+  out = tmp_path / "arm.npz"
+  run(
+    "solve", "--out", str(out), "--sizes", "6,6,5,5", "--velocity-bounds", "6.283185307179586",
+    "--spacing", "packed", "--action-repeat", "2", "--goal-faces", "outside", "--quiet",
+  )  # fmt: skip
+  saved = saved_model.load(out)
+  assert saved.action_repeat == 2 and saved.task_kwargs == {"goal_faces": "outside"}
+  velocity = saved.partition.dimensions[2].cores
+  np.testing.assert_allclose(velocity, 2 * np.pi * np.sign(u := np.linspace(-1, 1, 5)) * u**2)
+  for policy in ("interpolated", "greedy"):
+    path = tmp_path / f"{policy}.json"
+    run("rollout", str(out), "--policy", policy, "--seconds", "1", "--json", str(path))
+    actions = np.array(json.loads(path.read_text())["actions"])
+    levels = np.isin(actions, [-1.5, 0.0, 1.5, -1.0, 1.0]).all(axis=1)
+    # Greedy applies one of the 9 discrete actions; interpolated blends them.
+    assert levels.all() if policy == "greedy" else not levels.all()

@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from fqi_mujoco.algorithm import closed_loop as evaluation
-from fqi_mujoco.algorithm import q_iteration
+from fqi_mujoco.algorithm import closed_loop, q_iteration
 from fqi_mujoco.algorithm.policy import GreedyPolicy, InterpolatedPolicy
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import paper_setup
@@ -20,7 +19,7 @@ def paper_theta():
 def test_interpolated_policy_stabilises_the_arm_from_x0(paper_theta):
   model = paper_model()
   policy = InterpolatedPolicy(model.partition, paper_theta, model.actions)
-  trajectory = evaluation.closed_loop(
+  trajectory = closed_loop.closed_loop(
     arm_env(), policy, np.array(paper_setup.X0), seconds=10, gamma=paper_setup.GAMMA
   )
   assert trajectory.time_to_goal_s is not None and trajectory.time_to_goal_s < 5
@@ -89,7 +88,7 @@ def test_a_trajectory_too_large_for_memory_is_refused_up_front():
   policy = InterpolatedPolicy(model.partition, np.zeros((model.n_sets, 9)), model.actions)
   seconds = 1e12  # 2e13 control steps: hundreds of terabytes of trajectory.
   with pytest.raises(ValidationError, match="trajectory of .* needs about"):
-    evaluation.closed_loop(
+    closed_loop.closed_loop(
       arm_env(time_limit=seconds), policy, np.zeros(4), seconds=seconds, gamma=0.9
     )
 
@@ -98,8 +97,22 @@ def test_evaluation_bad_arguments():
   model = small_model()
   policy = InterpolatedPolicy(model.partition, np.zeros((model.n_sets, 9)), model.actions)
   with pytest.raises(ValueError, match="initial_state"):
-    evaluation.closed_loop(arm_env(), policy, np.zeros(3), seconds=1, gamma=0.9)
+    closed_loop.closed_loop(arm_env(), policy, np.zeros(3), seconds=1, gamma=0.9)
   with pytest.raises(ValueError, match="seconds"):
-    evaluation.closed_loop(arm_env(), policy, np.zeros(4), seconds=0.07, gamma=0.9)
+    closed_loop.closed_loop(arm_env(), policy, np.zeros(4), seconds=0.07, gamma=0.9)
   with pytest.raises(ValueError, match="time limit"):
-    evaluation.closed_loop(arm_env(time_limit=1), policy, np.zeros(4), seconds=2, gamma=0.9)
+    closed_loop.closed_loop(arm_env(time_limit=1), policy, np.zeros(4), seconds=2, gamma=0.9)
+
+
+def test_trajectory_head_keeps_the_first_seconds_whole():
+  model = small_model()
+  policy = InterpolatedPolicy(model.partition, np.zeros((model.n_sets, 9)), model.actions)
+  env = arm_env(time_limit=2.0)
+  full = closed_loop.closed_loop(env, policy, np.zeros(4), seconds=2.0, gamma=0.98)
+  head = full.head(0.5)
+  assert len(head.actions) == 10 and head.times[-1] == pytest.approx(0.5)
+  np.testing.assert_array_equal(head.states, full.states[:11])
+  np.testing.assert_array_equal(head.rewards, full.rewards[:10])
+  np.testing.assert_array_equal(head.in_goal, full.in_goal[:11])
+  assert full.head(99.0).times[-1] == full.times[-1]  # Longer than the trajectory: all of it.
+  assert len(full.head(0.0).actions) == 1  # At least one step, so a video has two frames.

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from fqi_mujoco import tasks
-from fqi_mujoco.algorithm import actions, builder
-from fqi_mujoco.experiments import cells, study
+from fqi_mujoco.algorithm import actions, builder, closed_loop, q_iteration
+from fqi_mujoco.algorithm.policy import InterpolatedPolicy
+from fqi_mujoco.experiments import cells, paper_setup, study
+from fqi_mujoco.storage import saved_model
 from fqi_mujoco.tasks import two_link_arm
 
 
@@ -147,3 +149,53 @@ def test_ray_study_cells_equal_the_local_ones(local_study, tmp_path):
 def test_arm_control_timestep_must_be_positive():
   with pytest.raises(ValueError, match="control_timestep"):
     two_link_arm.stabilize(control_timestep=0.0)
+
+
+def test_a_refined_ts_cell_runs_at_its_ts_and_scores_on_the_base_grid(monkeypatch):
+  coarse = paper_setup.arm_partition((-180, -90, 0, 5, 90), (-360, 0, 360))
+  monkeypatch.setattr(study, "partition", lambda level: coarse)
+  (row,) = study.StudyCell(1, ("box",), refined_ts=True).run()["cells"]
+  assert (row["ts"], row["ts_mode"]) == (0.025, "refined")
+  assert row["gamma"] == pytest.approx(0.98**0.5)
+  # The same cell written out: the model at Ts = 0.025 s, its solve, and the paper's x0
+  # run for 10 s, scored by the box reward at every 0.05 s (every second step).
+  env = tasks.load("two_link_arm", "stabilize", task_kwargs={"control_timestep": 0.025})
+  acts = actions.bound_levels(env.action_spec())
+  model = builder.build_model(env, coarse, acts)
+  theta = q_iteration.serial_q_iteration(model, gamma=row["gamma"], eps=1e-8).theta
+  assert row["iterations"] > 0 and theta.min() == pytest.approx(row["theta_min"])
+  long = tasks.load(
+    "two_link_arm", "stabilize", task_kwargs={"control_timestep": 0.025, "time_limit": 10.0}
+  )
+  policy = InterpolatedPolicy(coarse, theta, acts)
+  x0 = np.array(paper_setup.X0)
+  trajectory = closed_loop.closed_loop(long, policy, x0, seconds=10.0, gamma=row["gamma"])
+  assert len(trajectory.actions) == 400
+  on_grid = two_link_arm.in_goal(trajectory.states[2::2])  # t = 0.05, 0.10, ..., 10.0 s.
+  expected = np.sum(0.98 ** np.arange(200) * np.where(on_grid, 0.0, -1.0))
+  assert row["box_returns"][0] == pytest.approx(expected, abs=1e-12)
+
+
+def test_ray_leaderboard_cells_equal_the_local_ones(tmp_path):
+  _require_ray()
+  common = [
+    "leaderboard",
+    "--quick",
+    "--no-video",
+    "--problems",
+    "pendulum/swingup,cartpole/balance",
+  ]
+  local = _run_cli(*common, "--out", str(tmp_path / "local"))
+  remote = _run_cli(*common, "--out", str(tmp_path / "ray"), "--ray")
+  assert "RAY_IMPORTED False" in local.stdout and "RAY_IMPORTED True" in remote.stdout
+  rows = {
+    where: json.loads((tmp_path / where / "leaderboard.json").read_text())["rows"]
+    for where in ("local", "ray")
+  }
+  assert cells.without_timings(rows["ray"]) == cells.without_timings(rows["local"])
+  for row in rows["local"]:
+    for where in ("local", "ray"):
+      np.testing.assert_array_equal(
+        saved_model.load(tmp_path / where / row["model_file"]).theta,
+        saved_model.load(tmp_path / "local" / row["model_file"]).theta,
+      )

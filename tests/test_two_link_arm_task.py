@@ -174,3 +174,12 @@ def test_opt_in_registration_with_dm_control_suite(monkeypatch):
   assert isinstance(env.task, two_link_arm.Stabilize)
   env.reset()
   assert env.step(np.zeros(2)).reward in (-1.0, 0.0)
+
+
+def test_environment_kwargs_reach_the_environment():
+  # As dm_control's suite passes them: flat observations, and n_sub_steps's own check.
+  env = tasks.load("two_link_arm", "stabilize", environment_kwargs={"flat_observation": True})
+  observation = env.reset().observation
+  assert list(observation) == ["observations"] and observation["observations"].shape == (4,)
+  with pytest.raises(ValueError, match="n_sub_steps"):
+    tasks.load("two_link_arm", "stabilize", environment_kwargs={"n_sub_steps": 3})

@@ -14,8 +14,9 @@ The paper leaves this open (Section VII). The protocol is fixed so that results 
 - Measures: `held_at_end` (starts in the goal box at the end, and from some time on to the
   end: Real AI Gym's success), `held_from_first_entry` (starts that, once they enter the
   box, never leave it: a controller that chatters on the box's faces, in and out, before it
-  settles counts for the first and not for this one), and `mean_box_return`, the mean over starts of sum_k gamma^k r_box(x_k+1), k = 0..199, on
-  the 0.05 s grid, always with the box reward, so both rewards score on one scale.
+  settles counts for the first and not for this one), and `mean_box_return`, the mean
+  over starts of sum_k gamma^k r_box(x_k+1), k = 0..199, on the 0.05 s grid, always with
+  the box reward, so both rewards score on one scale.
 - `refine_ts`: Ts halves with each level, gamma^(Ts / 0.05) keeps the horizon; reported as
   their own cells (`ts` "refined"), never mixed with the fixed-Ts ones.
 """

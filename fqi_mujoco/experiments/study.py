@@ -208,7 +208,7 @@ class StudyCell:
 
 def _score(
   ts: float, part: ProductPartition, theta: np.ndarray, acts: np.ndarray, gamma: float
-) -> tuple[int, list[float]]:
+) -> tuple[int, int, list[float]]:
   """(held at the end, held from first entry, box returns): every start for 10 s.
 
   Both counts read the whole trajectory at Ts; the returns are scored on the 0.05 s grid.

@@ -91,12 +91,27 @@ def test_local_study_writes_its_files_without_ray(local_study):
   assert "| 0 | 0.05 | box | 7,056 |" in (out / "consistency.md").read_text()
 
 
-def test_held_from_first_entry_does_not_count_chattering():
-  chatter = np.array([False, True, True, False, True, True])
-  assert not study.held_from_first_entry(chatter)  # Held at the end, but it left once.
-  assert study.held_from_first_entry(np.array([False, False, True, True]))
-  assert study.held_from_first_entry(np.array([False, False, False, True]))  # The last step.
-  assert not study.held_from_first_entry(np.zeros(4, dtype=bool))
+@pytest.mark.parametrize(
+  "inside, at_end, from_first_entry",
+  [
+    ([False, True, True, False, True, True], True, False),  # Chatters, then settles.
+    ([False, False, True, True], True, True),
+    ([False, False, False, True], True, True),  # Arrives at the last step.
+    ([False, True, False, False], False, False),
+  ],
+)
+def test_the_two_held_definitions(inside, at_end, from_first_entry):
+  n = len(inside)
+  trajectory = closed_loop.Trajectory(
+    times=np.arange(n) * 0.05,
+    states=np.zeros((n, 4)),
+    actions=np.zeros((n - 1, 2)),
+    rewards=np.zeros(n - 1),
+    in_goal=np.array(inside),
+    gamma=0.98,
+  )
+  assert (trajectory.time_to_goal_s is not None) == at_end  # held_at_end counts these.
+  assert trajectory.stays_in_goal == from_first_entry  # held_from_first_entry these.
 
 
 def test_a_rerun_resumes_from_the_kept_cells(local_study):

@@ -143,30 +143,15 @@ def closed_loop(
     x0 = task.normalize_states(x0[None])[0]
   env.reset()
   state.set_physics_state(physics, x0)
-  states, actions, rewards = [state.physics_state(physics)], [], []
-  for k in range(n_steps):
-    action = np.asarray(policy(states[-1]), dtype=float)
-    time_step = env.step(action)
-    actions.append(action)
-    rewards.append(time_step.reward)
-    states.append(state.physics_state(physics))
-    if time_step.last() and k < n_steps - 1:
-      raise ValidationError(
-        f"the episode ended after {k + 1} steps, before seconds={seconds}; "
-        f"make the environment's time limit at least that long"
-      )
-  visited = np.array(states)
-  goal = getattr(task, "in_goal", None)
-  # k * Ts rounded to the nanosecond, so that 53 * 0.05 reads 2.65, not 2.6500000000000004.
-  times = np.round(np.arange(n_steps + 1) * env.control_timestep(), 9)
-  return Trajectory(
-    times=times,
-    states=visited,
-    actions=np.array(actions),
-    rewards=np.array(rewards, dtype=float),
-    in_goal=None if goal is None else np.asarray(goal(visited), dtype=bool),
-    gamma=float(gamma),
+  trajectory = run_steps(
+    env, lambda _: policy(state.physics_state(physics)), steps=n_steps, gamma=gamma
   )
+  if len(trajectory.actions) < n_steps:
+    raise ValidationError(
+      f"the episode ended after {len(trajectory.actions)} steps, before seconds={seconds}; "
+      f"make the environment's time limit at least that long"
+    )
+  return trajectory
 
 
 def episode(
@@ -183,19 +168,48 @@ def episode(
   Returns:
     The trajectory up to the episode's last step.
   """
+  return run_steps(env, policy, time_step=env.reset(), gamma=gamma)
+
+
+def run_steps(
+  env: control.Environment,
+  act: Callable[[Any], np.ndarray],
+  *,
+  time_step: Any = None,
+  steps: int | None = None,
+  gamma: float = 1.0,
+) -> Trajectory:
+  """The one control loop: act(time_step) -> action, env.step, until the episode ends.
+
+  Every roll-out of the package goes through here (`closed_loop` from a state, `episode`
+  from the task's own start), so a trajectory's states, actions, rewards and times are
+  recorded one way.
+
+  Args:
+    env: a dm_control environment, already reset (and set to its start state).
+    act: the controller, called with the current TimeStep (None before the first step
+      when `time_step` is not given: a controller that reads the physics needs none).
+    time_step: the TimeStep that env.reset() returned, if any.
+    steps: stop after this many steps, or at the episode's end if sooner (None: its end).
+    gamma: the discount of the trajectory's `discounted_return`.
+  """
   physics = env.physics
-  time_step = env.reset()
-  states, actions, rewards = [state.physics_state(physics)], [], []
-  while not time_step.last():
-    action = np.asarray(policy(time_step), dtype=float)
+  states = [state.physics_state(physics)]
+  actions: list[np.ndarray] = []
+  rewards: list[float] = []
+  while steps is None or len(actions) < steps:
+    action = np.asarray(act(time_step), dtype=float)
     time_step = env.step(action)
     actions.append(action)
     rewards.append(time_step.reward)
     states.append(state.physics_state(physics))
+    if time_step.last():
+      break
   n_steps = len(actions)
-  times = np.round(np.arange(n_steps + 1) * env.control_timestep(), 9)
   visited = np.array(states)
   goal = getattr(env.task, "in_goal", None)
+  # k * Ts rounded to the nanosecond, so that 53 * 0.05 reads 2.65, not 2.6500000000000004.
+  times = np.round(np.arange(n_steps + 1) * env.control_timestep(), 9)
   return Trajectory(
     times=times,
     states=visited,

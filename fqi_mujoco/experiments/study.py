@@ -221,17 +221,11 @@ def _score(
     trajectory = closed_loop.closed_loop(env, policy, x0, seconds=_SECONDS, gamma=gamma)
     inside = two_link_arm.in_goal(trajectory.states)
     held += int(trajectory.time_to_goal_s is not None)
-    held_first += int(held_from_first_entry(inside))
+    held_first += int(trajectory.stays_in_goal)
     on_grid = inside[stride::stride][:_SCORE_STEPS]  # x_{k+1}, k = 0..199, every 0.05 s.
     box = np.where(on_grid, 0.0, -1.0)
     returns.append(float(np.sum(paper_setup.GAMMA ** np.arange(len(box)) * box)))
   return held, held_first, returns
-
-
-def held_from_first_entry(inside: np.ndarray) -> bool:
-  """Whether a trajectory that entered the goal box never left it: (T + 1,) bool in_goal."""
-  entered = np.flatnonzero(inside)
-  return bool(entered.size) and bool(inside[entered[0] :].all())
 
 
 _HEADER = (  # The markdown table's header row.

@@ -12,7 +12,7 @@ import pytest
 from fqi_mujoco.algorithm import builder, fuzzy_model, model_rewards, physics_partition
 from fqi_mujoco.algorithm.physics_partition import Spacing
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import evaluation, leaderboard, problems, suite_rewards
+from fqi_mujoco.experiments import evaluation, leaderboard, problems, solving, suite_rewards
 from fqi_mujoco.storage import saved_model
 from support import reference
 
@@ -26,7 +26,7 @@ def test_every_registered_problem_builds_solves_and_evaluates(key, tmp_path):
   problem = leaderboard.quick_problem(problems.PROBLEMS[key])
   with warnings.catch_warnings():
     warnings.simplefilter("ignore", fuzzy_model.ClippedStatesWarning)  # 5 cores a dimension.
-    solved = problems.solve(problem)
+    solved = solving.solve(problem)
   assert solved.model.n_sets == 5 ** len(problem.sizes)
   path = saved_model.save_result(
     tmp_path / "m.npz",
@@ -76,9 +76,9 @@ def test_sampled_transitions_equal_env_step(key, repeat):
 def test_shared_physics_reuses_the_model_with_the_other_reward():
   balance = _small(problems.get("cartpole", "balance"))
   swingup = _small(problems.get("cartpole", "swingup"))
-  first = problems.solve(balance)
-  reused = problems.solve(swingup, model=first.model)
-  fresh = problems.solve(swingup)
+  first = solving.solve(balance)
+  reused = solving.solve(swingup, model=first.model)
+  fresh = solving.solve(swingup)
   np.testing.assert_array_equal(reused.model.rewards, fresh.model.rewards)
   np.testing.assert_array_equal(reused.model.next_states, fresh.model.next_states)
   # Balance and swingup differ only in their starts; a sparse task has another reward,
@@ -204,7 +204,7 @@ def test_evaluation_protocol_is_seeded_and_at_the_suites_rate(tmp_path):
   # A model whose period is 4 of the suite's control steps, scored at the suite's own
   # rate: 1000 steps of 0.02 s, each with its own action, as the twin runs it.
   problem = leaderboard.quick_problem(problems.get("pendulum", "swingup"))
-  solved = problems.solve(problem.with_overrides(action_repeat=4))
+  solved = solving.solve(problem.with_overrides(action_repeat=4))
   path = saved_model.save_result(
     tmp_path / "p.npz",
     solved.result,

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from fqi_mujoco.algorithm import actions as actions_lib
-from fqi_mujoco.algorithm import memory, representable, state
+from fqi_mujoco.algorithm import durations, memory, representable, state
 from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel, assemble
 from fqi_mujoco.algorithm.model_rewards import RewardFunction
 from fqi_mujoco.algorithm.partition import ProductPartition
@@ -54,7 +54,7 @@ def check_build(
   # A rollout returns every physics step's full state: (rows, steps, nstate) float64. A task
   # without post-step normalisation rolls all repeats out in one call (see transitions);
   # one that normalises needs only a control step's, so this is its upper bound.
-  steps = state.n_substeps(env) * action_repeat
+  steps = durations.n_substeps(env) * action_repeat
   rows = min(chunk_size, partition.n_sets * len(actions))
   buffer = rows * steps * mujoco.mj_stateSize(model, state.FULL_PHYSICS) * 8
   memory.check_fits(
@@ -138,6 +138,6 @@ def build_model(
     partition,
     actions,
     [block],
-    n_substeps=state.n_substeps(env) * action_repeat,
+    n_substeps=durations.n_substeps(env) * action_repeat,
     action_repeat=action_repeat,
   )

@@ -7,7 +7,7 @@ from typing import Any
 from dm_control.rl import control
 import numpy as np
 
-from fqi_mujoco.algorithm import memory, state
+from fqi_mujoco.algorithm import durations, memory, state
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.errors import ValidationError
 
@@ -81,7 +81,7 @@ class Trajectory:
 
 def control_steps(env: control.Environment, seconds: float) -> int:
   """The number of control steps in `seconds`, which must be a positive multiple of Ts."""
-  return state.whole_steps(
+  return durations.whole_steps(
     seconds,
     env.control_timestep(),
     message=f"seconds must be a positive multiple of the control "

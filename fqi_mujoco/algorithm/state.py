@@ -2,12 +2,10 @@
 
 Every read and write of x goes through `mj_getState` / `mj_setState` with state specs, as
 `mujoco.rollout` does, so no module indexes qpos and qvel into a state vector by hand.
-Also here: the one check that a duration is a whole number of steps.
 """
 
 from typing import Any
 
-from dm_control.rl import control
 import mujoco
 import numpy as np
 
@@ -25,8 +23,6 @@ __all__ = [
   "component_slice",
   "full_states",
   "qpos_qvel_of",
-  "whole_steps",
-  "n_substeps",
 ]
 
 QPOS_QVEL = int(mujoco.mjtState.mjSTATE_QPOS) | int(mujoco.mjtState.mjSTATE_QVEL)
@@ -125,29 +121,3 @@ def full_states(model: Any, states: np.ndarray) -> np.ndarray:
 def qpos_qvel_of(model: Any, full: np.ndarray) -> np.ndarray:
   """(..., D) the (qpos, qvel) part of (..., nfull) full physics states."""
   return full[..., component_slice(raw_model(model), FULL_PHYSICS, QPOS_QVEL)]
-
-
-def whole_steps(duration: float, step: float, *, message: str, got: object = None) -> int:
-  """duration / step as an integer >= 1, or ValidationError(message + what was found).
-
-  `got` is what the message reports as found, by default `duration`.
-
-  The one home of the check that a control period is a whole number of physics steps, a
-  roll-out a whole number of control periods, and a video frame a whole number of steps.
-  """
-  ratio = duration / step if step > 0 else float("nan")
-  n = round(ratio) if np.isfinite(ratio) else 0
-  if not (duration > 0 and n >= 1 and abs(ratio - n) <= 1e-9 * max(ratio, 1.0)):
-    shown = f"{duration:g}" if got is None else got
-    raise ValidationError(f"{message}, got {shown}")
-  return int(n)
-
-
-def n_substeps(env: control.Environment) -> int:
-  """Physics steps in one control period of env (what control.Environment itself uses)."""
-  return whole_steps(
-    env.control_timestep(),
-    env.physics.timestep(),
-    message=f"env's control timestep must be a multiple of its physics "
-    f"timestep {env.physics.timestep()} s",
-  )

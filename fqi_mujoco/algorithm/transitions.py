@@ -15,7 +15,7 @@ import mujoco
 from mujoco import rollout
 import numpy as np
 
-from fqi_mujoco.algorithm import state
+from fqi_mujoco.algorithm import durations, state
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.algorithm.model_rewards import RewardFunction, batch_rewards
 from fqi_mujoco.algorithm.partition import ProductPartition
@@ -128,7 +128,7 @@ def _control_steps(
   steps as in `physics.step(n)`; then the task's normalisation, as its after_step does.
   """
   model = state.raw_model(env.physics.model)
-  nstep = state.n_substeps(env) * n_control_steps
+  nstep = durations.n_substeps(env) * n_control_steps
   period = nstep * env.physics.timestep()
   time_slice = state.component_slice(model, state.FULL_PHYSICS, int(mujoco.mjtState.mjSTATE_TIME))
   initial = state.full_states(model, states)

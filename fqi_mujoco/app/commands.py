@@ -9,10 +9,10 @@ from dm_control.rl import control
 import numpy as np
 
 from fqi_mujoco import tasks
-from fqi_mujoco.algorithm import closed_loop, physics_partition, q_iteration, state
+from fqi_mujoco.algorithm import closed_loop, durations, physics_partition, q_iteration
 from fqi_mujoco.app.reporter import Reporter
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import environments, evaluation, paper_setup, problems
+from fqi_mujoco.experiments import environments, evaluation, paper_setup, problems, solving
 from fqi_mujoco.experiments import leaderboard as leaderboard_lib
 from fqi_mujoco.experiments import reproduce as repro
 from fqi_mujoco.rendering.video_settings import VideoSettings
@@ -176,7 +176,7 @@ def solve(args: argparse.Namespace, reporter: Reporter) -> int:
   if args.out.suffix != ".npz":
     raise ValidationError(f"--out must end in .npz, got {str(args.out)!r}")
   problem = _problem(args)
-  solved = problems.solve(problem, progress=reporter.progress)
+  solved = solving.solve(problem, progress=reporter.progress)
   solved.save(args.out)
   result = solved.result
   if not result.converged:
@@ -392,7 +392,7 @@ def specs(args: argparse.Namespace, reporter: Reporter) -> int:
     ("control timestep", f"{env.control_timestep()} s"),
     (
       "physics timestep",
-      f"{env.physics.timestep()} s ({state.n_substeps(env)} substeps per control step)",
+      f"{env.physics.timestep()} s ({durations.n_substeps(env)} substeps per control step)",
     ),
     ("time limit", f"{two_link_arm.DEFAULT_TIME_LIMIT} s (default)"),
     (
@@ -406,13 +406,13 @@ def specs(args: argparse.Namespace, reporter: Reporter) -> int:
 
 
 def bench(args: argparse.Namespace, reporter: Reporter) -> int:
-  from fqi_mujoco.app import bench as bench_lib  # noqa: PLC0415  # scipy: only for the bench.
+  from fqi_mujoco.experiments import speed  # noqa: PLC0415  # scipy: only for the bench.
 
   sizes = None if args.growth is None else args.growth.split(",")
-  report = bench_lib.run(
+  report = speed.run(
     quick=args.quick, sizes=sizes, repeats=args.repeats, log=reporter.log, option="--growth"
   )
-  print(bench_lib.format_table(report))
+  print(speed.format_table(report))
   if args.json is not None:
     json_file.write_json(args.json, report)
   return 0

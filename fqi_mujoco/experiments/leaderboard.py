@@ -21,7 +21,7 @@ import numpy as np
 from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.algorithm.policy import PolicyKind
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import cells, environments, evaluation, problems
+from fqi_mujoco.experiments import cells, environments, evaluation, problems, solving
 from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.storage import json_file, markdown, provenance, saved_model
 from fqi_mujoco.storage.results_dir import ResultsDirectory
@@ -101,7 +101,7 @@ class ProblemCell:
     for problem in self.problems:
       log(f"solving {problem.name}")
       start = time.perf_counter()
-      solved = problems.solve(problem, model=model)
+      solved = solving.solve(problem, model=model)
       reused = model is not None
       model = solved.model
       model_file = f"models/{problem.domain}_{problem.task}.npz"

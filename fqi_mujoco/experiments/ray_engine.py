@@ -16,10 +16,10 @@ import numpy as np
 
 from fqi_mujoco.algorithm import (
   builder,
+  durations,
   fuzzy_model,
   model_rewards,
   representable,
-  state,
   transitions,
 )
 from fqi_mujoco.algorithm.partition import ProductPartition
@@ -100,6 +100,6 @@ def build_model(
     partition,
     actions,
     blocks,
-    n_substeps=state.n_substeps(env) * action_repeat,
+    n_substeps=durations.n_substeps(env) * action_repeat,
     action_repeat=action_repeat,
   )

@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from fqi_mujoco.algorithm import state
+from fqi_mujoco.algorithm import durations, state
 from fqi_mujoco.algorithm.closed_loop import Trajectory
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.rendering.video_settings import VideoSettings
@@ -68,7 +68,7 @@ def check_video_settings(
   resolve_camera(model, settings.camera)
   if not settings.fps > 0:
     raise ValidationError(f"fps must be positive, got {settings.fps}")
-  return state.whole_steps(
+  return durations.whole_steps(
     1.0 / settings.fps,
     model.opt.timestep,
     message=f"fps must divide the physics rate {1 / model.opt.timestep:g} Hz",

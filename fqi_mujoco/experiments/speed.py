@@ -23,11 +23,11 @@ import scipy.sparse
 
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import actions as actions_lib
-from fqi_mujoco.algorithm import builder, fuzzy_model, q_iteration, state, sweeps
+from fqi_mujoco.algorithm import builder, durations, fuzzy_model, q_iteration, state, sweeps
 from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import paper_setup
-from fqi_mujoco.storage import provenance
+from fqi_mujoco.storage import markdown, provenance
 
 __all__ = ["run", "format_table", "TARGETS"]
 
@@ -90,7 +90,7 @@ def _python_loop(
   """The first-draft builder: one reset, set, step and read per transition."""
   model = state.raw_model(env.physics.model)
   data = mujoco.MjData(model)
-  nstep = state.n_substeps(env)
+  nstep = durations.n_substeps(env)
   out = np.empty((partition.n_sets * len(acts), partition.ndim))
   r = 0
   for core in partition.cores:
@@ -120,7 +120,7 @@ def _build_section(
   n_threads = len(os.sched_getaffinity(0))
   model = builder.build_model(env, partition, acts)  # Warm-up.
   build = _median(lambda: builder.build_model(env, partition, acts), repeats)
-  substeps = state.n_substeps(env)
+  substeps = durations.n_substeps(env)
   step = _step_cost(env, 200_000 if repeats > 1 else 20_000)
   floor = model.n_transitions * substeps * step / n_threads
   loop = _median(lambda: _python_loop(env, partition, acts), 1)
@@ -222,7 +222,7 @@ def _growth_section(sizes: list[str], eps: float, log: Log) -> list[dict[str, An
   rows = []
   for size in sizes:
     log(f"growth: {size}")
-    wall, peak, out = _child(["-m", "fqi_mujoco.app.bench", size, repr(eps)])
+    wall, peak, out = _child(["-m", "fqi_mujoco.experiments.speed", size, repr(eps)])
     row = json.loads(out)
     row.update(wall_s=wall, peak_mb=peak)
     rows.append(row)
@@ -245,7 +245,7 @@ def _suite_build_section(quick: bool, log: Log) -> dict[str, Any]:
   n = partition.n_sets * len(acts)
   initial = state.full_states(model, partition.cores[np.arange(n) // len(acts)])
   controls = acts[np.arange(n) % len(acts)][:, None, :]
-  nstep = state.n_substeps(env) * problem.action_repeat
+  nstep = durations.n_substeps(env) * problem.action_repeat
   threads = len(os.sched_getaffinity(0))
   datas = [mujoco.MjData(model) for _ in range(threads)]
   with rollout.Rollout(nthread=threads) as pool:
@@ -324,15 +324,25 @@ def format_table(report: dict[str, Any]) -> str:
     f"{t['reproduce_wall_s_max']}) | {e['peak_mb']:.0f} MB peak (target <= "
     f"{t['reproduce_peak_mb_max']:.0f})",
     "growth",
-    "  sets      transitions  build s  us/trans  serial ms  parallel ms  iters  wall s   peak MB",
+    markdown.table(
+      "sets | transitions | build s | us / transition | serial sweep ms | parallel sweep ms"
+      " | serial iterations | wall s | peak MB",
+      [
+        (
+          f"{g['sets']:,}",
+          f"{g['transitions']:,}",
+          f"{g['build_s']:.2f}",
+          f"{g['us_per_transition']:.1f}",
+          f"{g['serial_sweep_ms']:.2f}",
+          f"{g['parallel_sweep_ms']:.2f}",
+          g["iterations_to_eps"],
+          f"{g['wall_s']:.1f}",
+          f"{g['peak_mb']:,.0f}",
+        )
+        for g in report["growth"]
+      ],
+    ).rstrip(),
   ]
-  for g in report["growth"]:
-    lines.append(
-      f"  {g['sets']:<9} {g['transitions']:<12} {g['build_s']:<8.2f} "
-      f"{g['us_per_transition']:<9.2f} {g['serial_sweep_ms']:<10.2f} "
-      f"{g['parallel_sweep_ms']:<12.2f} {g['iterations_to_eps']:<6} "
-      f"{g['wall_s']:<8.1f} {g['peak_mb']:.0f}"
-    )
   u = report["suite_build"]
   lines += [
     f"suite model build: {u['problem']}, {u['transitions']} transitions",
@@ -395,6 +405,6 @@ def run(
 
 
 if __name__ == "__main__":
-  # A growth point in a child process: python -m fqi_mujoco.app.bench SIZE EPS.
+  # A growth point in a child process: python -m fqi_mujoco.experiments.speed SIZE EPS.
   os.environ["MUJOCO_GL"] = "disable"
   print(json.dumps(_growth_point(sys.argv[1], float(sys.argv[2]))))

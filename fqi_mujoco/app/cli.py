@@ -142,68 +142,85 @@ def build_parser() -> argparse.ArgumentParser:
   sub = parser.add_subparsers(
     dest="command", required=True, metavar="COMMAND", parser_class=_Parser
   )
+  _add_reproduce(sub, d, goal_faces)
+  _add_solve(sub, d, goal_faces, [a.value for a in Algorithm])
+  _add_evaluate(sub, d)
+  _add_leaderboard(sub)
+  _add_rollout(sub, d, [k.value for k in PolicyKind])  # INTERPOLATED first: the default.
+  _add_study(sub)
+  _add_specs(sub)
+  _add_bench(sub)
+  return parser
 
-  def solver_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-      "--eps",
-      type=_positive_float,
-      default=d.eps,
-      help=f"stop when ||theta_l+1 - theta_l||_inf <= eps (default {d.eps:g})",
-    )
-    p.add_argument("--gamma", type=_gamma, default=d.gamma, help=f"discount (default {d.gamma})")
-    p.add_argument(
-      "--max-iterations",
-      type=_positive_int,
-      default=d.max_iterations,
-      help=f"at most this many sweeps (default {d.max_iterations})",
-    )
 
-  def partition_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-      "--angle-cores",
-      type=_floats(),
-      metavar="DEG,...",
-      default=d.angle_cores_deg,
-      help="angle cores in degrees, on the circle (default: the paper's); write "
-      "--angle-cores=-180,-90,... (with =) when the first is negative",
-    )
-    p.add_argument(
-      "--velocity-cores",
-      type=_floats(),
-      metavar="DEG_S,...",
-      default=d.velocity_cores_deg,
-      help="velocity cores in deg/s, within +-360 (default: the paper's)",
-    )
-    p.add_argument(
-      "--goal-faces",
-      choices=goal_faces,
-      default=d.goal_faces.value,
-      help="whether a state exactly on the goal box's faces is inside "
-      "(default, as the authors' computation) or outside (eq. 14 literally)",
-    )
+def _solver_options(p: argparse.ArgumentParser, d: Any) -> None:
+  p.add_argument(
+    "--eps",
+    type=_positive_float,
+    default=d.eps,
+    help=f"stop when ||theta_l+1 - theta_l||_inf <= eps (default {d.eps:g})",
+  )
+  p.add_argument("--gamma", type=_gamma, default=d.gamma, help=f"discount (default {d.gamma})")
+  p.add_argument(
+    "--max-iterations",
+    type=_positive_int,
+    default=d.max_iterations,
+    help=f"at most this many sweeps (default {d.max_iterations})",
+  )
 
-  def video_options(p: argparse.ArgumentParser) -> None:
-    v = d.video_settings
-    p.add_argument(
-      "--camera", default=v.camera, help="MJCF camera (default: top, else the model's first camera)"
-    )
-    p.add_argument("--width", type=_positive_int, default=v.width, help="video width, px")
-    p.add_argument("--height", type=_positive_int, default=v.height, help="video height, px")
-    p.add_argument("--fps", type=_positive_float, default=v.fps, help="video frame rate")
 
-  def ray_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-      "--ray",
-      nargs="?",
-      const="",
-      default=None,
-      metavar="ADDRESS",
-      help="run the cells as Ray tasks: a local instance, or join ADDRESS",
-    )
+def _partition_options(p: argparse.ArgumentParser, d: Any, goal_faces: list[str]) -> None:
+  p.add_argument(
+    "--angle-cores",
+    type=_floats(),
+    metavar="DEG,...",
+    default=d.angle_cores_deg,
+    help="angle cores in degrees, on the circle (default: the paper's); write "
+    "--angle-cores=-180,-90,... (with =) when the first is negative",
+  )
+  p.add_argument(
+    "--velocity-cores",
+    type=_floats(),
+    metavar="DEG_S,...",
+    default=d.velocity_cores_deg,
+    help="velocity cores in deg/s, within +-360 (default: the paper's)",
+  )
+  p.add_argument(
+    "--goal-faces",
+    choices=goal_faces,
+    default=d.goal_faces.value,
+    help="whether a state exactly on the goal box's faces is inside "
+    "(default, as the authors' computation) or outside (eq. 14 literally)",
+  )
 
-  def quiet(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--quiet", action="store_true", help="no progress output")
 
+def _video_options(p: argparse.ArgumentParser, d: Any) -> None:
+  v = d.video_settings
+  p.add_argument(
+    "--camera", default=v.camera, help="MJCF camera (default: top, else the model's first camera)"
+  )
+  p.add_argument("--width", type=_positive_int, default=v.width, help="video width, px")
+  p.add_argument("--height", type=_positive_int, default=v.height, help="video height, px")
+  p.add_argument("--fps", type=_positive_float, default=v.fps, help="video frame rate")
+
+
+def _ray_option(p: argparse.ArgumentParser) -> None:
+  p.add_argument(
+    "--ray",
+    nargs="?",
+    const="",
+    default=None,
+    metavar="ADDRESS",
+    help="run the cells as Ray tasks: a local instance, or join ADDRESS",
+  )
+
+
+def _quiet(p: argparse.ArgumentParser) -> None:
+  p.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def _add_reproduce(sub: Any, d: Any, goal_faces: list[str]) -> None:
+  """The `reproduce` subcommand's options."""
   p = sub.add_parser("reproduce", help="the paper's experiment end to end (Section VI)")
   p.add_argument(
     "--out",
@@ -218,11 +235,14 @@ def build_parser() -> argparse.ArgumentParser:
     default=d.seconds,
     help=f"closed-loop duration, s (default {d.seconds:g})",
   )
-  solver_options(p)
-  partition_options(p)
-  video_options(p)
-  quiet(p)
+  _solver_options(p, d)
+  _partition_options(p, d, goal_faces)
+  _video_options(p, d)
+  _quiet(p)
 
+
+def _add_solve(sub: Any, d: Any, goal_faces: list[str], algorithms: list[str]) -> None:
+  """The `solve` subcommand's options."""
   p = sub.add_parser("solve", help="solve a problem (default: the paper's), save .npz")
   p.add_argument("--out", type=pathlib.Path, required=True, help="the .npz to write")
   p.add_argument(
@@ -232,9 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
     "--velocity-bounds (an ad-hoc problem)",
   )
   p.add_argument("--task", default="stabilize", help="the task of --domain")
-  p.add_argument(
-    "--algorithm", choices=[a.value for a in Algorithm], default=None, help="default: the problem's"
-  )
+  p.add_argument("--algorithm", choices=algorithms, default=None, help="default: the problem's")
   p.add_argument("--eps", type=_positive_float, default=None, help="default: the problem's")
   p.add_argument("--gamma", type=_gamma, default=None, help="default: the problem's")
   p.add_argument(
@@ -259,8 +277,11 @@ def build_parser() -> argparse.ArgumentParser:
     default=None,
     help="two_link_arm only: whether the goal box's faces are inside",
   )
-  quiet(p)
+  _quiet(p)
 
+
+def _add_evaluate(sub: Any, d: Any) -> None:
+  """The `evaluate` subcommand's options."""
   p = sub.add_parser("evaluate", help="score a saved model: seeded episodes of its own task")
   p.add_argument("model", type=pathlib.Path, help="a .npz written by solve or reproduce")
   p.add_argument("--episodes", type=_positive_int, default=10, help="episodes (default 10)")
@@ -274,9 +295,12 @@ def build_parser() -> argparse.ArgumentParser:
   p.add_argument(
     "--video", type=pathlib.Path, help="write a .mp4 or .gif of the first episode's first seconds"
   )
-  video_options(p)
-  quiet(p)
+  _video_options(p, d)
+  _quiet(p)
 
+
+def _add_leaderboard(sub: Any) -> None:
+  """The `leaderboard` subcommand's options."""
   p = sub.add_parser("leaderboard", help="solve and score every registered problem")
   p.add_argument("--out", type=str, required=True, help="directory for the leaderboard")
   p.add_argument(
@@ -295,9 +319,12 @@ def build_parser() -> argparse.ArgumentParser:
     help="5 cores a dimension (and 1 episode unless --episodes is given): a smoke run",
   )
   p.add_argument("--no-video", action="store_true", help="skip the videos")
-  ray_option(p)
-  quiet(p)
+  _ray_option(p)
+  _quiet(p)
 
+
+def _add_rollout(sub: Any, d: Any, policies: list[str]) -> None:
+  """The `rollout` subcommand's options."""
   p = sub.add_parser("rollout", help="roll a saved model out from a state; optional video")
   p.add_argument("model", type=pathlib.Path, help="a .npz written by solve or reproduce")
   p.add_argument(
@@ -309,14 +336,15 @@ def build_parser() -> argparse.ArgumentParser:
     "two_link_arm, rad and rad/s with velocities within +-2 pi (default: the paper's)",
   )
   p.add_argument("--seconds", type=_positive_float, default=d.seconds, help="duration, s")
-  p.add_argument(
-    "--policy", choices=[k.value for k in PolicyKind], default=PolicyKind.INTERPOLATED.value
-  )
+  p.add_argument("--policy", choices=policies, default=policies[0])
   p.add_argument("--video", type=pathlib.Path, help="write a .mp4 or .gif of the rollout")
   p.add_argument("--json", type=pathlib.Path, help="write the trajectory as JSON")
-  video_options(p)
-  quiet(p)
+  _video_options(p, d)
+  _quiet(p)
 
+
+def _add_study(sub: Any) -> None:
+  """The `study` subcommand's options."""
   p = sub.add_parser("study", help="studies of the paper's open questions")
   studies = p.add_subparsers(dest="study", required=True, metavar="STUDY", parser_class=_Parser)
   p = studies.add_parser("consistency", help="denser cores: does the controller approach the best?")
@@ -339,18 +367,24 @@ def build_parser() -> argparse.ArgumentParser:
     action="store_true",
     help="also halve Ts at each level (gamma^(Ts/0.05)), as separate cells",
   )
-  ray_option(p)
+  _ray_option(p)
   p.add_argument(
     "--build-chunks",
     type=_positive_int,
     default=None,
     help="with --ray: split each model build into this many Ray tasks (if not given: 4)",
   )
-  quiet(p)
+  _quiet(p)
 
+
+def _add_specs(sub: Any) -> None:
+  """The `specs` subcommand's options."""
   p = sub.add_parser("specs", help="print the environment's specs and timing")
-  quiet(p)
+  _quiet(p)
 
+
+def _add_bench(sub: Any) -> None:
+  """The `bench` subcommand's options."""
   p = sub.add_parser("bench", help="time every stage against baselines (see README)")
   p.add_argument("--quick", action="store_true", help="a seconds-long smoke run at small sizes")
   p.add_argument(
@@ -362,8 +396,7 @@ def build_parser() -> argparse.ArgumentParser:
   )
   p.add_argument("--repeats", type=_positive_int, default=None, help="repetitions per timing")
   p.add_argument("--json", type=pathlib.Path, help="also write the figures as JSON")
-  quiet(p)
-  return parser
+  _quiet(p)
 
 
 def _renders(command: str, argv: list[str]) -> bool:

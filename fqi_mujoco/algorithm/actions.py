@@ -8,7 +8,7 @@ import numpy as np
 
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["action_grid", "bound_levels", "check_actions"]
+__all__ = ["action_grid", "bound_levels"]
 
 
 def action_grid(levels: Sequence[Sequence[float] | np.ndarray]) -> np.ndarray:

@@ -20,7 +20,7 @@ from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.algorithm.transitions import build_block
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["build_model", "check_build", "DEFAULT_CHUNK"]
+__all__ = ["build_model"]
 
 DEFAULT_CHUNK = 1 << 16  # Transitions per rollout call: bounds the intermediates' memory.
 

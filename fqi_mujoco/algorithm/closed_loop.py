@@ -11,7 +11,7 @@ from fqi_mujoco.algorithm import durations, memory, state
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["Trajectory", "closed_loop", "episode", "control_steps", "trajectory_bytes"]
+__all__ = ["Trajectory", "closed_loop", "episode"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

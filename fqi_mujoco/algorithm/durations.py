@@ -10,7 +10,7 @@ import numpy as np
 
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["whole_steps", "n_substeps"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 
 def whole_steps(duration: float, step: float, *, message: str, got: object = None) -> int:

@@ -16,13 +16,7 @@ from fqi_mujoco.algorithm import sweeps
 from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
 from fqi_mujoco.errors import ValidationError
 
-__all__ = [
-  "FixedPoint",
-  "FixedPointError",
-  "fixed_point",
-  "bellman_residual",
-  "DEFAULT_RESIDUAL_TOL",
-]
+__all__ = ["FixedPoint", "fixed_point", "bellman_residual"]
 
 DEFAULT_RESIDUAL_TOL = 1e-9
 _STALL_SWEEPS = 50  # Sweeps without a smaller step: floating point's floor is reached.

@@ -13,7 +13,7 @@ from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.algorithm.transitions import Block, concatenate_compressed
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["FuzzyModel", "assemble", "clipped_fractions", "ClippedStatesWarning"]
+__all__ = ["FuzzyModel", "ClippedStatesWarning"]
 
 CLIP_WARNING_FRACTION = 0.1  # Warn when more next states than this leave a dimension's bounds.
 

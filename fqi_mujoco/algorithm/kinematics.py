@@ -14,7 +14,7 @@ import numpy as np
 
 from fqi_mujoco.algorithm import state
 
-__all__ = ["positions"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 
 def positions(

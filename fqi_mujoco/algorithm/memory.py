@@ -5,7 +5,7 @@ import os
 
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["available_bytes", "model_bytes", "check_fits"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 
 def available_bytes() -> int:

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["dynamics_fields", "changed_fields"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 # MjModel fields that only change what a picture looks like, never the dynamics.
 _RENDERING_ONLY_PREFIXES = (

@@ -14,7 +14,7 @@ from fqi_mujoco.errors import ValidationError
 if TYPE_CHECKING:
   from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
 
-__all__ = ["RewardFunction", "batch_rewards", "relabel_rewards"]
+__all__ = ["RewardFunction", "relabel_rewards"]
 
 # rewards(states, actions, next_states) -> (n,): a task's reward for a batch of transitions.
 RewardFunction = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]

@@ -22,13 +22,7 @@ from fqi_mujoco.algorithm import state
 from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
 from fqi_mujoco.errors import ValidationError
 
-__all__ = [
-  "Spacing",
-  "StateDimension",
-  "state_dimensions",
-  "spaced_cores",
-  "partition_from_physics",
-]
+__all__ = ["Spacing", "partition_from_physics"]
 
 _PACKED_POWER = 2.0  # Bounded dimensions: u -> sign(u) |u|^2 on [-1, 1].
 _PACKED_POWER_CYCLIC = 1.5  # Angles: the same, gentler, so the far side keeps some cores.

@@ -15,14 +15,11 @@ from fqi_mujoco.errors import ValidationError
 __all__ = [
   "Algorithm",
   "Status",
-  "IterationLog",
   "QIterationResult",
   "q_iteration",
   "parallel_q_iteration",
   "serial_q_iteration",
   "DEFAULT_EPS",
-  "DEFAULT_MAX_ITERATIONS",
-  "Callback",
 ]
 
 # The one home of the solver's defaults (the command line and the experiments read them).

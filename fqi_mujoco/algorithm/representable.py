@@ -15,7 +15,7 @@ import mujoco
 from fqi_mujoco.algorithm import model_fields, state
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["check_state_is_qpos_qvel", "reset_for_building"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 
 def check_state_is_qpos_qvel(env: control.Environment) -> None:

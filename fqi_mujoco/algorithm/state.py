@@ -11,19 +11,7 @@ import numpy as np
 
 from fqi_mujoco.errors import ValidationError
 
-__all__ = [
-  "QPOS_QVEL",
-  "FULL_PHYSICS",
-  "raw_model",
-  "state_size",
-  "get_state",
-  "set_state",
-  "physics_state",
-  "set_physics_state",
-  "component_slice",
-  "full_states",
-  "qpos_qvel_of",
-]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 QPOS_QVEL = int(mujoco.mjtState.mjSTATE_QPOS) | int(mujoco.mjtState.mjSTATE_QVEL)
 FULL_PHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)

@@ -28,7 +28,7 @@ import numpy as np
 from fqi_mujoco.algorithm import sweep_loops
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["kernels", "cache_dir", "generated_source", "threads"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 _compile_lock = threading.Lock()  # The start-up's warm-up thread may be loading them.
 

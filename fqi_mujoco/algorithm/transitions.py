@@ -21,7 +21,7 @@ from fqi_mujoco.algorithm.model_rewards import RewardFunction, batch_rewards
 from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["Block", "build_block", "compress_memberships"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -19,7 +19,7 @@ from fqi_mujoco.rendering.video_settings import VideoSettings
 from fqi_mujoco.storage import json_file, saved_model
 from fqi_mujoco.tasks import two_link_arm
 
-__all__ = ["reproduce", "solve", "rollout", "evaluate", "leaderboard", "study", "specs", "bench"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 _PROTOCOL_OPTIONS = ("--episodes", "--seed")
 

@@ -4,7 +4,7 @@ import math
 import sys
 import time
 
-__all__ = ["Reporter"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 
 class Reporter:

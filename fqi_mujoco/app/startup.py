@@ -25,7 +25,7 @@ from types import FrameType
 from typing import TextIO
 import warnings
 
-__all__ = ["prepare"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 
 def _one_line_warning(

@@ -26,7 +26,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage import json_file
 from fqi_mujoco.storage.results_dir import sha256
 
-__all__ = ["Cell", "run_cells", "check_engine", "TIMING_KEYS", "without_timings", "OUTPUTS"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 OUTPUTS = "outputs"  # A result's list of the files it wrote, relative to the run's root.
 

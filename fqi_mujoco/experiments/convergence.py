@@ -3,7 +3,7 @@ every iterate in float64 or solving twice."""
 
 import numpy as np
 
-__all__ = ["StepRecorder", "DistanceRecorder"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 
 class StepRecorder:

@@ -18,7 +18,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import environments
 from fqi_mujoco.storage.saved_model import SavedModel
 
-__all__ = ["PolicyScore", "Evaluation", "evaluate", "check_protocol", "MAX_SEED"]
+__all__ = ["Evaluation", "PolicyScore", "evaluate"]
 
 MAX_SEED = 2**32 - 1  # dm_control seeds numpy's RandomState, which takes 0 .. 2**32 - 1.
 

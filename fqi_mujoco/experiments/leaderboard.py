@@ -26,7 +26,7 @@ from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.storage import json_file, markdown, provenance, saved_model
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 
-__all__ = ["ProblemCell", "run", "markdown_table", "quick_problem", "LEADERBOARD_JSON"]
+__all__ = ["run"]
 
 LEADERBOARD_JSON = "leaderboard.json"
 _QUICK_SIZE = 5  # Cores per dimension in --quick (a smoke run of the whole pipeline).

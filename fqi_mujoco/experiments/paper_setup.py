@@ -7,19 +7,7 @@ import numpy as np
 from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
 from fqi_mujoco.errors import ValidationError
 
-__all__ = [
-  "ANGLE_CORES_DEG",
-  "VELOCITY_CORES_DEG",
-  "GAMMA",
-  "X0",
-  "DOMAIN",
-  "TASK",
-  "N_ACTIONS",
-  "FIG4_TOLERANCE",
-  "arm_cores",
-  "arm_partition",
-  "scaled_arm_partition",
-]
+__all__ = ["ANGLE_CORES_DEG", "VELOCITY_CORES_DEG", "GAMMA", "X0", "arm_partition"]
 
 # Table / Section VI: 12 angle cores on the circle (180 = -180), 7 velocity cores.
 ANGLE_CORES_DEG = (-180, -130, -80, -30, -15, -5, 0, 5, 15, 30, 80, 130)

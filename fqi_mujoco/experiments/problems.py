@@ -22,7 +22,7 @@ from fqi_mujoco.algorithm.q_iteration import Algorithm
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import environments, paper_setup
 
-__all__ = ["Problem", "PROBLEMS", "get", "names", "ad_hoc", "arm_problem"]
+__all__ = ["Problem", "PROBLEMS", "get"]
 
 
 @dataclasses.dataclass(frozen=True)

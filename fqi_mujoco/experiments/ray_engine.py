@@ -24,7 +24,7 @@ from fqi_mujoco.algorithm import (
 )
 from fqi_mujoco.algorithm.partition import ProductPartition
 
-__all__ = ["build_model", "block_bounds"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 
 def block_bounds(total: int, blocks: int, chunk_size: int) -> list[tuple[int, int]]:

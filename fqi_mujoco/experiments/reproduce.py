@@ -19,7 +19,7 @@ from fqi_mujoco.storage import provenance, saved_model
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.tasks.two_link_arm import GoalFaces
 
-__all__ = ["Settings", "run", "SWEEP_ORDER", "iterations_to_tolerance"]
+__all__ = ["Settings", "run"]
 
 SWEEP_ORDER = (
   "sets in the partition's order (first state dimension a1 fastest, as the "

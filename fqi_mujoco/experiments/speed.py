@@ -29,7 +29,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import paper_setup
 from fqi_mujoco.storage import markdown, provenance
 
-__all__ = ["run", "format_table", "TARGETS"]
+__all__ = ["run"]
 
 Log = Callable[[str], object]
 

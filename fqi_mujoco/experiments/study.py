@@ -41,17 +41,7 @@ from fqi_mujoco.storage import json_file, markdown, provenance
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.tasks import two_link_arm
 
-__all__ = [
-  "REWARDS",
-  "LEVELS",
-  "StudyCell",
-  "refine",
-  "level_cores",
-  "starts",
-  "run",
-  "markdown_table",
-  "STUDY_JSON",
-]
+__all__ = ["run", "REWARDS", "LEVELS"]
 
 REWARDS = ("box", "quadratic")
 LEVELS = (0, 1, 2, 3)

@@ -20,7 +20,7 @@ import numpy as np
 
 from fqi_mujoco.algorithm import kinematics
 
-__all__ = ["BatchRewards", "batch_rewards"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 # (states, actions, next_states) -> (n,) rewards.
 BatchRewards = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]

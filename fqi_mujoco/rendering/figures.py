@@ -13,14 +13,7 @@ import numpy as np
 from fqi_mujoco.algorithm.closed_loop import Trajectory
 from fqi_mujoco.storage.atomic import atomic_path
 
-__all__ = [
-  "trajectory_figure",
-  "convergence_figure",
-  "returns_figure",
-  "FIGURE3_SIZE",
-  "FIGURE4_SIZE",
-  "DPI",
-]
+__all__ = ["trajectory_figure", "convergence_figure"]
 
 DPI = 100
 FIGURE3_SIZE = (8.0, 9.0)  # inches: 800 x 900 px.

@@ -12,7 +12,7 @@ import sys
 
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["NoGLBackendError", "select", "BACKENDS", "works"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 BACKENDS = ("egl", "osmesa", "glfw")  # What MuJoCo's Python bindings accept, with "disable".
 

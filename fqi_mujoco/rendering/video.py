@@ -18,7 +18,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.rendering.video_settings import VideoSettings
 from fqi_mujoco.storage.atomic import atomic_path
 
-__all__ = ["VideoSettings", "render_trajectory", "check_video_settings", "use_packaged_ffmpeg"]
+__all__ = ["render_trajectory"]
 
 
 def use_packaged_ffmpeg() -> str:

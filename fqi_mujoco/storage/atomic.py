@@ -11,7 +11,7 @@ import pathlib
 import tempfile
 import threading
 
-__all__ = ["atomic_path", "file_mode"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 _lock = threading.Lock()
 _file_mode: int | None = None

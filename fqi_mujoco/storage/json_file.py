@@ -7,7 +7,7 @@ from typing import Any
 
 from fqi_mujoco.storage.atomic import atomic_path
 
-__all__ = ["write_json", "write_text"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 
 def write_json(path: str | os.PathLike[str], payload: Any) -> pathlib.Path:

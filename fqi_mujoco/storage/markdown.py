@@ -2,7 +2,7 @@
 
 from collections.abc import Sequence
 
-__all__ = ["table"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 
 def table(header: str, rows: Sequence[Sequence[object]]) -> str:

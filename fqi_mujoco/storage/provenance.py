@@ -4,7 +4,7 @@ import importlib.metadata
 import os
 import platform
 
-__all__ = ["versions", "machine"]
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 _PACKAGES = ("fqi-mujoco", "mujoco", "dm-control", "numpy", "numba", "scipy")
 

@@ -35,7 +35,7 @@ from typing import Any
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage import json_file
 
-__all__ = ["ResultsDirectory", "sha256", "RESULTS_JSON", "check_listed_files"]
+__all__ = ["ResultsDirectory", "check_listed_files"]
 
 RESULTS_JSON = "results.json"
 _RENAME_EXCHANGE = 2  # renameat2 flag: swap two paths atomically (Linux >= 3.15).

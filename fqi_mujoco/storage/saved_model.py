@@ -20,7 +20,7 @@ from fqi_mujoco.algorithm.state import raw_model
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage.atomic import atomic_path
 
-__all__ = ["SavedModel", "save", "save_result", "load", "model_fingerprint", "FORMAT_VERSION"]
+__all__ = ["SavedModel", "save", "save_result", "load"]
 
 FORMAT_VERSION = 2  # 2: the fingerprint covers the whole model and the control period.
 _KEYS = (

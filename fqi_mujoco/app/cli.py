@@ -372,7 +372,8 @@ def _add_study(sub: Any) -> None:
     "--build-chunks",
     type=_positive_int,
     default=None,
-    help="with --ray: split each model build into this many Ray tasks (if not given: 4)",
+    help="with --ray: split each model build into this many Ray tasks (if not given: 4, "
+    "study.DEFAULT_BUILD_CHUNKS)",
   )
   _quiet(p)
 

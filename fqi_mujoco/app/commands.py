@@ -348,16 +348,12 @@ def study(args: argparse.Namespace, reporter: Reporter) -> int:
     raise ValidationError("--build-chunks splits the model builds into Ray tasks: it needs --ray")
   from fqi_mujoco.experiments import study as study_lib  # noqa: PLC0415
 
-  rewards = args.rewards.split(",")
-  bad = [r for r in rewards if r not in study_lib.REWARDS]
-  if bad:
-    raise ValidationError(f"--rewards must be among {list(study_lib.REWARDS)}, got {bad}")
   engine = "local" if args.ray is None else "ray"
-  chunks = 0 if engine == "local" else (args.build_chunks or 4)
-  payload = study_lib.run(
+  chunks = 0 if engine == "local" else (args.build_chunks or study_lib.DEFAULT_BUILD_CHUNKS)
+  payload = study_lib.run(  # It checks the levels and rewards, naming them as options.
     pathlib.Path(args.out),
     levels=args.levels,
-    rewards=rewards,
+    rewards=args.rewards.split(","),
     refine_ts=args.refine_ts,
     engine=engine,
     ray_address=args.ray or None,

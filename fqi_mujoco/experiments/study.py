@@ -46,6 +46,7 @@ __all__ = ["run", "REWARDS", "LEVELS"]
 REWARDS = ("box", "quadratic")
 LEVELS = (0, 1, 2, 3)
 STUDY_JSON = "study.json"
+DEFAULT_BUILD_CHUNKS = 4  # Ray tasks per model build on a cluster, when not given.
 _EPS = 1e-8
 _SECONDS = 10.0
 _BASE_TS = two_link_arm.CONTROL_TIMESTEP  # 0.05 s.

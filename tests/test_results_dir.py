@@ -45,7 +45,10 @@ def test_commit_lists_every_file_with_its_hash(tmp_path):
   assert _hidden(tmp_path) == []
 
 
-def test_a_new_run_replaces_the_old_one_whole(tmp_path):
+@pytest.mark.parametrize("exchange", ["renameat2", "two renames (the fallback)"])
+def test_a_new_run_replaces_the_old_one_whole(tmp_path, monkeypatch, exchange):
+  if exchange != "renameat2":
+    monkeypatch.setattr(results_dir, "_exchange", lambda a, b: False)
   out = tmp_path / "out"
   _fake_run(out, ["a.txt", "trajectory.mp4"], "first")
   _fake_run(out, ["a.txt"], "second")
@@ -204,16 +207,6 @@ def test_fallback_swap_killed_between_its_renames_loses_no_run(tmp_path, kill_at
   payload = json.loads((out / "results.json").read_text())
   assert payload["marker"] == expected and check_listed_files(out) == []
   assert _hidden(tmp_path) == []
-
-
-def test_fallback_swap_replaces_the_old_run_whole(tmp_path, monkeypatch):
-  monkeypatch.setattr(results_dir, "_exchange", lambda a, b: False)
-  out = tmp_path / "out"
-  _fake_run(out, ["a.txt", "trajectory.mp4"], "first")
-  _fake_run(out, ["a.txt"], "second")
-  assert sorted(p.name for p in out.iterdir()) == ["a.txt", "results.json"]
-  assert (out / "a.txt").read_text() == "second a.txt"
-  assert check_listed_files(out) == [] and _hidden(tmp_path) == []
 
 
 def test_resumable_run_keeps_its_partial_stage_and_prunes_stale_files(tmp_path):

@@ -4,6 +4,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from fqi_mujoco.algorithm import actions, builder, closed_loop, q_iteration
 from fqi_mujoco.algorithm.policy import InterpolatedPolicy
 from fqi_mujoco.experiments import cells, paper_setup, study
 from fqi_mujoco.storage import saved_model
+from fqi_mujoco.storage.results_dir import check_listed_files
 from fqi_mujoco.tasks import two_link_arm
 
 
@@ -214,3 +216,22 @@ def test_ray_leaderboard_cells_equal_the_local_ones(tmp_path):
         saved_model.load(tmp_path / where / row["model_file"]).theta,
         saved_model.load(tmp_path / "local" / row["model_file"]).theta,
       )
+
+
+def test_a_killed_study_resumes_to_the_clean_runs_cells(local_study, tmp_path):
+  clean, _ = local_study
+  out = tmp_path / "s"
+  command = [sys.executable, "-m", "fqi_mujoco", "study", "consistency", "--levels", "0"]
+  process = subprocess.Popen([*command, "--out", str(out), "--quiet"], stderr=subprocess.PIPE)
+  deadline = time.monotonic() + 120
+  while not (tmp_path / ".s.partial").exists() and time.monotonic() < deadline:
+    time.sleep(0.01)
+  time.sleep(2.0)  # Inside the cell: building or solving.
+  process.kill()
+  process.communicate()
+  assert not out.exists()  # A first run killed leaves no finished-looking folder.
+  _run_cli("study", "consistency", "--levels", "0", "--out", str(out))
+  cells_of = lambda folder: json.loads((folder / "study.json").read_text())["cells"]  # noqa: E731
+  assert cells.without_timings(cells_of(out)) == cells.without_timings(cells_of(clean))
+  assert check_listed_files(out, manifest="study.json") == []
+  assert sorted(p.name for p in tmp_path.iterdir()) == ["s"]

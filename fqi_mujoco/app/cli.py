@@ -1,5 +1,5 @@
 """The command line: `fqi-mujoco reproduce | solve | rollout | evaluate | leaderboard |
-study | specs | bench`.
+study | benchmark | specs | bench`.
 
 Option defaults and choices come from the settings dataclasses and enums of the layers
 below (their one home). No option can be abbreviated, in any subcommand. Exit status: 0
@@ -148,6 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
   _add_leaderboard(sub)
   _add_rollout(sub, d, [k.value for k in PolicyKind])  # INTERPOLATED first: the default.
   _add_study(sub)
+  _add_benchmark(sub)
   _add_specs(sub)
   _add_bench(sub)
   return parser
@@ -378,6 +379,37 @@ def _add_study(sub: Any) -> None:
   _quiet(p)
 
 
+def _add_benchmark(sub: Any) -> None:
+  """The `benchmark` subcommand's options."""
+  p = sub.add_parser("benchmark", help="score controllers (fqi, lqr, mpc, yours) by one protocol")
+  p.add_argument("--out", type=str, required=True, help="directory for the benchmark")
+  p.add_argument(
+    "--controllers",
+    default="fqi,fqi-greedy,lqr,mpc",
+    metavar="NAME,...",
+    help="built-in entries (fqi, fqi-greedy, lqr, mpc) and package.module:factory "
+    "(default fqi,fqi-greedy,lqr,mpc)",
+  )
+  p.add_argument(
+    "--problems",
+    default=None,
+    metavar="DOMAIN/TASK,...",
+    help="registered problems (default: all)",
+  )
+  p.add_argument(
+    "--episodes",
+    type=_positive_int,
+    default=10,
+    help="suite tasks: episodes; the arm: starts, x0 first (default 10)",
+  )
+  p.add_argument(
+    "--seed", type=_non_negative_int, default=100, help="first episode's seed (default 100)"
+  )
+  p.add_argument("--no-video", action="store_true", help="skip the videos")
+  _ray_option(p)
+  _quiet(p)
+
+
 def _add_specs(sub: Any) -> None:
   """The `specs` subcommand's options."""
   p = sub.add_parser("specs", help="print the environment's specs and timing")
@@ -407,7 +439,7 @@ def _renders(command: str, argv: list[str]) -> bool:
   video = any(a == "--video" or a.startswith("--video=") for a in argv)
   no_video = "--no-video" in argv
   return (
-    (command in ("reproduce", "leaderboard") and not no_video)
+    (command in ("reproduce", "leaderboard", "benchmark") and not no_video)
     or (command in ("rollout", "evaluate") and video)
     or command == "bench"
   )
@@ -453,7 +485,11 @@ def _as_options(message: str, args: argparse.Namespace) -> str:
 
 
 def _what_is_complete(args: argparse.Namespace) -> str:
-  manifests = {"reproduce": "results.json", "leaderboard": "leaderboard.json"}
+  manifests = {
+    "reproduce": "results.json",
+    "leaderboard": "leaderboard.json",
+    "benchmark": "benchmark.json",
+  }
   manifest = "study.json" if args.command == "study" else manifests.get(args.command)
   if manifest is not None:
     return (

@@ -366,6 +366,30 @@ def study(args: argparse.Namespace, reporter: Reporter) -> int:
   return 0
 
 
+def benchmark(args: argparse.Namespace, reporter: Reporter) -> int:
+  from fqi_mujoco.experiments import benchmark as benchmark_lib  # noqa: PLC0415
+
+  chosen = list(problems.PROBLEMS.values())
+  if args.problems is not None:
+    chosen = [problems.get(*_domain_task(name)) for name in args.problems.split(",")]
+  evaluation.check_protocol(episodes=args.episodes, seed=args.seed, names=_PROTOCOL_OPTIONS)
+  payload = benchmark_lib.run(
+    pathlib.Path(args.out),
+    entries=[name for name in args.controllers.split(",") if name],
+    chosen=chosen,
+    episodes=args.episodes,
+    seed=args.seed,
+    videos=not args.no_video,
+    engine="local" if args.ray is None else "ray",
+    ray_address=args.ray or None,
+    option="--out",
+    log=reporter.log,
+  )
+  reporter.end_line()
+  print(benchmark_lib.markdown_table(payload["rows"]), end="")
+  return 0
+
+
 def _domain_task(name: str) -> tuple[str, str]:
   if name.count("/") != 1:
     raise ValidationError(f"--problems entries must be DOMAIN/TASK, got {name!r}")

@@ -50,6 +50,7 @@ def solve(
   *,
   progress: Callable[[str, int, int | None], object] = lambda *_: None,
   model: fuzzy_model.FuzzyModel | None = None,
+  env: control.Environment | None = None,
 ) -> Solved:
   """Builds the problem's model (unless given one) and solves it with its solver.
 
@@ -58,8 +59,10 @@ def solve(
     progress: called as progress(stage, done, total or None).
     model: a model built for the same physics, partition and action repeat (another task
       of the same domain): its transitions are kept and only its rewards recomputed.
+    env: the problem's environment to build on (default a fresh `problem.environment()`),
+      e.g. the nominal environment a benchmark entry is prepared on.
   """
-  env = problem.environment()
+  env = problem.environment() if env is None else env
   start = time.perf_counter()
   rewards = suite_rewards.batch_rewards(problem.domain, problem.task, env)
   if model is None:

@@ -162,3 +162,49 @@ def consistency_figure(
     ax.legend(fontsize=9)
   figure.suptitle("Consistency: the controller as the cores get denser")
   return _save(figure, path)
+
+
+def benchmark_returns_figure(
+  rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]
+) -> pathlib.Path:
+  """The benchmark's scores: each entry's IQM with its 95% interval, one panel per problem."""
+  by_problem: dict[str, list[Mapping[str, Any]]] = {}
+  for r in rows:
+    by_problem.setdefault(r["problem"], []).append(r)
+  figure = Figure(figsize=(4.0 * len(by_problem), 4.0))
+  figure.subplots_adjust(left=0.08, right=0.98, top=0.85, bottom=0.25, wspace=0.35)
+  axes = figure.subplots(1, len(by_problem), squeeze=False)[0]
+  for ax, (problem, entries) in zip(axes, by_problem.items()):
+    names = [e["controller"] for e in entries]
+    iqm = np.array([e["iqm"] for e in entries])
+    low = iqm - np.array([e["ci95"][0] for e in entries])
+    high = np.array([e["ci95"][1] for e in entries]) - iqm
+    ax.bar(range(len(names)), iqm, color="#6a8caf")
+    ax.errorbar(range(len(names)), iqm, yerr=[low, high], fmt="none", color="k", capsize=4)
+    ax.set_xticks(range(len(names)), names, rotation=30, ha="right")
+    ax.set_title(problem, fontsize=10)
+    ax.grid(axis="y", alpha=0.3)
+  axes[0].set_ylabel("IQM return, 95% interval")
+  figure.suptitle("Each entry by one protocol")
+  return _save(figure, path)
+
+
+def compute_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]) -> pathlib.Path:
+  """Return against compute: offline seconds plus one episode's online seconds, log x."""
+  figure = Figure(figsize=(7.0, 4.5))
+  figure.subplots_adjust(left=0.12, right=0.72, top=0.9, bottom=0.13)
+  ax = figure.subplots()
+  problems = sorted({r["problem"] for r in rows})
+  markers = dict(zip(problems, "osD^v<>"))
+  for r in rows:
+    episodes = max(1, len(r["returns"]))
+    seconds = r["offline_s"] + r["online_ms_median"] * r["control_steps"] / episodes / 1e3
+    ax.semilogx(
+      seconds, r["iqm"], markers[r["problem"]], label=f"{r['controller']}, {r['problem']}"
+    )
+  ax.set_xlabel("compute: offline s + one episode's online s (log scale)")
+  ax.set_ylabel("IQM return")
+  ax.grid(alpha=0.3)
+  ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+  figure.suptitle("What each entry's score costs")
+  return _save(figure, path)

@@ -1,0 +1,239 @@
+"""The controllers benchmark: every entry scored on every problem by one protocol.
+
+A grid of cells, one per (entry, problem), run by the shared cell runner (`cells`), locally
+or on Ray, resumable: each cell prepares a fresh controller on the problem's nominal
+environment, scores it (`scoring`) and keeps its first episode's trajectory for the video.
+Then the table, two plots (each entry's interquartile mean with its interval per problem;
+return against compute), one video per cell and an offline page (`index.html`) are written,
+and the folder is committed whole (`storage.results_dir`: benchmark.json is the manifest).
+"""
+
+from collections.abc import Callable, Sequence
+import dataclasses
+import enum
+import html
+import pathlib
+import re
+from typing import Any
+
+import numpy as np
+
+from fqi_mujoco.algorithm import closed_loop
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.experiments import cells, controllers, evaluation, paper_setup, scoring, study
+from fqi_mujoco.experiments.problems import Problem
+from fqi_mujoco.storage import json_file, markdown, provenance
+from fqi_mujoco.storage.results_dir import ResultsDirectory
+
+__all__ = ["run", "markdown_table", "BENCHMARK_JSON"]
+
+BENCHMARK_JSON = "benchmark.json"
+_VIDEO_SECONDS = 8.0
+
+
+def _jsonable(value: Any) -> Any:
+  if isinstance(value, enum.Enum):
+    return value.value
+  if isinstance(value, (tuple, list)):
+    return [_jsonable(v) for v in value]
+  return value
+
+
+@dataclasses.dataclass(frozen=True)
+class EntryCell:
+  """One entry on one problem."""
+
+  controller: str
+  problem: Problem
+  episodes: int
+  seed: int
+  root: str
+
+  @property
+  def key(self) -> str:
+    name = re.sub(r"[^A-Za-z0-9_.-]+", "_", self.controller)
+    return f"{name}--{self.problem.domain}-{self.problem.task}"
+
+  def settings(self) -> dict[str, Any]:
+    problem = {
+      f.name: _jsonable(getattr(self.problem, f.name)) for f in dataclasses.fields(Problem)
+    }
+    return {
+      "controller": self.controller,
+      "problem": problem,
+      "episodes": self.episodes,
+      "seed": self.seed,
+    }
+
+  def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
+    log(f"preparing {self.controller} on {self.problem.name}")
+    row, first = scoring.score(
+      controllers.entry(self.controller), self.problem, episodes=self.episodes, seed=self.seed
+    )
+    trajectory_file = f"trajectories/{self.key}.npz"
+    path = pathlib.Path(self.root) / trajectory_file
+    path.parent.mkdir(parents=True, exist_ok=True)
+    _save_trajectory(path, first.head(_VIDEO_SECONDS))
+    return {"row": {"controller": self.controller, **row}, cells.OUTPUTS: [trajectory_file]}
+
+
+def _save_trajectory(path: pathlib.Path, trajectory: closed_loop.Trajectory) -> None:
+  from fqi_mujoco.storage.atomic import atomic_path  # noqa: PLC0415
+
+  arrays = {f.name: getattr(trajectory, f.name) for f in dataclasses.fields(trajectory)}
+  if arrays["in_goal"] is None:
+    del arrays["in_goal"]
+  with atomic_path(path) as tmp:
+    np.savez(tmp, **arrays)
+
+
+def _load_trajectory(path: pathlib.Path) -> closed_loop.Trajectory:
+  with np.load(path) as f:
+    return closed_loop.Trajectory(
+      times=f["times"],
+      states=f["states"],
+      actions=f["actions"],
+      rewards=f["rewards"],
+      in_goal=f.get("in_goal"),
+      gamma=float(f["gamma"]),
+    )
+
+
+_HEADER = (
+  "controller | problem | mean | min | IQM [95% CI] | success | offline s | offline transitions"
+  " | online ms (median / p99) | physics steps per control step"
+)
+
+
+def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
+  """The benchmark as a markdown table, one row per (entry, problem)."""
+  return markdown.table(
+    _HEADER,
+    [
+      (
+        r["controller"],
+        r["problem"],
+        f"{r['mean']:.1f}",
+        f"{r['min']:.1f}",
+        f"{r['iqm']:.1f} [{r['ci95'][0]:.1f}, {r['ci95'][1]:.1f}]",
+        f"{r['successes']}/{len(r['starts'])}" if "starts" in r else "",
+        f"{r['offline_s']:.1f}",
+        f"{r['offline_transitions']:,}",
+        f"{r['online_ms_median']:.2f} / {r['online_ms_p99']:.2f}",
+        f"{r['online_steps_per_control_step']:,}",
+      )
+      for r in rows
+    ],
+  )
+
+
+def _page(rows: Sequence[dict[str, Any]], videos: dict[str, str]) -> str:
+  """index.html: the table, the plots and the videos, all relative to the folder."""
+  head = "".join(f"<th>{html.escape(h)}</th>" for h in _HEADER.split(" | "))
+  body = []
+  for line in markdown_table(rows).splitlines()[2:]:
+    cells_ = [c.strip() for c in line.strip("|").split("|")]
+    body.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells_) + "</tr>")
+  clips = "".join(
+    f'<figure><video controls muted preload="auto" src="{html.escape(src)}"></video>'
+    f"<figcaption>{html.escape(name)}</figcaption></figure>"
+    for name, src in videos.items()
+  )
+  return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>fqi-mujoco controllers benchmark</title>
+<style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}
+td,th{{border:1px solid #999;padding:4px 8px}}figure{{display:inline-block;margin:8px}}
+video{{width:320px}}</style></head><body>
+<h1>Controllers benchmark</h1>
+<table id="results"><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>
+<h2>Returns</h2><img src="returns.png" alt="interquartile mean and interval per problem">
+<h2>Return against compute</h2><img src="compute.png" alt="return against compute">
+<h2>Videos</h2>{clips}
+<script>
+for (const v of document.querySelectorAll("video")) {{
+  const mark = (s) => {{ v.dataset.state = s; }};
+  v.addEventListener("loadeddata", () => mark("loaded"));
+  v.addEventListener("error", () => mark("error"));
+  if (v.readyState >= 2) mark("loaded");
+}}
+</script></body></html>
+"""
+
+
+def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
+  from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
+
+  trajectory = _load_trajectory(results.root / f"trajectories/{cell.key}.npz")
+  env = cell.problem.environment()
+  fps = 1.0 / env.control_timestep()
+  while fps > 30:  # A frame every few control steps, a whole number of physics steps.
+    fps /= 2
+  settings = video.VideoSettings(width=320, height=240, fps=fps)
+  return video.render_trajectory(env, trajectory, results.path(f"videos/{cell.key}.mp4"), settings)
+
+
+def run(
+  out: pathlib.Path,
+  *,
+  entries: Sequence[str],
+  chosen: Sequence[Problem],
+  episodes: int = 10,
+  seed: int = 100,
+  videos: bool = True,
+  engine: str = "local",
+  ray_address: str | None = None,
+  option: str = "out",
+  log: Callable[[str], object] = lambda _: None,
+) -> dict[str, Any]:
+  """Scores every entry on every problem and writes the benchmark's folder.
+
+  Raises:
+    ValidationError: an unknown entry, a problem or entry listed twice, bad counts, an
+      engine that cannot run, or a folder another run is writing into.
+  """
+  for what, names in (("controllers", list(entries)), ("problems", [p.name for p in chosen])):
+    if not names:
+      raise ValidationError(f"there must be at least one of the {what}")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+      raise ValidationError(f"{what} must be listed once each, got {', '.join(twice)} twice")
+  for name in entries:
+    controllers.entry(name)  # Refuses an unknown one before any work.
+  evaluation.check_protocol(episodes=episodes, seed=seed)
+  starts = len(study.starts())
+  if any(p.domain == paper_setup.DOMAIN for p in chosen) and episodes > starts:
+    raise ValidationError(f"episodes: the arm has {starts} starts, got {episodes}")
+  cells.check_engine(engine, ray_address)
+  with ResultsDirectory(out, option=option, manifest=BENCHMARK_JSON, resumable=True) as results:
+    root = results.root
+    grid = [EntryCell(e, p, episodes, seed, str(root)) for p in chosen for e in entries]
+    outcome = cells.run_cells(
+      grid, store=root / "cells", root=root, engine=engine, ray_address=ray_address, log=log
+    )
+    rows = [result["row"] for result in outcome]
+    for cell in grid:
+      results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
+      results.add(f"trajectories/{cell.key}", root / "trajectories" / f"{cell.key}.npz")
+    from fqi_mujoco.rendering import figures  # noqa: PLC0415
+
+    results.add("returns", figures.benchmark_returns_figure(rows, results.path("returns.png")))
+    results.add("compute", figures.compute_figure(rows, results.path("compute.png")))
+    json_file.write_text(results.path("benchmark.md"), markdown_table(rows))
+    results.add("table", results.path("benchmark.md"))
+    clips: dict[str, str] = {}
+    if videos:
+      for cell in grid:
+        log(f"video: {cell.key}")
+        results.add(f"videos/{cell.key}", _video(cell, results))
+        clips[f"{cell.controller} on {cell.problem.name}"] = f"videos/{cell.key}.mp4"
+    json_file.write_text(results.path("index.html"), _page(rows, clips))
+    results.add("page", results.path("index.html"))
+    payload = {
+      "protocol": scoring.__doc__,
+      "episodes": episodes,
+      "seed": seed,
+      "rows": rows,
+      "versions": provenance.versions(),
+    }
+    results.commit(payload)
+  return {**payload, "files": results.files}

@@ -1,0 +1,56 @@
+"""LQR as a benchmark entry: regulate to the task's equilibrium with one linear gain.
+
+Infinite-horizon discrete LQR (Kalman 1960; Anderson and Moore, "Optimal Control: Linear
+Quadratic Methods", 1990), on the control period's dynamics linearised about the goal
+(`goals.py`) on the controller's own copy of the model, u = -K (x - x_goal) with angle
+errors wrapped, clipped to the actuator range as the actuators would clip it. A local
+method: expected to fail far from the goal (the swing-up tasks), a result to report.
+"""
+
+from dm_control.rl import control
+import numpy as np
+
+from fqi_mujoco.algorithm import durations, lqr
+from fqi_mujoco.experiments.controllers import goals
+from fqi_mujoco.experiments.controllers.interface import Preparation, model_name, own_model
+
+__all__ = ["LQR"]
+
+
+class LQR:
+  """u = clip(-K wrapped(x - x_goal)), K from the DARE of the linearised control period.
+
+  Args:
+    q_scale, r_scale: multiply the goal's Q and R (the tuning sweep's knobs).
+  """
+
+  def __init__(self, *, q_scale: float = 1.0, r_scale: float = 1.0):
+    self.q_scale, self.r_scale = float(q_scale), float(r_scale)
+    self._gain: np.ndarray | None = None
+
+  def prepare(self, env: control.Environment) -> Preparation:
+    model, _ = own_model(env)
+    self._goal = goals.goal_of(model_name(model))
+    spec = env.action_spec()
+    self._low, self._high = spec.minimum, spec.maximum
+    n_substeps = durations.n_substeps(env)
+    a, b = lqr.linearize(
+      model, np.array(self._goal.state), np.zeros(model.nu), n_substeps=n_substeps
+    )
+    q = self.q_scale * np.diag(self._goal.q)
+    r = self.r_scale * np.diag(self._goal.r)
+    self._gain, _ = lqr.discrete_lqr_gain(a, b, q, r)
+    dim = len(self._goal.state)
+    return Preparation(
+      offline_transitions=2 * (dim + model.nu),  # Two periods per differenced coordinate.
+      settings={"q_scale": self.q_scale, "r_scale": self.r_scale, "gain": self._gain.tolist()},
+    )
+
+  def reset(self) -> None:
+    pass
+
+  def __call__(self, state: np.ndarray) -> np.ndarray:
+    if self._gain is None:
+      raise RuntimeError("prepare(env) must run before the controller acts")
+    error = goals.wrapped_error(np.asarray(state, dtype=float), self._goal)
+    return np.clip(-self._gain @ error, self._low, self._high)

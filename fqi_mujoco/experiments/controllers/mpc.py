@@ -1,0 +1,75 @@
+"""Sampling MPC as a benchmark entry: predictive sampling on the controller's own model.
+
+Howell, Gileadi, Tunyasuvunakool, Zakka, Erez, Tassa, "Predictive Sampling: Real-time
+Behaviour Synthesis with MuJoCo" (2022), the simplest planner of MuJoCo MPC
+(`algorithm/predictive_sampling.py`). It replans at every control step from the observed
+state, with the planning cost of `goals.py` (a sparse task reward gives a sampler no
+signal where no rollout reaches the goal, so, as MuJoCo MPC's tasks do, it ranks rollouts
+by its own dense cost); it is scored, like every entry, by the task's reward.
+"""
+
+from dm_control.rl import control
+import numpy as np
+
+from fqi_mujoco.algorithm import durations
+from fqi_mujoco.algorithm.predictive_sampling import PredictiveSampler
+from fqi_mujoco.experiments.controllers import goals
+from fqi_mujoco.experiments.controllers.interface import Preparation, model_name, own_model
+
+__all__ = ["SamplingMPC"]
+
+
+class SamplingMPC:
+  """Predictive sampling: K candidates over H control steps, noise a fraction of the range.
+
+  Args:
+    samples: K. horizon_s: the horizon, s (H = horizon_s / the control timestep).
+    noise: the noise's standard deviation, as a fraction of each actuator's range.
+    seed: the planner's seed.
+  """
+
+  def __init__(
+    self, *, samples: int = 32, horizon_s: float = 1.0, noise: float = 0.2, seed: int = 0
+  ):
+    self.samples, self.horizon_s, self.noise, self.seed = samples, horizon_s, noise, seed
+    self._planner: PredictiveSampler | None = None
+
+  def prepare(self, env: control.Environment) -> Preparation:
+    model, _ = own_model(env)
+    goal = goals.goal_of(model_name(model))
+    spec = env.action_spec()
+    horizon = durations.whole_steps(
+      self.horizon_s, env.control_timestep(), message="horizon_s must be a multiple of Ts"
+    )
+    n_substeps = durations.n_substeps(env)
+    self._planner = PredictiveSampler(
+      model,
+      goal.planning_cost,
+      spec.minimum,
+      spec.maximum,
+      n_substeps=n_substeps,
+      samples=self.samples,
+      horizon=horizon,
+      noise=self.noise,
+      seed=self.seed,
+    )
+    return Preparation(
+      offline_transitions=0,
+      online_steps_per_control_step=self.samples * horizon * n_substeps,
+      settings={
+        "samples": self.samples,
+        "horizon_s": self.horizon_s,
+        "horizon_steps": horizon,
+        "noise": self.noise,
+        "planning_cost": goal.description,
+      },
+    )
+
+  def reset(self) -> None:
+    if self._planner is not None:
+      self._planner.reset()
+
+  def __call__(self, state: np.ndarray) -> np.ndarray:
+    if self._planner is None:
+      raise RuntimeError("prepare(env) must run before the controller acts")
+    return self._planner.plan(state)

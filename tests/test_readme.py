@@ -42,7 +42,8 @@ def test_two_commands_each_one_line_from_a_fresh_clone():
   (main,) = _between("main-command")
   (tests,) = _between("test-command")
   assert main.startswith("python3 -m venv .venv && ") and "fqi-mujoco reproduce" in main
-  assert tests.startswith("python3 -m venv .venv && ") and "pytest" in tests
+  assert "python3 -m venv .venv && " in tests and "pytest" in tests
+  assert "apt-get install -y -qq chromium" in tests  # The browser test's browser.
   assert "bash .ci/checks" in tests  # The static checks run before the tests, in CI too.
 
 

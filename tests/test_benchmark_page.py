@@ -1,0 +1,63 @@
+"""The benchmark's page opens in a real browser: its table has its rows, each video loads."""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from support.cli import require_gl
+
+_CHROMIUM_FLAGS = [  # As root in a closed network: no sandbox, no background connections.
+  "--headless",
+  "--no-sandbox",
+  "--disable-gpu",
+  "--disable-quic",
+  "--no-first-run",
+  "--disable-background-networking",
+  "--disable-component-update",
+  "--disable-sync",
+  "--allow-file-access-from-files",
+]
+
+
+def _chromium() -> str:
+  path = shutil.which("chromium")
+  if path is None:
+    if os.environ.get("CI"):
+      pytest.fail("Debian's chromium is not installed on this CI machine (.ci/run installs it)")
+    pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
+  return path
+
+
+def test_index_page_shows_every_row_and_loads_every_video(tmp_path):
+  require_gl()
+  chromium = _chromium()
+  out = tmp_path / "board"
+  result = subprocess.run(
+    [
+      sys.executable, "-m", "fqi_mujoco", "benchmark", "--out", str(out), "--quiet",
+      "--controllers", "lqr,support.user_entry:make", "--problems", "two_link_arm/stabilize",
+      "--episodes", "1",
+    ],
+    capture_output=True, text=True, timeout=600,
+    env={**os.environ, "PYTHONPATH": os.pathsep.join(["tests", *sys.path])},
+  )  # fmt: skip
+  assert result.returncode == 0, result.stderr
+  page = subprocess.run(
+    [
+      chromium, *_CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+      "--virtual-time-budget=10000", "--dump-dom", (out / "index.html").as_uri(),
+    ],
+    capture_output=True, text=True, timeout=120,
+  )  # fmt: skip
+  dom = page.stdout
+  table = re.search(r'<table id="results">.*?</table>', dom, re.S)
+  assert table, dom[:2000]
+  rows = re.findall(r"<tr>(.*?)</tr>", table.group(0), re.S)
+  assert len(rows) == 3  # The header, then lqr and the user's entry.
+  assert "support.user_entry:make" in rows[2] and "two_link_arm/stabilize" in rows[1]
+  states = re.findall(r'<video[^>]*data-state="(\w+)"', dom)
+  assert states == ["loaded", "loaded"], re.findall(r"<video[^>]*>", dom)

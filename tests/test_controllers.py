@@ -1,0 +1,158 @@
+"""The benchmark's entries: the contract, LQR against the Riccati equation, predictive sampling."""
+
+import numpy as np
+import pytest
+
+from fqi_mujoco import tasks
+from fqi_mujoco.algorithm import durations, lqr
+from fqi_mujoco.algorithm.predictive_sampling import PredictiveSampler
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.experiments import benchmark, controllers, problems, scoring
+from fqi_mujoco.experiments.controllers import goals
+from fqi_mujoco.experiments.controllers.interface import Controller, model_name, own_model
+from fqi_mujoco.storage.results_dir import check_listed_files
+
+
+def _riccati_by_iteration(a, b, q, r, sweeps=20_000):
+  """The slow twin: P_{k+1} = Q + A'P_k A - A'P_k B (R + B'P_k B)^-1 B'P_k A from P_0 = 0."""
+  p = np.zeros_like(q)
+  for _ in range(sweeps):
+    gain = np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
+    p = q + a.T @ p @ a - a.T @ p @ b @ gain
+  return p, np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
+
+
+def test_lqr_gain_of_a_double_integrator_is_the_riccati_fixed_point():
+  dt = 0.05
+  a = np.array([[1.0, dt], [0.0, 1.0]])
+  b = np.array([[dt**2 / 2], [dt]])
+  q, r = np.diag([1.0, 0.1]), np.array([[0.01]])
+  k, p = lqr.discrete_lqr_gain(a, b, q, r)
+  p_ref, k_ref = _riccati_by_iteration(a, b, q, r)
+  np.testing.assert_allclose(p, p_ref, rtol=1e-9)
+  np.testing.assert_allclose(k, k_ref, rtol=1e-9)
+  assert np.all(np.abs(np.linalg.eigvals(a - b @ k)) < 1)  # The closed loop is stable.
+
+
+def test_lqr_gain_of_a_scalar_system_is_the_closed_form():
+  # x+ = a x + b u: P solves b^2 P^2 + (r - a^2 r - q b^2) P - q r = 0 (the positive root).
+  a, b, q, r = 1.2, 0.5, 2.0, 0.3
+  c1, c0 = r - a**2 * r - q * b**2, -q * r
+  p = (-c1 + np.sqrt(c1**2 - 4 * b**2 * c0)) / (2 * b**2)
+  k, p_found = lqr.discrete_lqr_gain(
+    np.array([[a]]), np.array([[b]]), np.array([[q]]), np.array([[r]])
+  )
+  assert p_found[0, 0] == pytest.approx(p, rel=1e-12)
+  assert k[0, 0] == pytest.approx(a * b * p / (r + b**2 * p), rel=1e-12)
+
+
+def test_linearisation_predicts_a_small_step_of_the_arm():
+  env = tasks.load("two_link_arm", "stabilize")
+  model, data = own_model(env)
+  n = durations.n_substeps(env)
+  a, b = lqr.linearize(model, np.zeros(4), np.zeros(2), n_substeps=n)
+  dx, du = np.array([1e-4, -2e-4, 3e-4, 1e-4]), np.array([1e-3, -1e-3])
+  after = lqr.period_step(model, data, dx, du, n)
+  np.testing.assert_allclose(after, a @ dx + b @ du, atol=1e-9)
+
+
+def test_no_goal_for_an_unknown_model_is_a_clear_error():
+  with pytest.raises(ValidationError, match="no goal is written for the model 'cheetah'"):
+    goals.goal_of("cheetah")
+
+
+def test_lqr_entry_keeps_its_own_model():
+  env = tasks.load("two_link_arm", "stabilize")
+  controller = controllers.entry("lqr")(problems.get("two_link_arm", "stabilize"))
+  assert isinstance(controller, Controller)
+  controller.prepare(env)
+  before = controller(np.array([0.3, -0.2, 0.0, 0.0]))
+  env.physics.model.body_mass[:] *= 3.0  # The plant changes; the controller must not see it.
+  np.testing.assert_array_equal(controller(np.array([0.3, -0.2, 0.0, 0.0])), before)
+  assert model_name(env.physics.model) == "two_link_arm"
+
+
+def _sampler(seed=0):
+  env = tasks.load("two_link_arm", "stabilize")
+  model, _ = own_model(env)
+  spec = env.action_spec()
+  goal = goals.goal_of("two_link_arm")
+  return PredictiveSampler(
+    model,
+    goal.planning_cost,
+    spec.minimum,
+    spec.maximum,
+    n_substeps=durations.n_substeps(env),
+    samples=8,
+    horizon=4,
+    noise=0.3,
+    seed=seed,
+  )
+
+
+def test_predictive_sampling_applies_the_argmin_of_its_sampled_costs():
+  x = np.array([0.4, -0.3, 0.2, 0.0])
+  planner, twin = _sampler(), _sampler()
+  candidates = twin.candidates()  # The same seed draws the same candidates.
+  costs = twin.costs(x, candidates)
+  assert candidates.shape == (8, 4, 2) and np.array_equal(candidates[0], np.zeros((4, 2)))
+  best = int(np.argmin(costs))
+  np.testing.assert_array_equal(planner.plan(x), candidates[best, 0])
+  np.testing.assert_array_equal(planner.nominal[:-1], candidates[best, 1:])
+  # Each candidate's cost is its own rollout's: re-simulated one at a time, step by step.
+  env = tasks.load("two_link_arm", "stabilize")
+  model, data = own_model(env)
+  goal = goals.goal_of("two_link_arm")
+  for k in (0, best):
+    xk, total = x.copy(), 0.0
+    for u in candidates[k]:
+      xk = lqr.period_step(model, data, xk, u, durations.n_substeps(env))
+      total += float(goal.planning_cost(xk[None], u[None])[0])
+    assert costs[k] == pytest.approx(total, rel=1e-12)
+
+
+def test_predictive_sampling_is_reproducible_from_its_seed():
+  x = np.array([0.4, -0.3, 0.2, 0.0])
+  one, two, other = _sampler(3), _sampler(3), _sampler(4)
+  plans = [[p.plan(x) for _ in range(3)] for p in (one, two, other)]
+  np.testing.assert_array_equal(plans[0], plans[1])
+  assert not np.array_equal(plans[0], plans[2])
+  one.reset()
+  np.testing.assert_array_equal([one.plan(x) for _ in range(3)], plans[0])
+
+
+def test_a_user_entry_from_a_module_path_is_scored_like_a_built_in(tmp_path):
+  arm = problems.get("two_link_arm", "stabilize")
+  payload = benchmark.run(
+    tmp_path / "b",
+    entries=["lqr", "support.user_entry:make"],
+    chosen=[arm],
+    episodes=2,
+    videos=False,
+  )
+  rows = {r["controller"]: r for r in payload["rows"]}
+  assert set(rows) == {"lqr", "support.user_entry:make"}
+  assert set(rows["lqr"]) == set(rows["support.user_entry:make"])
+  user = rows["support.user_entry:make"]
+  assert user["settings"] == {"kp": 3.0, "kd": 1.0} and len(user["starts"]) == 2
+  # Its returns are the protocol's: x0 first, 10 s, the discounted box return.
+  row, _ = scoring.score(controllers.entry("support.user_entry:make"), arm, episodes=2, seed=0)
+  assert row["returns"] == user["returns"]
+  assert check_listed_files(tmp_path / "b", manifest="benchmark.json") == []
+
+
+def test_unknown_entries_are_refused_before_any_work(tmp_path):
+  arm = [problems.get("two_link_arm", "stabilize")]
+  for name, match in (("sac2", "must be one of"), ("no.such.module:make", "cannot import")):
+    with pytest.raises(ValidationError, match=match):
+      benchmark.run(tmp_path / "b", entries=[name], chosen=arm, videos=False)
+  assert not (tmp_path / "b").exists()
+
+
+def test_iqm_and_its_interval():
+  returns = np.array([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 100.0, -100.0])
+  iqm, (low, high) = scoring.iqm_interval(returns)
+  middle = np.sort(returns)[2:8]  # The middle 50%: 2 of 10 trimmed at each end (floor 25%).
+  assert iqm == pytest.approx(middle.mean())
+  assert low <= iqm <= high
+  assert scoring.iqm_interval(np.full(5, 3.0)) == (3.0, (3.0, 3.0))

@@ -15,6 +15,7 @@ _REQUIRED = {  # What each subcommand needs to parse, so that only the option un
   "evaluate": ["m.npz"],
   "leaderboard": ["--out", "d"],
   "study consistency": ["--out", "d"],
+  "benchmark": ["--out", "d"],
 }
 
 
@@ -40,6 +41,7 @@ def test_every_subcommand_is_covered():
     "evaluate",
     "leaderboard",
     "study consistency",
+    "benchmark",
     "specs",
     "bench",
   }

@@ -9,7 +9,8 @@ The package's face is the handful of names a user needs, importable from here:
   policy = fqi.InterpolatedPolicy(partition, result.theta, model.actions).bound_to(env)
 
 Each name is imported on first use (PEP 562), so `import fqi_mujoco` stays cheap for the
-command line, which needs only a few of them.
+command line, which needs only a few of them. It also makes `gymnasium.make` know the
+package's ids ("fqi_mujoco/TwoLinkArm-v0", ...; `fqi_mujoco.gymnasium_ids`).
 """
 
 import importlib
@@ -89,3 +90,12 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
   return sorted([*globals(), *_FACE])
+
+
+def _install_gymnasium_ids() -> None:
+  from fqi_mujoco import gymnasium_ids  # noqa: PLC0415  # Light: it imports no Gymnasium.
+
+  gymnasium_ids.install()
+
+
+_install_gymnasium_ids()

@@ -1,0 +1,70 @@
+"""Gymnasium ids for the arm and every registered problem, registered when Gymnasium loads.
+
+`import fqi_mujoco` installs an import hook, not Gymnasium: the ids are registered the
+moment Gymnasium is imported (or at once, if it already was), so
+`gymnasium.make("fqi_mujoco/TwoLinkArm-v0")` works after `import fqi_mujoco`, while the
+command line, which never imports Gymnasium, pays nothing for it. Without Gymnasium
+installed (`pip install -e '.[gym]'`), nothing happens.
+"""
+
+import importlib.abc
+import importlib.machinery
+import importlib.util
+import sys
+from types import ModuleType
+from typing import Any
+
+__all__ = ["install", "IDS"]
+
+# id -> (domain, task): the arm, then each registered problem's task.
+IDS = {
+  "fqi_mujoco/TwoLinkArm-v0": ("two_link_arm", "stabilize"),
+  "fqi_mujoco/PendulumSwingup-v0": ("pendulum", "swingup"),
+  "fqi_mujoco/CartpoleBalance-v0": ("cartpole", "balance"),
+  "fqi_mujoco/CartpoleSwingup-v0": ("cartpole", "swingup"),
+  "fqi_mujoco/PointMassEasy-v0": ("point_mass", "easy"),
+  "fqi_mujoco/AcrobotSwingup-v0": ("acrobot", "swingup"),
+}
+
+
+def _register(gymnasium: Any) -> None:
+  for env_id, (domain, task) in IDS.items():
+    if env_id not in gymnasium.envs.registry:
+      gymnasium.register(
+        id=env_id,
+        entry_point="fqi_mujoco.gymnasium_env:DmControlEnv",
+        kwargs={"domain": domain, "task": task},
+      )
+
+
+class _RegisteringLoader(importlib.abc.Loader):
+  def __init__(self, loader: importlib.abc.Loader):
+    self._loader = loader
+
+  def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType | None:
+    return self._loader.create_module(spec)
+
+  def exec_module(self, module: ModuleType) -> None:
+    self._loader.exec_module(module)
+    _register(module)
+
+
+class _AfterGymnasium(importlib.abc.MetaPathFinder):
+  """Finds gymnasium as the other finders do, and registers the ids once it has loaded."""
+
+  def find_spec(self, name: str, path: Any = None, target: Any = None) -> Any:
+    if name != "gymnasium":
+      return None
+    sys.meta_path.remove(self)  # Once: the real finders find it now.
+    spec = importlib.util.find_spec(name)
+    if spec is not None and spec.loader is not None:
+      spec.loader = _RegisteringLoader(spec.loader)
+    return spec
+
+
+def install() -> None:
+  """Registers the ids now if Gymnasium is loaded, else when it is first imported."""
+  if "gymnasium" in sys.modules:
+    _register(sys.modules["gymnasium"])
+  elif not any(isinstance(f, _AfterGymnasium) for f in sys.meta_path):
+    sys.meta_path.insert(0, _AfterGymnasium())

@@ -79,7 +79,7 @@ class DmControlEnv(gymnasium.Env):
     truncated = bool(time_step.last() and not terminated)
     return self._flat(time_step.observation), float(time_step.reward), terminated, truncated, {}
 
-  def render(self) -> np.ndarray | None:  # type: ignore[override]
+  def render(self) -> np.ndarray | None:
     if self.render_mode is None:
       return None
     height, width = self._size

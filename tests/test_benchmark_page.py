@@ -40,7 +40,7 @@ def test_index_page_shows_every_row_and_loads_every_video(tmp_path):
     [
       sys.executable, "-m", "fqi_mujoco", "benchmark", "--out", str(out), "--quiet",
       "--controllers", "lqr,support.user_entry:make", "--problems", "two_link_arm/stabilize",
-      "--episodes", "1",
+      "--starts", "1",
     ],
     capture_output=True, text=True, timeout=600,
     env={**os.environ, "PYTHONPATH": os.pathsep.join(["tests", *sys.path])},

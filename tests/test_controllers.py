@@ -127,7 +127,7 @@ def test_a_user_entry_from_a_module_path_is_scored_like_a_built_in(tmp_path):
     tmp_path / "b",
     entries=["lqr", "support.user_entry:make"],
     chosen=[arm],
-    episodes=2,
+    starts=2,
     videos=False,
   )
   rows = {r["controller"]: r for r in payload["rows"]}
@@ -136,7 +136,9 @@ def test_a_user_entry_from_a_module_path_is_scored_like_a_built_in(tmp_path):
   user = rows["support.user_entry:make"]
   assert user["settings"] == {"kp": 3.0, "kd": 1.0} and len(user["starts"]) == 2
   # Its returns are the protocol's: x0 first, 10 s, the discounted box return.
-  row, _ = scoring.score(controllers.entry("support.user_entry:make"), arm, episodes=2, seed=0)
+  row, _ = scoring.score(
+    controllers.entry("support.user_entry:make"), arm, episodes=1, seed=0, starts=2
+  )
   assert row["returns"] == user["returns"]
   assert check_listed_files(tmp_path / "b", manifest="benchmark.json") == []
 

@@ -400,7 +400,13 @@ def _add_benchmark(sub: Any) -> None:
     "--episodes",
     type=_positive_int,
     default=10,
-    help="suite tasks: episodes; the arm: starts, x0 first (default 10)",
+    help="suite tasks' episodes (default 10)",
+  )
+  p.add_argument(
+    "--starts",
+    type=_positive_int,
+    default=31,
+    help="the arm's starts, x0 first, then the study's rest states (default all 31)",
   )
   p.add_argument(
     "--seed", type=_non_negative_int, default=100, help="first episode's seed (default 100)"

@@ -379,6 +379,7 @@ def benchmark(args: argparse.Namespace, reporter: Reporter) -> int:
     chosen=chosen,
     episodes=args.episodes,
     seed=args.seed,
+    starts=args.starts,
     videos=not args.no_video,
     engine="local" if args.ray is None else "ray",
     ray_address=args.ray or None,

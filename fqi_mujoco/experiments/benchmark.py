@@ -20,7 +20,7 @@ import numpy as np
 
 from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import cells, controllers, evaluation, paper_setup, scoring, study
+from fqi_mujoco.experiments import cells, controllers, evaluation, scoring, study
 from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.storage import json_file, markdown, provenance
 from fqi_mujoco.storage.results_dir import ResultsDirectory
@@ -47,6 +47,7 @@ class EntryCell:
   problem: Problem
   episodes: int
   seed: int
+  starts: int
   root: str
 
   @property
@@ -63,12 +64,17 @@ class EntryCell:
       "problem": problem,
       "episodes": self.episodes,
       "seed": self.seed,
+      "starts": self.starts,
     }
 
   def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
     log(f"preparing {self.controller} on {self.problem.name}")
     row, first = scoring.score(
-      controllers.entry(self.controller), self.problem, episodes=self.episodes, seed=self.seed
+      controllers.entry(self.controller),
+      self.problem,
+      episodes=self.episodes,
+      seed=self.seed,
+      starts=self.starts,
     )
     trajectory_file = f"trajectories/{self.key}.npz"
     path = pathlib.Path(self.root) / trajectory_file
@@ -179,6 +185,7 @@ def run(
   chosen: Sequence[Problem],
   episodes: int = 10,
   seed: int = 100,
+  starts: int = 31,
   videos: bool = True,
   engine: str = "local",
   ray_address: str | None = None,
@@ -200,13 +207,13 @@ def run(
   for name in entries:
     controllers.entry(name)  # Refuses an unknown one before any work.
   evaluation.check_protocol(episodes=episodes, seed=seed)
-  starts = len(study.starts())
-  if any(p.domain == paper_setup.DOMAIN for p in chosen) and episodes > starts:
-    raise ValidationError(f"episodes: the arm has {starts} starts, got {episodes}")
+  n_starts = len(study.starts())
+  if isinstance(starts, bool) or not isinstance(starts, int) or not 1 <= starts <= n_starts:
+    raise ValidationError(f"starts must be an integer from 1 to {n_starts}, got {starts!r}")
   cells.check_engine(engine, ray_address)
   with ResultsDirectory(out, option=option, manifest=BENCHMARK_JSON, resumable=True) as results:
     root = results.root
-    grid = [EntryCell(e, p, episodes, seed, str(root)) for p in chosen for e in entries]
+    grid = [EntryCell(e, p, episodes, seed, starts, str(root)) for p in chosen for e in entries]
     outcome = cells.run_cells(
       grid, store=root / "cells", root=root, engine=engine, ray_address=ray_address, log=log
     )
@@ -232,6 +239,7 @@ def run(
       "protocol": scoring.__doc__,
       "episodes": episodes,
       "seed": seed,
+      "starts": starts,
       "rows": rows,
       "versions": provenance.versions(),
     }

@@ -158,13 +158,15 @@ def score(
   *,
   episodes: int,
   seed: int,
+  starts: int = 31,
 ) -> tuple[dict[str, Any], closed_loop.Trajectory]:
   """Prepares a fresh controller on the problem's nominal environment and scores it.
 
   Args:
     make: makes the controller for the problem (`controllers.entry(name)`).
-    episodes: suite tasks: the episodes; the arm: the starts (x0 first, at most 31).
+    episodes: suite tasks: the episodes.
     seed: suite tasks: the first episode's seed.
+    starts: the arm: how many of its 31 starts (x0 first).
 
   Returns:
     (row, the first episode's trajectory): the row holds the scores and the compute.
@@ -176,7 +178,7 @@ def score(
   peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
   timed = _Timed(controller)
   arm = problem.domain == paper_setup.DOMAIN
-  runs = _arm_runs(timed, problem, episodes) if arm else _suite_runs(timed, problem, episodes, seed)
+  runs = _arm_runs(timed, problem, starts) if arm else _suite_runs(timed, problem, episodes, seed)
   iqm, interval = iqm_interval(np.array(runs.returns))
   row: dict[str, Any] = {
     "problem": problem.name,

@@ -8,6 +8,7 @@ nothing in the project changes to enter one.
 
 from collections.abc import Callable
 import importlib
+from typing import Any
 
 from fqi_mujoco.algorithm.policy import PolicyKind
 from fqi_mujoco.errors import ValidationError
@@ -17,14 +18,23 @@ from fqi_mujoco.experiments.controllers.lqr import LQR
 from fqi_mujoco.experiments.controllers.mpc import SamplingMPC
 from fqi_mujoco.experiments.problems import Problem
 
-__all__ = ["BUILT_IN", "entry"]
+__all__ = ["BUILT_IN", "DEFAULTS", "entry"]
+
+# The baselines' settings, each chosen by its tuning sweep on the tuning seeds
+# (`experiments/tuning.py`; the tables are in the README). LQR's gain depends only on the
+# ratio of Q to R: 100 times the goal's own weights' ratio was best on the arm and as good
+# as any on cartpole balance and point_mass easy.
+DEFAULTS: dict[str, dict[str, Any]] = {
+  "lqr": {"q_scale": 10.0, "r_scale": 0.1},
+  "mpc": {"samples": 32, "horizon_s": 1.0, "noise": 0.2},
+}
 
 # name -> make(problem) -> controller.
 BUILT_IN: dict[str, Callable[[Problem], Controller]] = {
   "fqi": lambda problem: FuzzyQIteration(problem, PolicyKind.INTERPOLATED),
   "fqi-greedy": lambda problem: FuzzyQIteration(problem, PolicyKind.GREEDY),
-  "lqr": lambda problem: LQR(),
-  "mpc": lambda problem: SamplingMPC(),
+  "lqr": lambda problem: LQR(**DEFAULTS["lqr"]),
+  "mpc": lambda problem: SamplingMPC(**DEFAULTS["mpc"]),
 }
 
 

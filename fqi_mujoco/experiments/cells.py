@@ -20,6 +20,7 @@ from collections.abc import Callable, Sequence
 import json
 import os
 import pathlib
+import time
 from typing import Any, Protocol
 
 from fqi_mujoco.errors import ValidationError
@@ -163,12 +164,17 @@ def run_cells(
     else:
       todo.append(cell)
   if engine == "local":
-    for cell in todo:
+    started = time.monotonic()
+    for done, cell in enumerate(todo):
       where = f"cell {len(results) + 1}/{len(cells)}: {cell.key}"
       log(f"{where} running")
       results[cell.key] = _run_one(cell, _prefixed(log, where))
       _keep(store, root, cell, results[cell.key])
-      log(f"cell {len(results)}/{len(cells)}: {cell.key} done")
+      # The remaining cells at the mean pace so far: a rough ETA (cells differ in size).
+      elapsed = time.monotonic() - started
+      left = elapsed / (done + 1) * (len(todo) - done - 1)
+      log(f"cell {len(results)}/{len(cells)}: {cell.key} done; {elapsed:.0f} s so far, "
+          f"about {left:.0f} s left")  # fmt: skip
   elif todo:
     _run_on_ray(todo, results, store, root, len(cells), ray_address, log)
   return [results[k] for k in keys]

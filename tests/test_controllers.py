@@ -84,8 +84,9 @@ def _sampler(seed=0):
     spec.maximum,
     n_substeps=durations.n_substeps(env),
     samples=8,
-    horizon=4,
+    horizon=6,
     noise=0.3,
+    knots=3,
     seed=seed,
   )
 
@@ -93,19 +94,25 @@ def _sampler(seed=0):
 def test_predictive_sampling_applies_the_argmin_of_its_sampled_costs():
   x = np.array([0.4, -0.3, 0.2, 0.0])
   planner, twin = _sampler(), _sampler()
-  candidates = twin.candidates()  # The same seed draws the same candidates.
+  candidates = twin.candidates()  # The same seed draws the same candidates: knots.
   costs = twin.costs(x, candidates)
-  assert candidates.shape == (8, 4, 2) and np.array_equal(candidates[0], np.zeros((4, 2)))
+  assert candidates.shape == (8, 3, 2) and np.array_equal(candidates[0], np.zeros((3, 2)))
   best = int(np.argmin(costs))
-  np.testing.assert_array_equal(planner.plan(x), candidates[best, 0])
-  np.testing.assert_array_equal(planner.nominal[:-1], candidates[best, 1:])
+  per_step = twin.controls(candidates)
+  assert per_step.shape == (8, 6, 2)  # Linear through knots at steps 0, 2.5 and 5.
+  np.testing.assert_allclose(per_step[:, 5], candidates[:, 2])
+  np.testing.assert_allclose(per_step[:, 1], 0.6 * candidates[:, 0] + 0.4 * candidates[:, 1])
+  np.testing.assert_allclose(planner.plan(x), per_step[best, 0])
+  # The nominal moved one step on: the best spline's values at steps 1, 3.5 and 5 (held).
+  np.testing.assert_allclose(planner.nominal[2], candidates[best, 2])
+  np.testing.assert_allclose(planner.nominal[0], per_step[best, 1])
   # Each candidate's cost is its own rollout's: re-simulated one at a time, step by step.
   env = tasks.load("two_link_arm", "stabilize")
   model, data = own_model(env)
   goal = goals.goal_of("two_link_arm")
   for k in (0, best):
     xk, total = x.copy(), 0.0
-    for u in candidates[k]:
+    for u in per_step[k]:
       xk = lqr.period_step(model, data, xk, u, durations.n_substeps(env))
       total += float(goal.planning_cost(xk[None], u[None])[0])
     assert costs[k] == pytest.approx(total, rel=1e-12)

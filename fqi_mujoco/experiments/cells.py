@@ -165,14 +165,14 @@ def run_cells(
       todo.append(cell)
   if engine == "local":
     started = time.monotonic()
-    for done, cell in enumerate(todo):
+    for finished, cell in enumerate(todo):
       where = f"cell {len(results) + 1}/{len(cells)}: {cell.key}"
       log(f"{where} running")
       results[cell.key] = _run_one(cell, _prefixed(log, where))
       _keep(store, root, cell, results[cell.key])
       # The remaining cells at the mean pace so far: a rough ETA (cells differ in size).
       elapsed = time.monotonic() - started
-      left = elapsed / (done + 1) * (len(todo) - done - 1)
+      left = elapsed / (finished + 1) * (len(todo) - finished - 1)
       log(f"cell {len(results)}/{len(cells)}: {cell.key} done; {elapsed:.0f} s so far, "
           f"about {left:.0f} s left")  # fmt: skip
   elif todo:

@@ -8,7 +8,6 @@ mean return; the README shows the tables and the defaults they chose
 
   python -m fqi_mujoco.experiments.tuning lqr
   python -m fqi_mujoco.experiments.tuning mpc
-  python -m fqi_mujoco.experiments.tuning mpc-long
 """
 
 from collections.abc import Callable
@@ -39,14 +38,8 @@ GRIDS: dict[str, tuple[Callable[..., Controller], dict[str, list[Any]], list[str
   ),
   "mpc": (
     SamplingMPC,
-    {"noise": [0.05, 0.2], "horizon_s": [0.5, 1.0], "samples": [32]},
+    {"noise": [0.05, 0.1, 0.2], "horizon_s": [0.5, 1.0], "samples": [32], "knots": [4]},
     ["two_link_arm/stabilize", "cartpole/balance", "cartpole/swingup"],
-  ),
-  # A second round: the first left the arm outside the goal at every setting.
-  "mpc-long": (
-    SamplingMPC,
-    {"noise": [0.05, 0.2], "horizon_s": [2.0], "samples": [64]},
-    ["two_link_arm/stabilize", "cartpole/swingup"],
   ),
 }
 

@@ -25,13 +25,21 @@ class SamplingMPC:
   Args:
     samples: K. horizon_s: the horizon, s (H = horizon_s / the control timestep).
     noise: the noise's standard deviation, as a fraction of each actuator's range.
+    knots: the control spline's knots over the horizon.
     seed: the planner's seed.
   """
 
   def __init__(
-    self, *, samples: int = 32, horizon_s: float = 1.0, noise: float = 0.2, seed: int = 0
+    self,
+    *,
+    samples: int = 32,
+    horizon_s: float = 1.0,
+    noise: float = 0.2,
+    knots: int = 4,
+    seed: int = 0,
   ):
     self.samples, self.horizon_s, self.noise, self.seed = samples, horizon_s, noise, seed
+    self.knots = knots
     self._planner: PredictiveSampler | None = None
 
   def prepare(self, env: control.Environment) -> Preparation:
@@ -51,6 +59,7 @@ class SamplingMPC:
       samples=self.samples,
       horizon=horizon,
       noise=self.noise,
+      knots=self.knots,
       seed=self.seed,
     )
     return Preparation(
@@ -61,6 +70,7 @@ class SamplingMPC:
         "horizon_s": self.horizon_s,
         "horizon_steps": horizon,
         "noise": self.noise,
+        "knots": self.knots,
         "planning_cost": goal.description,
       },
     )

@@ -23,10 +23,11 @@ __all__ = ["BUILT_IN", "DEFAULTS", "entry"]
 # The baselines' settings, each chosen by its tuning sweep on the tuning seeds
 # (`experiments/tuning.py`; the tables are in the README). LQR's gain depends only on the
 # ratio of Q to R: 100 times the goal's own weights' ratio was best on the arm and as good
-# as any on cartpole balance and point_mass easy.
+# as any on cartpole balance and point_mass easy. MPC: a 1 s horizon over 4 knots with
+# noise 0.05 of the range was best on cartpole balance and the arm, and level on swingup.
 DEFAULTS: dict[str, dict[str, Any]] = {
   "lqr": {"q_scale": 10.0, "r_scale": 0.1},
-  "mpc": {"samples": 32, "horizon_s": 1.0, "noise": 0.2},
+  "mpc": {"samples": 32, "horizon_s": 1.0, "noise": 0.05, "knots": 4},
 }
 
 # name -> make(problem) -> controller.

@@ -144,7 +144,14 @@ def test_ray_build_is_bit_identical_to_the_local_build():
   assert len(ray_engine.block_bounds(local.n_transitions, 4, chunk)) == 4
   ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
   try:
-    distributed = ray_engine.build_model(make, part, acts, chunks=4, chunk_size=chunk)
+    notes = []
+    distributed = ray_engine.build_model(
+      make, part, acts, chunks=4, chunk_size=chunk, log=notes.append
+    )
+    assert notes == [
+      "ray: 63,504 transitions in 4 blocks: [(0, 16384), (16384, 32768), (32768, 49152), "
+      "(49152, 63504)]"
+    ]
   finally:
     ray.shutdown()
   for name in ("rewards", "next_states", "indptr", "indices", "degrees", "clipped"):

@@ -72,6 +72,7 @@ def build_model(
   action_repeat: int = 1,
   rewards: model_rewards.RewardFunction | None = None,
   chunk_size: int = builder.DEFAULT_CHUNK,
+  log: Callable[[str], object] = lambda _: None,
 ) -> fuzzy_model.FuzzyModel:
   """`builder.build_model(make_env(), ...)`, its blocks built as Ray tasks.
 
@@ -81,6 +82,7 @@ def build_model(
     make_env: makes the environment (it is called once here and once per task).
     chunks: the number of Ray tasks to split the transitions into.
     chunk_size: transitions per rollout call; blocks hold whole chunks.
+    log: told how the transitions were split.
   """
   import ray  # noqa: PLC0415
 
@@ -91,9 +93,11 @@ def build_model(
   representable.reset_for_building(env)
   total = partition.n_sets * len(actions)
   remote = ray.remote(_block)
+  bounds = block_bounds(total, chunks, chunk_size)
+  log(f"ray: {total:,} transitions in {len(bounds)} blocks: {bounds}")
   refs = [
     remote.remote(make_env, partition, actions, a, b, action_repeat, rewards, chunk_size)
-    for a, b in block_bounds(total, chunks, chunk_size)
+    for a, b in bounds
   ]
   blocks = ray.get(refs)
   return fuzzy_model.assemble(

@@ -159,10 +159,15 @@ def test_leaderboard_keeps_nothing_of_problems_it_no_longer_lists(tmp_path):
   assert check_listed_files(out, manifest="leaderboard.json") == []
 
 
-def test_leaderboard_and_study_refuse_a_second_writer(tmp_path):
+_BENCHMARK = ["benchmark", "--no-video", "--controllers", "lqr,mpc", "--problems",
+              "cartpole/balance", "--episodes", "2"]  # fmt: skip
+
+
+def test_leaderboard_study_and_benchmark_refuse_a_second_writer(tmp_path):
   for command in (
     ["leaderboard", "--quick", "--no-video", "--problems", "pendulum/swingup"],
     ["study", "consistency", "--levels", "0", "--rewards", "box"],
+    _BENCHMARK,
   ):
     out = tmp_path / command[0]
     first = _start(*command, "--out", str(out))
@@ -170,7 +175,7 @@ def test_leaderboard_and_study_refuse_a_second_writer(tmp_path):
     second = run(*command, "--out", str(out), check=False)
     assert second.returncode == 2 and "another fqi-mujoco run is writing" in second.stderr
     assert first.wait(timeout=300) == 0
-    manifest = "leaderboard.json" if command[0] == "leaderboard" else "study.json"
+    manifest = {"study": "study.json"}.get(command[0], f"{command[0]}.json")
     assert check_listed_files(out, manifest=manifest) == []
 
 
@@ -202,3 +207,24 @@ def test_solve_and_rollout_options_reach_the_model_and_the_policy(tmp_path):
     levels = np.isin(actions, [-1.5, 0.0, 1.5, -1.0, 1.0]).all(axis=1)
     # Greedy applies one of the 9 discrete actions; interpolated blends them.
     assert levels.all() if policy == "greedy" else not levels.all()
+
+
+def test_a_killed_benchmark_resumes_to_a_clean_runs_rows(tmp_path):
+  clean, out = tmp_path / "clean", tmp_path / "killed"
+  run(*_BENCHMARK, "--out", str(clean), "--quiet")
+  process = _start(*_BENCHMARK, "--out", str(out), "--quiet")
+  _wait_for("cells/lqr--cartpole-balance.json", tmp_path / ".killed.partial")
+  process.kill()  # Inside the MPC cell: one cell kept, one not.
+  process.communicate()
+  assert not out.exists()
+  again = run(*_BENCHMARK, "--out", str(out))
+  assert again.stderr.count("already done with the same settings") == 1
+  rows = {
+    name: json.loads((tmp_path / name / "benchmark.json").read_text())["rows"]
+    for name in ("clean", "killed")
+  }
+  timing = ("offline_s", "online_ms_median", "online_ms_p99", "peak_mb")
+  strip = lambda r: {k: v for k, v in r.items() if k not in timing}  # noqa: E731
+  assert [strip(r) for r in rows["killed"]] == [strip(r) for r in rows["clean"]]
+  assert check_listed_files(out, manifest="benchmark.json") == []
+  assert sorted(p.name for p in tmp_path.iterdir()) == ["clean", "killed"]

@@ -300,16 +300,22 @@ def _add_evaluate(sub: Any, d: Any) -> None:
   _quiet(p)
 
 
-def _add_leaderboard(sub: Any) -> None:
-  """The `leaderboard` subcommand's options."""
-  p = sub.add_parser("leaderboard", help="solve and score every registered problem")
-  p.add_argument("--out", type=str, required=True, help="directory for the leaderboard")
+def _grid_parser(sub: Any, name: str, text: str) -> argparse.ArgumentParser:
+  """A grid command's parser, with the options every grid over problems takes."""
+  p = sub.add_parser(name, help=text)
+  p.add_argument("--out", type=str, required=True, help=f"directory for the {name}")
   p.add_argument(
     "--problems",
     default=None,
     metavar="DOMAIN/TASK,...",
     help="a subset of the registered problems (default: all)",
   )
+  return p
+
+
+def _add_leaderboard(sub: Any) -> None:
+  """The `leaderboard` subcommand's options."""
+  p = _grid_parser(sub, "leaderboard", "solve and score every registered problem")
   p.add_argument(
     "--episodes", type=_positive_int, default=None, help="episodes (default 10; 1 with --quick)"
   )
@@ -381,20 +387,13 @@ def _add_study(sub: Any) -> None:
 
 def _add_benchmark(sub: Any) -> None:
   """The `benchmark` subcommand's options."""
-  p = sub.add_parser("benchmark", help="score controllers (fqi, lqr, mpc, yours) by one protocol")
-  p.add_argument("--out", type=str, required=True, help="directory for the benchmark")
+  p = _grid_parser(sub, "benchmark", "score controllers (fqi, lqr, mpc, yours) by one protocol")
   p.add_argument(
     "--controllers",
     default="fqi,fqi-greedy,lqr,mpc",
     metavar="NAME,...",
     help="built-in entries (fqi, fqi-greedy, lqr, mpc) and package.module:factory "
     "(default fqi,fqi-greedy,lqr,mpc)",
-  )
-  p.add_argument(
-    "--problems",
-    default=None,
-    metavar="DOMAIN/TASK,...",
-    help="registered problems (default: all)",
   )
   p.add_argument(
     "--episodes",

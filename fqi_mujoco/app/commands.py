@@ -4,6 +4,7 @@ import argparse
 import logging
 import pathlib
 import time
+from typing import Any
 
 from dm_control.rl import control
 import numpy as np
@@ -12,7 +13,7 @@ from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import closed_loop, durations, physics_partition, q_iteration
 from fqi_mujoco.app.reporter import Reporter
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import environments, evaluation, paper_setup, problems, solving
+from fqi_mujoco.experiments import cells, environments, evaluation, paper_setup, problems, solving
 from fqi_mujoco.experiments import leaderboard as leaderboard_lib
 from fqi_mujoco.experiments import reproduce as repro
 from fqi_mujoco.rendering.video_settings import VideoSettings
@@ -320,9 +321,7 @@ def evaluate(args: argparse.Namespace, reporter: Reporter) -> int:
 
 
 def leaderboard(args: argparse.Namespace, reporter: Reporter) -> int:
-  chosen = list(problems.PROBLEMS.values())
-  if args.problems is not None:
-    chosen = [problems.get(*_domain_task(name)) for name in args.problems.split(",")]
+  chosen = _chosen(args)
   episodes = args.episodes if args.episodes is not None else (1 if args.quick else 10)
   evaluation.check_protocol(episodes=episodes, seed=args.seed, names=_PROTOCOL_OPTIONS)
   if args.quick:
@@ -333,10 +332,7 @@ def leaderboard(args: argparse.Namespace, reporter: Reporter) -> int:
     episodes=episodes,
     seed=args.seed,
     videos=not args.no_video,
-    engine="local" if args.ray is None else "ray",
-    ray_address=args.ray or None,
-    option="--out",
-    log=reporter.log,
+    **_grid_options(args, reporter),
   )
   reporter.end_line()
   print(leaderboard_lib.markdown_table(payload["rows"]), end="")
@@ -348,18 +344,14 @@ def study(args: argparse.Namespace, reporter: Reporter) -> int:
     raise ValidationError("--build-chunks splits the model builds into Ray tasks: it needs --ray")
   from fqi_mujoco.experiments import study as study_lib  # noqa: PLC0415
 
-  engine = "local" if args.ray is None else "ray"
-  chunks = 0 if engine == "local" else (args.build_chunks or study_lib.DEFAULT_BUILD_CHUNKS)
+  chunks = 0 if args.ray is None else (args.build_chunks or study_lib.DEFAULT_BUILD_CHUNKS)
   payload = study_lib.run(  # It checks the levels and rewards, naming them as options.
     pathlib.Path(args.out),
     levels=args.levels,
     rewards=args.rewards.split(","),
     refine_ts=args.refine_ts,
-    engine=engine,
-    ray_address=args.ray or None,
     build_chunks=chunks,
-    option="--out",
-    log=reporter.log,
+    **_grid_options(args, reporter),
   )
   reporter.end_line()
   print(study_lib.markdown_table(payload["cells"]), end="")
@@ -369,9 +361,7 @@ def study(args: argparse.Namespace, reporter: Reporter) -> int:
 def benchmark(args: argparse.Namespace, reporter: Reporter) -> int:
   from fqi_mujoco.experiments import benchmark as benchmark_lib  # noqa: PLC0415
 
-  chosen = list(problems.PROBLEMS.values())
-  if args.problems is not None:
-    chosen = [problems.get(*_domain_task(name)) for name in args.problems.split(",")]
+  chosen = _chosen(args)
   evaluation.check_protocol(episodes=args.episodes, seed=args.seed, names=_PROTOCOL_OPTIONS)
   payload = benchmark_lib.run(
     pathlib.Path(args.out),
@@ -381,14 +371,25 @@ def benchmark(args: argparse.Namespace, reporter: Reporter) -> int:
     seed=args.seed,
     starts=args.starts,
     videos=not args.no_video,
-    engine="local" if args.ray is None else "ray",
-    ray_address=args.ray or None,
-    option="--out",
-    log=reporter.log,
+    **_grid_options(args, reporter),
   )
   reporter.end_line()
   print(benchmark_lib.markdown_table(payload["rows"]), end="")
   return 0
+
+
+def _grid_options(args: argparse.Namespace, reporter: Reporter) -> dict[str, Any]:
+  """What every grid command passes its experiment: the engine, the folder's option, the log."""
+  engine = "local" if args.ray is None else "ray"
+  runner = cells.Runner(engine=engine, ray_address=args.ray or None, log=reporter.log)
+  return {"runner": runner, "option": "--out"}
+
+
+def _chosen(args: argparse.Namespace) -> list[problems.Problem]:
+  """--problems as registered problems (default: all of them)."""
+  if args.problems is None:
+    return list(problems.PROBLEMS.values())
+  return [problems.get(*_domain_task(name)) for name in args.problems.split(",")]
 
 
 def _domain_task(name: str) -> tuple[str, str]:

@@ -10,7 +10,6 @@ and the folder is committed whole (`storage.results_dir`: benchmark.json is the 
 
 from collections.abc import Callable, Sequence
 import dataclasses
-import enum
 import html
 import pathlib
 import re
@@ -31,14 +30,6 @@ BENCHMARK_JSON = "benchmark.json"
 _VIDEO_SECONDS = 8.0
 
 
-def _jsonable(value: Any) -> Any:
-  if isinstance(value, enum.Enum):
-    return value.value
-  if isinstance(value, (tuple, list)):
-    return [_jsonable(v) for v in value]
-  return value
-
-
 @dataclasses.dataclass(frozen=True)
 class EntryCell:
   """One entry on one problem."""
@@ -56,12 +47,9 @@ class EntryCell:
     return f"{name}--{self.problem.domain}-{self.problem.task}"
 
   def settings(self) -> dict[str, Any]:
-    problem = {
-      f.name: _jsonable(getattr(self.problem, f.name)) for f in dataclasses.fields(Problem)
-    }
     return {
       "controller": self.controller,
-      "problem": problem,
+      "problem": self.problem.settings(),
       "episodes": self.episodes,
       "seed": self.seed,
       "starts": self.starts,
@@ -187,10 +175,8 @@ def run(
   seed: int = 100,
   starts: int = 31,
   videos: bool = True,
-  engine: str = "local",
-  ray_address: str | None = None,
+  runner: cells.Runner = cells.Runner(),
   option: str = "out",
-  log: Callable[[str], object] = lambda _: None,
 ) -> dict[str, Any]:
   """Scores every entry on every problem and writes the benchmark's folder.
 
@@ -210,27 +196,25 @@ def run(
   n_starts = len(study.starts())
   if isinstance(starts, bool) or not isinstance(starts, int) or not 1 <= starts <= n_starts:
     raise ValidationError(f"starts must be an integer from 1 to {n_starts}, got {starts!r}")
-  cells.check_engine(engine, ray_address)
+  runner.check()
   with ResultsDirectory(out, option=option, manifest=BENCHMARK_JSON, resumable=True) as results:
     root = results.root
     grid = [EntryCell(e, p, episodes, seed, starts, str(root)) for p in chosen for e in entries]
-    outcome = cells.run_cells(
-      grid, store=root / "cells", root=root, engine=engine, ray_address=ray_address, log=log
-    )
+    outcome = runner.run(grid, store=root / "cells", root=root)
     rows = [result["row"] for result in outcome]
     for cell in grid:
       results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
       results.add(f"trajectories/{cell.key}", root / "trajectories" / f"{cell.key}.npz")
-    from fqi_mujoco.rendering import figures  # noqa: PLC0415
+    from fqi_mujoco.rendering import charts  # noqa: PLC0415
 
-    results.add("returns", figures.benchmark_returns_figure(rows, results.path("returns.png")))
-    results.add("compute", figures.compute_figure(rows, results.path("compute.png")))
+    results.add("returns", charts.benchmark_returns_figure(rows, results.path("returns.png")))
+    results.add("compute", charts.compute_figure(rows, results.path("compute.png")))
     json_file.write_text(results.path("benchmark.md"), markdown_table(rows))
     results.add("table", results.path("benchmark.md"))
     clips: dict[str, str] = {}
     if videos:
       for cell in grid:
-        log(f"video: {cell.key}")
+        runner.log(f"video: {cell.key}")
         results.add(f"videos/{cell.key}", _video(cell, results))
         clips[f"{cell.controller} on {cell.problem.name}"] = f"videos/{cell.key}.mp4"
     json_file.write_text(results.path("index.html"), _page(rows, clips))

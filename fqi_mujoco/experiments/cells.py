@@ -17,6 +17,7 @@ tests compare the two engines' cells, timings aside.
 """
 
 from collections.abc import Callable, Sequence
+import dataclasses
 import json
 import os
 import pathlib
@@ -237,3 +238,27 @@ def _run_on_ray(
   finally:
     if started_here:
       ray.shutdown()
+
+
+@dataclasses.dataclass(frozen=True)
+class Runner:
+  """How a grid's cells run: the engine, Ray's address, and where progress goes.
+
+  The one set of options the leaderboard, the study and the benchmark share.
+  """
+
+  engine: str = "local"
+  ray_address: str | None = None
+  log: Callable[[str], object] = lambda _: None
+
+  def check(self) -> None:
+    """Refuses an engine that cannot run, before the grid starts (see `check_engine`)."""
+    check_engine(self.engine, self.ray_address)
+
+  def run(
+    self, grid: Sequence[Cell], *, store: pathlib.Path, root: pathlib.Path
+  ) -> list[dict[str, Any]]:
+    """`run_cells` with these options."""
+    return run_cells(
+      grid, store=store, root=root, engine=self.engine, ray_address=self.ray_address, log=self.log
+    )

@@ -11,12 +11,9 @@ a killed run resumes from its finished cells; leaderboard.json lists every file)
 
 from collections.abc import Callable, Sequence
 import dataclasses
-import enum
 import pathlib
 import time
 from typing import Any
-
-import numpy as np
 
 from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.algorithm.policy import PolicyKind
@@ -32,20 +29,6 @@ LEADERBOARD_JSON = "leaderboard.json"
 _QUICK_SIZE = 5  # Cores per dimension in --quick (a smoke run of the whole pipeline).
 _VIDEO_SECONDS = 8.0
 _VIDEO_FPS = 25.0  # Divides every registered model's physics rate (50 and 100 Hz).
-
-
-def _jsonable(value: Any) -> Any:
-  if isinstance(value, enum.Enum):
-    return value.value
-  if isinstance(value, (tuple, list)):
-    return [_jsonable(v) for v in value]
-  if isinstance(value, float) and not np.isfinite(value):
-    return str(value)
-  return value
-
-
-def _settings_of(problem: Problem) -> dict[str, Any]:
-  return {f.name: _jsonable(getattr(problem, f.name)) for f in dataclasses.fields(problem)}
 
 
 def _share_key(problem: Problem) -> tuple[Any, ...]:
@@ -91,7 +74,7 @@ class ProblemCell:
 
   def settings(self) -> dict[str, Any]:
     return {
-      "problems": [_settings_of(p) for p in self.problems],
+      "problems": [p.settings() for p in self.problems],
       "episodes": self.episodes,
       "seed": self.seed,
     }
@@ -200,10 +183,8 @@ def run(
   episodes: int = 10,
   seed: int = 0,
   videos: bool = True,
-  engine: str = "local",
-  ray_address: str | None = None,
+  runner: cells.Runner = cells.Runner(),
   option: str = "out",
-  log: Callable[[str], object] = lambda _: None,
 ) -> dict[str, Any]:
   """Solves and scores each problem (default: all registered) and writes the leaderboard.
 
@@ -223,18 +204,11 @@ def run(
   if twice:
     raise ValidationError(f"problems must be listed once each, got {', '.join(twice)} twice")
   evaluation.check_protocol(episodes=episodes, seed=seed)
-  cells.check_engine(engine, ray_address)
+  runner.check()
   with ResultsDirectory(out, option=option, manifest=LEADERBOARD_JSON, resumable=True) as results:
     root = results.root
     grid = _cells(chosen, episodes, seed, root)
-    outcome = cells.run_cells(
-      grid,
-      store=root / "cells",
-      root=root,
-      engine=engine,
-      ray_address=ray_address,
-      log=log,
-    )
+    outcome = runner.run(grid, store=root / "cells", root=root)
     for result, cell in zip(outcome, grid, strict=True):
       results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
       for name in result[cells.OUTPUTS]:
@@ -249,13 +223,13 @@ def run(
     }
     json_file.write_text(results.path("leaderboard.md"), markdown_table(rows))
     results.add("table", results.path("leaderboard.md"))
-    from fqi_mujoco.rendering import figures  # noqa: PLC0415
+    from fqi_mujoco.rendering import charts  # noqa: PLC0415
 
-    figures.returns_figure(rows, results.path("returns.png"), episodes=episodes)
+    charts.returns_figure(rows, results.path("returns.png"), episodes=episodes)
     results.add("returns_figure", results.path("returns.png"))
     if videos:
       for row in rows:
-        log(f"video: {row['problem']}")
+        runner.log(f"video: {row['problem']}")
         results.add(f"videos/{row['problem']}", _video(row, results, seed))
     results.commit(payload)
   return {**payload, "files": results.files}

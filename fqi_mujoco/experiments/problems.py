@@ -9,6 +9,7 @@ field with `dataclasses.replace` or `Problem.with_overrides`.
 
 from collections.abc import Mapping, Sequence
 import dataclasses
+import enum
 from typing import Any
 
 from dm_control.rl import control
@@ -23,6 +24,16 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import environments, paper_setup
 
 __all__ = ["Problem", "PROBLEMS", "get"]
+
+
+def _jsonable(value: Any) -> Any:
+  if isinstance(value, enum.Enum):
+    return value.value
+  if isinstance(value, (tuple, list)):
+    return [_jsonable(v) for v in value]
+  if isinstance(value, float) and not np.isfinite(value):
+    return str(value)
+  return value
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,6 +76,10 @@ class Problem:
   @property
   def name(self) -> str:
     return f"{self.domain}/{self.task}"
+
+  def settings(self) -> dict[str, Any]:
+    """Every field, as JSON can hold it (enums by value, tuples as lists, inf as a string)."""
+    return {f.name: _jsonable(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
   def environment(self, **task_kwargs: Any) -> control.Environment:
     """A fresh environment of the problem's task (extra task_kwargs, e.g. random=seed)."""

@@ -38,7 +38,7 @@ TARGETS = {
   "build_over_floor_max": 1.3,
   "loop_over_build_min": 4.0,
   "sweep_over_scipy_max": 0.7,
-  "reproduce_wall_s_max": 5.0,
+  "reproduce_wall_s_max": 3.0,
   "reproduce_peak_mb_max": 600.0,
   "million_sets_s_max": 900.0,
   "million_sets_peak_gib_max": 8.0,

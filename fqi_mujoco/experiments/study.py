@@ -255,11 +255,9 @@ def run(
   levels: Sequence[int] = (0, 1, 2),
   rewards: Sequence[str] = REWARDS,
   refine_ts: bool = False,
-  engine: str = "local",
-  ray_address: str | None = None,
+  runner: cells.Runner = cells.Runner(),
   build_chunks: int = 0,
   option: str = "out",
-  log: Callable[[str], object] = lambda _: None,
 ) -> dict[str, Any]:
   """Runs the study's cells (resuming those a killed or earlier run kept) and writes its files.
 
@@ -278,10 +276,10 @@ def run(
   bad = [r for r in rewards if r not in REWARDS]
   if bad or not rewards:
     raise ValidationError(f"rewards must be among {list(REWARDS)}, got {list(rewards)}")
-  if build_chunks and engine != "ray":
+  if build_chunks and runner.engine != "ray":
     raise ValidationError("build_chunks splits the build into Ray tasks: it needs engine='ray'")
   grid = [StudyCell(level, rewards, False, build_chunks) for level in levels]
-  cells.check_engine(engine, ray_address)
+  runner.check()
   if refine_ts:
     grid += [StudyCell(level, rewards, True, build_chunks) for level in levels]
   for cell in grid:
@@ -293,9 +291,7 @@ def run(
     )
   with ResultsDirectory(out, option=option, manifest=STUDY_JSON, resumable=True) as results:
     root = results.root
-    outcome = cells.run_cells(
-      grid, store=root / "cells", root=root, engine=engine, ray_address=ray_address, log=log
-    )
+    outcome = runner.run(grid, store=root / "cells", root=root)
     for cell in grid:
       results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
     rows = [entry for result in outcome for entry in result["cells"]]
@@ -304,9 +300,9 @@ def run(
       "cells": rows,
       "versions": provenance.versions(),
     }
-    from fqi_mujoco.rendering import figures  # noqa: PLC0415
+    from fqi_mujoco.rendering import charts  # noqa: PLC0415
 
-    figures.consistency_figure(rows, results.path("consistency.png"))
+    charts.consistency_figure(rows, results.path("consistency.png"))
     results.add("figure", results.path("consistency.png"))
     json_file.write_text(results.path("consistency.md"), markdown_table(rows))
     results.add("table", results.path("consistency.md"))

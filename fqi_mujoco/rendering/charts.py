@@ -1,0 +1,136 @@
+"""The plots of the grids: the leaderboard's bars, the study's lines, the benchmark's scores.
+
+Figs. 3 and 4 of the paper, drawn on the arm's own axes, are `figures`; these draw rows of
+results, whatever the problem.
+"""
+
+from collections.abc import Mapping, Sequence
+import os
+import pathlib
+from typing import Any
+
+from matplotlib.figure import Figure
+import numpy as np
+
+from fqi_mujoco.rendering.figures import save
+
+__all__ = ["returns_figure", "consistency_figure", "benchmark_returns_figure", "compute_figure"]
+
+
+def returns_figure(
+  rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str], *, episodes: int
+) -> pathlib.Path:
+  """The leaderboard's bar chart: mean return (and the min as a tick) per problem and policy.
+
+  Args:
+    rows: leaderboard rows, each with `problem`, `target` and `policies` (a mapping from
+      policy name to its `mean` and `min` return).
+  """
+  figure = Figure(figsize=(8.0, 4.5))
+  figure.subplots_adjust(left=0.09, right=0.98, top=0.9, bottom=0.28)
+  ax = figure.subplots()
+  kinds = ("interpolated", "greedy")
+  x = np.arange(len(rows))
+  width = 0.38
+  for k, kind in enumerate(kinds):
+    means = [r["policies"][kind]["mean"] for r in rows]
+    mins = [r["policies"][kind]["min"] for r in rows]
+    offset = (k - 0.5) * width
+    ax.bar(x + offset, means, width, label=f"{kind} (mean)")
+    ax.plot(x + offset, mins, "k_", ms=14, label="min" if k == 0 else None)
+  for i, r in enumerate(rows):
+    if r.get("target") is not None:
+      ax.plot(
+        [i - width, i + width],
+        [r["target"]] * 2,
+        color="red",
+        lw=1.5,
+        label="target" if i == 0 or "target" not in ax.get_legend_handles_labels()[1] else None,
+      )
+  ax.set_xticks(x, [r["problem"] for r in rows], rotation=30, ha="right")
+  ax.set_ylabel("return per episode")
+  ax.set_title(f"Fuzzy Q-iteration on dm_control tasks ({episodes} seeded episodes)")
+  ax.grid(alpha=0.3, axis="y")
+  ax.legend(fontsize=8)
+  return save(figure, path)
+
+
+def consistency_figure(
+  rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]
+) -> pathlib.Path:
+  """The study's answer: both held fractions and the mean box return against sets, log x.
+
+  One line per reward (and per Ts mode: refined-Ts cells dashed, never joined with the
+  fixed-Ts ones).
+  """
+  figure = Figure(figsize=(8.0, 9.0))
+  figure.subplots_adjust(left=0.11, right=0.97, top=0.94, bottom=0.06, hspace=0.25)
+  end_ax, first_ax, return_ax = figure.subplots(3, 1, sharex=True)
+  series: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
+  for r in rows:
+    series.setdefault((r["reward"], r["ts_mode"]), []).append(r)
+  for (reward, mode), entries in sorted(series.items()):
+    entries = sorted(entries, key=lambda e: e["sets"])
+    sets = [e["sets"] for e in entries]
+    style = "-o" if mode == "fixed" else "--s"
+    label = f"{reward} reward" + ("" if mode == "fixed" else ", Ts halved per level")
+    for ax, key in ((end_ax, "held_at_end"), (first_ax, "held_from_first_entry")):
+      ax.semilogx(sets, [e[key] / e["starts"] for e in entries], style, label=label)
+    return_ax.semilogx(sets, [e["mean_box_return"] for e in entries], style, label=label)
+  end_ax.set_ylabel("held at the end\n(fraction of starts)")
+  first_ax.set_ylabel("held from first entry\n(fraction of starts)")
+  for ax in (end_ax, first_ax):
+    ax.set_ylim(-0.05, 1.05)
+  return_ax.set_ylabel("mean box return")
+  return_ax.set_xlabel("fuzzy sets (log scale)")
+  for ax in (end_ax, first_ax, return_ax):
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=9)
+  figure.suptitle("Consistency: the controller as the cores get denser")
+  return save(figure, path)
+
+
+def benchmark_returns_figure(
+  rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]
+) -> pathlib.Path:
+  """The benchmark's scores: each entry's IQM with its 95% interval, one panel per problem."""
+  by_problem: dict[str, list[Mapping[str, Any]]] = {}
+  for r in rows:
+    by_problem.setdefault(r["problem"], []).append(r)
+  figure = Figure(figsize=(4.0 * len(by_problem), 4.0))
+  figure.subplots_adjust(left=0.08, right=0.98, top=0.85, bottom=0.25, wspace=0.35)
+  axes = figure.subplots(1, len(by_problem), squeeze=False)[0]
+  for ax, (problem, entries) in zip(axes, by_problem.items()):
+    names = [e["controller"] for e in entries]
+    iqm = np.array([e["iqm"] for e in entries])
+    low = iqm - np.array([e["ci95"][0] for e in entries])
+    high = np.array([e["ci95"][1] for e in entries]) - iqm
+    ax.bar(range(len(names)), iqm, color="#6a8caf")
+    ax.errorbar(range(len(names)), iqm, yerr=[low, high], fmt="none", color="k", capsize=4)
+    ax.set_xticks(range(len(names)), names, rotation=30, ha="right")
+    ax.set_title(problem, fontsize=10)
+    ax.grid(axis="y", alpha=0.3)
+  axes[0].set_ylabel("IQM return, 95% interval")
+  figure.suptitle("Each entry by one protocol")
+  return save(figure, path)
+
+
+def compute_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]) -> pathlib.Path:
+  """Return against compute: offline seconds plus one episode's online seconds, log x."""
+  figure = Figure(figsize=(7.0, 4.5))
+  figure.subplots_adjust(left=0.12, right=0.72, top=0.9, bottom=0.13)
+  ax = figure.subplots()
+  problems = sorted({r["problem"] for r in rows})
+  markers = dict(zip(problems, "osD^v<>"))
+  for r in rows:
+    episodes = max(1, len(r["returns"]))
+    seconds = r["offline_s"] + r["online_ms_median"] * r["control_steps"] / episodes / 1e3
+    ax.semilogx(
+      seconds, r["iqm"], markers[r["problem"]], label=f"{r['controller']}, {r['problem']}"
+    )
+  ax.set_xlabel("compute: offline s + one episode's online s (log scale)")
+  ax.set_ylabel("IQM return")
+  ax.grid(alpha=0.3)
+  ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+  figure.suptitle("What each entry's score costs")
+  return save(figure, path)

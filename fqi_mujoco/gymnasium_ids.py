@@ -45,6 +45,10 @@ class _RegisteringLoader(importlib.abc.Loader):
     return self._loader.create_module(spec)
 
   def exec_module(self, module: ModuleType) -> None:
+    # The real loader from here on, so that resource readers and reloads find it.
+    module.__loader__ = self._loader
+    if module.__spec__ is not None:
+      module.__spec__.loader = self._loader
     self._loader.exec_module(module)
     _register(module)
 

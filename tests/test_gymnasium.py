@@ -28,12 +28,14 @@ def test_import_fqi_mujoco_registers_the_ids_without_importing_gymnasium():
     "print('gymnasium' in sys.modules)\n"
     "import gymnasium\n"
     "print(sorted(i for i in gymnasium.envs.registry if i.startswith('fqi_mujoco/')))\n"
+    "print(type(gymnasium.__loader__).__name__, type(gymnasium.__spec__.loader).__name__)\n"
   )
   _gymnasium()
   result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
   lines = result.stdout.strip().splitlines()
   assert lines[0] == "False"  # The command line never pays for Gymnasium.
   assert lines[1] == str(sorted(gymnasium_ids.IDS))
+  assert "_RegisteringLoader" not in lines[2]  # Gymnasium keeps its own loader.
 
 
 @pytest.mark.parametrize("env_id", sorted(gymnasium_ids.IDS))

@@ -404,8 +404,8 @@ def _add_benchmark(sub: Any) -> None:
   p.add_argument(
     "--starts",
     type=_positive_int,
-    default=31,
-    help="the arm's starts, x0 first, then the study's rest states (default all 31)",
+    default=None,
+    help="how many of the arm's starts, x0 first, then the study's rest states (default all)",
   )
   p.add_argument(
     "--seed", type=_non_negative_int, default=100, help="first episode's seed (default 100)"

@@ -13,7 +13,14 @@ from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import closed_loop, durations, physics_partition, q_iteration
 from fqi_mujoco.app.reporter import Reporter
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import cells, environments, evaluation, paper_setup, problems, solving
+from fqi_mujoco.experiments import (
+  cells,
+  environments,
+  evaluation,
+  paper_setup,
+  problems,
+  solving,
+)
 from fqi_mujoco.experiments import leaderboard as leaderboard_lib
 from fqi_mujoco.experiments import reproduce as repro
 from fqi_mujoco.rendering.video_settings import VideoSettings
@@ -359,7 +366,9 @@ def study(args: argparse.Namespace, reporter: Reporter) -> int:
 
 
 def benchmark(args: argparse.Namespace, reporter: Reporter) -> int:
+  # scipy.stats and the controllers: only for this command.
   from fqi_mujoco.experiments import benchmark as benchmark_lib  # noqa: PLC0415
+  from fqi_mujoco.experiments import scoring  # noqa: PLC0415
 
   chosen = _chosen(args)
   evaluation.check_protocol(episodes=args.episodes, seed=args.seed, names=_PROTOCOL_OPTIONS)
@@ -369,7 +378,7 @@ def benchmark(args: argparse.Namespace, reporter: Reporter) -> int:
     chosen=chosen,
     episodes=args.episodes,
     seed=args.seed,
-    starts=args.starts,
+    starts=scoring.ARM_STARTS if args.starts is None else args.starts,
     videos=not args.no_video,
     **_grid_options(args, reporter),
   )

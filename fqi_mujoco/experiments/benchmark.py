@@ -22,6 +22,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import cells, controllers, evaluation, scoring, study
 from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.storage import json_file, markdown, provenance
+from fqi_mujoco.storage.atomic import atomic_path
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 
 __all__ = ["run", "markdown_table", "BENCHMARK_JSON"]
@@ -72,8 +73,6 @@ class EntryCell:
 
 
 def _save_trajectory(path: pathlib.Path, trajectory: closed_loop.Trajectory) -> None:
-  from fqi_mujoco.storage.atomic import atomic_path  # noqa: PLC0415
-
   arrays = {f.name: getattr(trajectory, f.name) for f in dataclasses.fields(trajectory)}
   if arrays["in_goal"] is None:
     del arrays["in_goal"]
@@ -99,35 +98,37 @@ _HEADER = (
 )
 
 
+def _table_cells(rows: Sequence[dict[str, Any]]) -> list[tuple[str, ...]]:
+  """Each row's formatted cells, under _HEADER: the markdown table's and the page's."""
+  return [
+    (
+      r["controller"],
+      r["problem"],
+      f"{r['mean']:.1f}",
+      f"{r['min']:.1f}",
+      f"{r['iqm']:.1f} [{r['ci95'][0]:.1f}, {r['ci95'][1]:.1f}]",
+      f"{r['successes']}/{len(r['starts'])}" if "starts" in r else "",
+      f"{r['offline_s']:.1f}",
+      f"{r['offline_transitions']:,}",
+      f"{r['online_ms_median']:.2f} / {r['online_ms_p99']:.2f}",
+      f"{r['online_steps_per_control_step']:,}",
+    )
+    for r in rows
+  ]
+
+
 def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
   """The benchmark as a markdown table, one row per (entry, problem)."""
-  return markdown.table(
-    _HEADER,
-    [
-      (
-        r["controller"],
-        r["problem"],
-        f"{r['mean']:.1f}",
-        f"{r['min']:.1f}",
-        f"{r['iqm']:.1f} [{r['ci95'][0]:.1f}, {r['ci95'][1]:.1f}]",
-        f"{r['successes']}/{len(r['starts'])}" if "starts" in r else "",
-        f"{r['offline_s']:.1f}",
-        f"{r['offline_transitions']:,}",
-        f"{r['online_ms_median']:.2f} / {r['online_ms_p99']:.2f}",
-        f"{r['online_steps_per_control_step']:,}",
-      )
-      for r in rows
-    ],
-  )
+  return markdown.table(_HEADER, _table_cells(rows))
 
 
 def _page(rows: Sequence[dict[str, Any]], videos: dict[str, str]) -> str:
   """index.html: the table, the plots and the videos, all relative to the folder."""
   head = "".join(f"<th>{html.escape(h)}</th>" for h in _HEADER.split(" | "))
-  body = []
-  for line in markdown_table(rows).splitlines()[2:]:
-    cells_ = [c.strip() for c in line.strip("|").split("|")]
-    body.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells_) + "</tr>")
+  body = [
+    "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
+    for row in _table_cells(rows)
+  ]
   clips = "".join(
     f'<figure><video controls muted preload="auto" src="{html.escape(src)}"></video>'
     f"<figcaption>{html.escape(name)}</figcaption></figure>"
@@ -173,7 +174,7 @@ def run(
   chosen: Sequence[Problem],
   episodes: int = 10,
   seed: int = 100,
-  starts: int = 31,
+  starts: int = scoring.ARM_STARTS,
   videos: bool = True,
   runner: cells.Runner = cells.Runner(),
   option: str = "out",

@@ -31,9 +31,10 @@ from fqi_mujoco.experiments import paper_setup, study
 from fqi_mujoco.experiments.controllers.interface import Controller, Preparation
 from fqi_mujoco.experiments.problems import Problem
 
-__all__ = ["score", "iqm_interval", "torque_criteria", "ARM_SECONDS", "FINAL_SECOND"]
+__all__ = ["score", "iqm_interval", "torque_criteria", "ARM_SECONDS", "ARM_STARTS", "FINAL_SECOND"]
 
 ARM_SECONDS = 10.0
+ARM_STARTS = len(study.starts())  # The paper's x0 and the study's 30 rest states.
 FINAL_SECOND = 1.0  # The arm's success: in the goal box for the whole last second.
 _BOOTSTRAP_RESAMPLES = 2000
 
@@ -158,7 +159,7 @@ def score(
   *,
   episodes: int,
   seed: int,
-  starts: int = 31,
+  starts: int = ARM_STARTS,
 ) -> tuple[dict[str, Any], closed_loop.Trajectory]:
   """Prepares a fresh controller on the problem's nominal environment and scores it.
 
@@ -166,7 +167,7 @@ def score(
     make: makes the controller for the problem (`controllers.entry(name)`).
     episodes: suite tasks: the episodes.
     seed: suite tasks: the first episode's seed.
-    starts: the arm: how many of its 31 starts (x0 first).
+    starts: the arm: how many of its ARM_STARTS starts (x0 first).
 
   Returns:
     (row, the first episode's trajectory): the row holds the scores and the compute.

@@ -17,12 +17,10 @@ from fqi_mujoco.algorithm import durations, memory, representable, state
 from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel, assemble
 from fqi_mujoco.algorithm.model_rewards import RewardFunction
 from fqi_mujoco.algorithm.partition import ProductPartition
-from fqi_mujoco.algorithm.transitions import build_block
+from fqi_mujoco.algorithm.transitions import DEFAULT_CHUNK, build_block
 from fqi_mujoco.errors import ValidationError
 
 __all__ = ["build_model"]
-
-DEFAULT_CHUNK = 1 << 16  # Transitions per rollout call: bounds the intermediates' memory.
 
 
 def check_build(

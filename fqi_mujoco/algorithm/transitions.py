@@ -23,6 +23,8 @@ from fqi_mujoco.errors import ValidationError
 
 __all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
+DEFAULT_CHUNK = 1 << 16  # Transitions per rollout call: bounds the intermediates' memory.
+
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Block:
@@ -67,7 +69,7 @@ def build_block(
   action_repeat: int = 1,
   rewards: RewardFunction | None = None,
   n_threads: int | None = None,
-  chunk_size: int = 1 << 16,
+  chunk_size: int = DEFAULT_CHUNK,
   progress: Callable[[int, int], object] | None = None,
 ) -> Block:
   """Transitions start..stop-1 (r = i * M + j), in chunks of chunk_size from `start`.

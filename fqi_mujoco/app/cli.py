@@ -392,8 +392,14 @@ def _add_benchmark(sub: Any) -> None:
     "--controllers",
     default="fqi,fqi-greedy,lqr,mpc",
     metavar="NAME,...",
-    help="built-in entries (fqi, fqi-greedy, lqr, mpc) and package.module:factory "
-    "(default fqi,fqi-greedy,lqr,mpc)",
+    help="built-in entries (fqi, fqi-greedy, lqr, mpc, sac with the rl extra) and "
+    "package.module:factory (default fqi,fqi-greedy,lqr,mpc)",
+  )
+  p.add_argument(
+    "--train-steps",
+    type=_positive_int,
+    default=100_000,
+    help="a learned entry's (sac) training budget, environment steps (default 100000)",
   )
   p.add_argument(
     "--episodes",

@@ -380,6 +380,7 @@ def benchmark(args: argparse.Namespace, reporter: Reporter) -> int:
     seed=args.seed,
     starts=scoring.ARM_STARTS if args.starts is None else args.starts,
     videos=not args.no_video,
+    train_steps=args.train_steps,
     **_grid_options(args, reporter),
   )
   reporter.end_line()

@@ -41,6 +41,7 @@ class EntryCell:
   seed: int
   starts: int
   root: str
+  train_steps: int = controllers.sac.DEFAULT_TRAIN_STEPS
 
   @property
   def key(self) -> str:
@@ -54,22 +55,37 @@ class EntryCell:
       "episodes": self.episodes,
       "seed": self.seed,
       "starts": self.starts,
+      # Only a learned entry's result depends on the budget; the others' cells are kept.
+      **({"train_steps": self.train_steps} if self.controller in controllers.LEARNED else {}),
     }
 
   def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
     log(f"preparing {self.controller} on {self.problem.name}")
+    root = pathlib.Path(self.root)
+    options = controllers.EntryOptions(self.train_steps, models=root / "models", log=log)
+    make = controllers.entry(self.controller, options)
+    made: list[Any] = []
+
+    def keep(problem: Problem) -> Any:
+      made.append(make(problem))
+      return made[-1]
+
     row, first = scoring.score(
-      controllers.entry(self.controller),
-      self.problem,
-      episodes=self.episodes,
-      seed=self.seed,
-      starts=self.starts,
+      keep, self.problem, episodes=self.episodes, seed=self.seed, starts=self.starts
     )
     trajectory_file = f"trajectories/{self.key}.npz"
-    path = pathlib.Path(self.root) / trajectory_file
+    path = root / trajectory_file
     path.parent.mkdir(parents=True, exist_ok=True)
     _save_trajectory(path, first.head(_VIDEO_SECONDS))
-    return {"row": {"controller": self.controller, **row}, cells.OUTPUTS: [trajectory_file]}
+    # A learned entry's saved model and its record, and its learning curve for the plot.
+    files = [str(f.relative_to(root)) for f in getattr(made[0], "files", list)()]
+    curve = getattr(made[0], "curve", None)
+    if curve is not None:
+      row["learning_curve"] = dataclasses.asdict(curve.thinned())
+    return {
+      "row": {"controller": self.controller, **row},
+      cells.OUTPUTS: [trajectory_file, *files],
+    }
 
 
 def _save_trajectory(path: pathlib.Path, trajectory: closed_loop.Trajectory) -> None:
@@ -122,7 +138,7 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
   return markdown.table(_HEADER, _table_cells(rows))
 
 
-def _page(rows: Sequence[dict[str, Any]], videos: dict[str, str]) -> str:
+def _page(rows: Sequence[dict[str, Any]], videos: dict[str, str], learned: bool) -> str:
   """index.html: the table, the plots and the videos, all relative to the folder."""
   head = "".join(f"<th>{html.escape(h)}</th>" for h in _HEADER.split(" | "))
   body = [
@@ -134,6 +150,11 @@ def _page(rows: Sequence[dict[str, Any]], videos: dict[str, str]) -> str:
     f"<figcaption>{html.escape(name)}</figcaption></figure>"
     for name, src in videos.items()
   )
+  learning = (
+    '<h2>Learning curves</h2><img src="learning.png" alt="return against environment steps">'
+    if learned
+    else ""
+  )
   return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>fqi-mujoco controllers benchmark</title>
 <style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}
@@ -143,6 +164,7 @@ video{{width:320px}}</style></head><body>
 <table id="results"><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>
 <h2>Returns</h2><img src="returns.png" alt="interquartile mean and interval per problem">
 <h2>Return against compute</h2><img src="compute.png" alt="return against compute">
+{learning}
 <h2>Videos</h2>{clips}
 <script>
 for (const v of document.querySelectorAll("video")) {{
@@ -176,6 +198,7 @@ def run(
   seed: int = 100,
   starts: int = scoring.ARM_STARTS,
   videos: bool = True,
+  train_steps: int = controllers.sac.DEFAULT_TRAIN_STEPS,
   runner: cells.Runner = cells.Runner(),
   option: str = "out",
 ) -> dict[str, Any]:
@@ -192,7 +215,9 @@ def run(
     if twice:
       raise ValidationError(f"{what} must be listed once each, got {', '.join(twice)} twice")
   for name in entries:
-    controllers.entry(name)  # Refuses an unknown one before any work.
+    controllers.entry(name)  # Refuses an unknown one, or a missing extra, before any work.
+  if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
+    raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
   evaluation.check_protocol(episodes=episodes, seed=seed)
   n_starts = len(study.starts())
   if isinstance(starts, bool) or not isinstance(starts, int) or not 1 <= starts <= n_starts:
@@ -200,16 +225,26 @@ def run(
   runner.check()
   with ResultsDirectory(out, option=option, manifest=BENCHMARK_JSON, resumable=True) as results:
     root = results.root
-    grid = [EntryCell(e, p, episodes, seed, starts, str(root)) for p in chosen for e in entries]
+    grid = [
+      EntryCell(e, p, episodes, seed, starts, str(root), train_steps)
+      for p in chosen
+      for e in entries
+    ]
     outcome = runner.run(grid, store=root / "cells", root=root)
     rows = [result["row"] for result in outcome]
-    for cell in grid:
+    for cell, result in zip(grid, outcome):
       results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
-      results.add(f"trajectories/{cell.key}", root / "trajectories" / f"{cell.key}.npz")
+      for name in result[cells.OUTPUTS]:
+        results.add(name.removesuffix(".npz"), root / name)
     from fqi_mujoco.rendering import charts  # noqa: PLC0415
 
     results.add("returns", charts.benchmark_returns_figure(rows, results.path("returns.png")))
     results.add("compute", charts.compute_figure(rows, results.path("compute.png")))
+    learned = [r for r in rows if "learning_curve" in r]
+    if learned:
+      results.add(
+        "learning_curves", charts.learning_curves_figure(learned, results.path("learning.png"))
+      )
     json_file.write_text(results.path("benchmark.md"), markdown_table(rows))
     results.add("table", results.path("benchmark.md"))
     clips: dict[str, str] = {}
@@ -218,7 +253,7 @@ def run(
         runner.log(f"video: {cell.key}")
         results.add(f"videos/{cell.key}", _video(cell, results))
         clips[f"{cell.controller} on {cell.problem.name}"] = f"videos/{cell.key}.mp4"
-    json_file.write_text(results.path("index.html"), _page(rows, clips))
+    json_file.write_text(results.path("index.html"), _page(rows, clips, bool(learned)))
     results.add("page", results.path("index.html"))
     payload = {
       "protocol": scoring.__doc__,

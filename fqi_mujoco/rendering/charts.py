@@ -134,3 +134,34 @@ def compute_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[st
   ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
   figure.suptitle("What each entry's score costs")
   return save(figure, path)
+
+
+def learning_curves_figure(
+  rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]
+) -> pathlib.Path:
+  """Each learned entry's training episodes' returns against environment steps, per problem.
+
+  Each row's `learning_curve` is {"steps": [...], "returns": [...]}; the line is the
+  running mean of 10 episodes, the dots the episodes themselves.
+  """
+  problems = sorted({r["problem"] for r in rows})
+  figure = Figure(figsize=(4.2 * len(problems), 3.6))
+  figure.subplots_adjust(left=0.08, right=0.98, top=0.84, bottom=0.16, wspace=0.3)
+  axes = np.atleast_1d(figure.subplots(1, len(problems)))
+  for ax, problem in zip(axes, problems):
+    for r in (r for r in rows if r["problem"] == problem):
+      steps = np.asarray(r["learning_curve"]["steps"], dtype=float)
+      returns = np.asarray(r["learning_curve"]["returns"], dtype=float)
+      (line,) = ax.plot([], [], label=r["controller"])
+      ax.plot(steps, returns, ".", ms=2, alpha=0.4, color=line.get_color())
+      if len(returns):
+        window = min(10, len(returns))
+        running = np.convolve(returns, np.ones(window) / window, mode="valid")
+        line.set_data(steps[window - 1 :], running)
+    ax.set_title(problem, fontsize=10)
+    ax.set_xlabel("environment steps")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+  axes[0].set_ylabel("training episode's return")
+  figure.suptitle("Learning curves (running mean of 10 episodes)")
+  return save(figure, path)

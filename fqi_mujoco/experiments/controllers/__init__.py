@@ -3,22 +3,49 @@
 A built-in entry is made for the problem it is scored on (fuzzy Q-iteration solves that
 problem's registered partition); a user's entry is `package.module:factory`, a callable
 with no arguments that returns a controller (`interface.Controller`), imported as is:
-nothing in the project changes to enter one.
+nothing in the project changes to enter one. A learned entry (`sac`) also takes the
+options of its training (`EntryOptions`).
 """
 
 from collections.abc import Callable
+import dataclasses
 import importlib
+import pathlib
 from typing import Any
 
 from fqi_mujoco.algorithm.policy import PolicyKind
 from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.experiments.controllers import sac
 from fqi_mujoco.experiments.controllers.fqi import FuzzyQIteration
 from fqi_mujoco.experiments.controllers.interface import Controller
 from fqi_mujoco.experiments.controllers.lqr import LQR
 from fqi_mujoco.experiments.controllers.mpc import SamplingMPC
+from fqi_mujoco.experiments.controllers.sac import DEFAULT_TRAIN_STEPS, SoftActorCritic
 from fqi_mujoco.experiments.problems import Problem
 
-__all__ = ["BUILT_IN", "DEFAULTS", "entry"]
+__all__ = ["BUILT_IN", "DEFAULTS", "EntryOptions", "entry", "LEARNED"]
+
+
+@dataclasses.dataclass(frozen=True)
+class EntryOptions:
+  """What a learned entry needs beyond the problem.
+
+  Attributes:
+    train_steps: its training budget, environment steps.
+    models: the folder its trained models are saved in (and reused from), None for none.
+    log: where its training's plain progress lines go.
+  """
+
+  train_steps: int = DEFAULT_TRAIN_STEPS
+  models: pathlib.Path | None = None
+  log: Callable[[str], object] = lambda _: None
+
+  def model_path(self, entry: str, problem: Problem) -> pathlib.Path | None:
+    """Where `entry`'s model of `problem` is saved: MODELS/ENTRY--DOMAIN-TASK.zip."""
+    if self.models is None:
+      return None
+    return self.models / f"{entry}--{problem.domain}-{problem.task}.zip"
+
 
 # The baselines' settings, each chosen by its tuning sweep on the tuning seeds
 # (`experiments/tuning.py`; the tables are in the README). LQR's gain depends only on the
@@ -30,24 +57,36 @@ DEFAULTS: dict[str, dict[str, Any]] = {
   "mpc": {"samples": 32, "horizon_s": 1.0, "noise": 0.05, "knots": 4},
 }
 
-# name -> make(problem) -> controller.
-BUILT_IN: dict[str, Callable[[Problem], Controller]] = {
-  "fqi": lambda problem: FuzzyQIteration(problem, PolicyKind.INTERPOLATED),
-  "fqi-greedy": lambda problem: FuzzyQIteration(problem, PolicyKind.GREEDY),
-  "lqr": lambda problem: LQR(**DEFAULTS["lqr"]),
-  "mpc": lambda problem: SamplingMPC(**DEFAULTS["mpc"]),
+# name -> make(problem, options) -> controller.
+BUILT_IN: dict[str, Callable[[Problem, EntryOptions], Controller]] = {
+  "fqi": lambda problem, _: FuzzyQIteration(problem, PolicyKind.INTERPOLATED),
+  "fqi-greedy": lambda problem, _: FuzzyQIteration(problem, PolicyKind.GREEDY),
+  "lqr": lambda problem, _: LQR(**DEFAULTS["lqr"]),
+  "mpc": lambda problem, _: SamplingMPC(**DEFAULTS["mpc"]),
+  "sac": lambda problem, options: SoftActorCritic(
+    problem,
+    train_steps=options.train_steps,
+    model_path=options.model_path("sac", problem),
+    log=options.log,
+  ),
 }
 
+# The entries that learn from environment steps: their cells depend on the training budget.
+LEARNED = frozenset({"sac"})
 
-def entry(name: str) -> Callable[[Problem], Controller]:
+
+def entry(name: str, options: EntryOptions = EntryOptions()) -> Callable[[Problem], Controller]:
   """The maker of the entry `name`: a built-in, or `package.module:factory`.
 
   Raises:
-    ValidationError: an unknown name, or a module path that does not import or does not
-      name a callable.
+    ValidationError: an unknown name, a module path that does not import or does not
+      name a callable, or a learned entry whose optional extra is missing.
   """
   if name in BUILT_IN:
-    return BUILT_IN[name]
+    if name == "sac":
+      sac.check_available()
+    make = BUILT_IN[name]
+    return lambda problem: make(problem, options)
   if ":" not in name:
     raise ValidationError(
       f"--controllers entries must be one of {sorted(BUILT_IN)} or package.module:factory, "

@@ -1,0 +1,262 @@
+"""Soft Actor-Critic as a benchmark entry: a policy learned from environment steps.
+
+Haarnoja, Zhou, Abbeel, Levine, "Soft Actor-Critic: Off-Policy Maximum Entropy Deep
+Reinforcement Learning with a Stochastic Actor" (ICML 2018), as Stable-Baselines3 implements
+it (Raffin et al., JMLR 2021), with its default settings, trained through the task's
+Gymnasium environment (`fqi_mujoco.gymnasium_env`) for a budget counted in environment
+steps. It needs the optional extra `pip install -e '.[rl]'` (Stable-Baselines3 and torch);
+nothing imports them without it.
+
+The policy acts on the task's observation. At each control step the controller computes
+that observation from the observed (qpos, qvel) on its own nominal copy of the task, as a
+real controller computes its features from its sensors, never from the plant.
+
+A trained model is saved (`PATH.zip`, Stable-Baselines3's format) beside its record
+(`PATH.json`: the settings, the training's wall time and the learning curve). A later
+`prepare` with the same settings loads it instead of training again, and reports the
+training's recorded cost.
+"""
+
+from collections.abc import Callable
+import dataclasses
+import importlib.util
+import json
+import pathlib
+import sys
+import time
+from typing import Any
+
+from dm_control.rl import control
+import numpy as np
+
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.experiments.controllers.interface import Preparation
+from fqi_mujoco.experiments.problems import Problem
+from fqi_mujoco.storage import json_file
+from fqi_mujoco.storage.atomic import atomic_path
+
+__all__ = ["SoftActorCritic", "available", "DEFAULT_TRAIN_STEPS"]
+
+DEFAULT_TRAIN_STEPS = 100_000
+_CURVE_POINTS = 200  # The learning curve's stored episodes, at most (evenly thinned).
+
+
+def available() -> bool:
+  """Whether the optional extra is installed (`pip install -e '.[rl]'`)."""
+  return all(importlib.util.find_spec(m) is not None for m in ("stable_baselines3", "torch"))
+
+
+def check_available() -> None:
+  """Refuses the entry where the extra is missing, before any work.
+
+  Raises:
+    ValidationError: Stable-Baselines3 or torch is not installed.
+  """
+  if not available():
+    raise ValidationError(
+      "--controllers sac needs Stable-Baselines3 and torch: pip install -e '.[rl]'"
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class Curve:
+  """The learning curve: each training episode's return, against the environment steps."""
+
+  steps: list[int]
+  returns: list[float]
+
+  def thinned(self, points: int = _CURVE_POINTS) -> "Curve":
+    if len(self.steps) <= points:
+      return self
+    keep = np.unique(np.linspace(0, len(self.steps) - 1, points).round().astype(int))
+    return Curve([self.steps[i] for i in keep], [self.returns[i] for i in keep])
+
+
+class _Progress:
+  """Training progress: a tqdm bar with an ETA on a terminal, else a line each tenth."""
+
+  def __init__(self, total: int, label: str, log: Callable[[str], object]):
+    self.total, self.label, self.log = total, label, log
+    self._next_line = total / 10
+    self._started = time.monotonic()
+    self._bar = None
+    if sys.stderr.isatty():
+      from tqdm import tqdm  # noqa: PLC0415  # Stable-Baselines3 depends on it.
+
+      self._bar = tqdm(total=total, desc=label, unit="step", file=sys.stderr)
+
+  def update(self, done: int) -> None:
+    if self._bar is not None:
+      self._bar.update(done - self._bar.n)
+    elif done >= self._next_line or done == self.total:
+      elapsed = time.monotonic() - self._started
+      left = elapsed / max(done, 1) * (self.total - done)
+      self.log(f"{self.label}: {done:,}/{self.total:,} steps, {done / elapsed:.0f} steps/s, "
+               f"about {left:.0f} s left")  # fmt: skip
+      self._next_line += self.total / 10
+
+  def close(self) -> None:
+    if self._bar is not None:
+      self._bar.close()
+
+
+class SoftActorCritic:
+  """SAC (Stable-Baselines3's defaults) trained on the problem's task, as a controller.
+
+  Args:
+    problem: the task to train on (its Gymnasium environment, its task_kwargs).
+    train_steps: the training budget, environment steps (control steps).
+    seed: the training's seed (networks, replay sampling, and the training episodes' starts).
+    model_path: where the trained model is saved (and loaded from when its record's
+      settings match); None keeps it in memory only.
+    log: where plain progress lines go when stderr is not a terminal.
+  """
+
+  def __init__(
+    self,
+    problem: Problem,
+    *,
+    train_steps: int = DEFAULT_TRAIN_STEPS,
+    seed: int = 0,
+    model_path: pathlib.Path | None = None,
+    log: Callable[[str], object] = lambda _: None,
+  ):
+    if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
+      raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
+    check_available()
+    self.problem, self.train_steps, self.seed = problem, train_steps, seed
+    self.model_path, self.log = model_path, log
+    self._policy: Any = None
+    self._observer: control.Environment | None = None
+    self.curve: Curve | None = None
+    self.train_seconds: float | None = None
+
+  def settings(self) -> dict[str, Any]:
+    """What decides the trained model: a saved one with other settings is not reused."""
+    return {
+      "algorithm": "SAC",
+      "library": "stable-baselines3 defaults",
+      "problem": self.problem.settings(),
+      "train_steps": self.train_steps,
+      "seed": self.seed,
+    }
+
+  def _record_path(self) -> pathlib.Path | None:
+    return None if self.model_path is None else self.model_path.with_suffix(".json")
+
+  def _load_saved(self) -> bool:
+    record_path, model_path = self._record_path(), self.model_path
+    if record_path is None or model_path is None:
+      return False
+    if not (record_path.is_file() and model_path.is_file()):
+      return False
+    try:
+      record = json.loads(record_path.read_text())
+    except ValueError:
+      return False
+    if record.get("settings") != self.settings():
+      return False
+    from stable_baselines3 import SAC  # noqa: PLC0415  # The optional extra.
+
+    self._policy = SAC.load(model_path, device="cpu")
+    self.curve = Curve(record["curve"]["steps"], record["curve"]["returns"])
+    self.train_seconds = float(record["train_seconds"])
+    return True
+
+  def _train(self) -> None:
+    from stable_baselines3 import SAC  # noqa: PLC0415
+    from stable_baselines3.common.callbacks import BaseCallback  # noqa: PLC0415
+    from stable_baselines3.common.monitor import Monitor  # noqa: PLC0415
+    import torch  # noqa: PLC0415  # The optional extra.
+
+    from fqi_mujoco.gymnasium_env import DmControlEnv  # noqa: PLC0415
+
+    torch.set_num_threads(1)  # One core, as each cell's other work; and reproducible.
+    env = Monitor(
+      DmControlEnv(self.problem.domain, self.problem.task, dict(self.problem.task_kwargs))
+    )
+    curve = Curve([], [])
+    progress = _Progress(self.train_steps, f"sac on {self.problem.name}", self.log)
+
+    class _Record(BaseCallback):
+      def _on_step(self) -> bool:
+        for info in self.locals.get("infos", []):
+          if "episode" in info:
+            curve.steps.append(int(self.num_timesteps))
+            curve.returns.append(float(info["episode"]["r"]))
+        progress.update(int(self.num_timesteps))
+        return True
+
+    start = time.perf_counter()
+    model = SAC("MlpPolicy", env, seed=self.seed, device="cpu", verbose=0)
+    try:
+      model.learn(total_timesteps=self.train_steps, callback=_Record())
+    finally:
+      progress.close()
+    self.train_seconds = time.perf_counter() - start
+    self.curve, self._policy = curve, model
+    if self.model_path is not None:
+      self._save(model)
+
+  def _save(self, model: Any) -> None:
+    assert self.model_path is not None and self.curve is not None
+    self.model_path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(self.model_path) as tmp:
+      model.save(tmp)  # tmp ends in .zip, so Stable-Baselines3 writes to it as named.
+    record = {
+      "settings": self.settings(),
+      "train_seconds": self.train_seconds,
+      "curve": dataclasses.asdict(self.curve.thinned()),
+    }
+    record_path = self._record_path()
+    assert record_path is not None
+    json_file.write_json(record_path, record)
+
+  def files(self) -> list[pathlib.Path]:
+    """The files this controller wrote or loaded: its model and its record."""
+    record_path = self._record_path()
+    if self.model_path is None or record_path is None:
+      return []
+    return [self.model_path, record_path]
+
+  def prepare(self, env: control.Environment) -> Preparation:
+    del env  # Trained on its own environment of the problem's task (the same nominal one).
+    loaded = self._load_saved()
+    if not loaded:
+      self._train()
+    self._observer = self.problem.environment()
+    self._observer.reset()
+    assert self.curve is not None
+    return Preparation(
+      offline_transitions=self.train_steps,
+      settings={
+        **{k: v for k, v in self.settings().items() if k != "problem"},
+        "train_seconds": self.train_seconds,
+        "loaded_saved_model": loaded,
+        "final_training_returns_mean": (
+          float(np.mean(self.curve.returns[-10:])) if self.curve.returns else None
+        ),
+      },
+    )
+
+  def observation(self, state: np.ndarray) -> np.ndarray:
+    """The task's flat observation of the state (qpos, qvel), on the controller's own copy."""
+    assert self._observer is not None
+    physics = self._observer.physics
+    nq = physics.model.nq
+    with physics.reset_context():  # Sets the state and recomputes what depends on it.
+      physics.data.qpos[:] = state[:nq]
+      physics.data.qvel[:] = state[nq:]
+    observation = self._observer.task.get_observation(physics)
+    return np.concatenate([np.asarray(v, dtype=np.float64).ravel() for v in observation.values()])
+
+  def reset(self) -> None:
+    pass
+
+  def __call__(self, state: np.ndarray) -> np.ndarray:
+    if self._policy is None or self._observer is None:
+      raise RuntimeError("prepare(env) must run before the controller acts")
+    action, _ = self._policy.predict(self.observation(np.asarray(state)), deterministic=True)
+    spec = self._observer.action_spec()
+    # The policy's squashed float32 action may pass a bound by an ulp of float32.
+    return np.clip(np.asarray(action, dtype=np.float64), spec.minimum, spec.maximum)

@@ -1,0 +1,86 @@
+"""The learned entry: SAC trains through Gymnasium, saves its model, and scores by the protocol.
+
+These need the optional extra `.[rl]` (Stable-Baselines3, torch); CI installs it, so a
+missing extra fails here instead of hiding behind a skip.
+"""
+
+import importlib.util
+import json
+
+import numpy as np
+import pytest
+
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.experiments import benchmark, controllers, problems, scoring
+from fqi_mujoco.experiments.controllers import sac
+from fqi_mujoco.storage.results_dir import check_listed_files
+
+_ARM = problems.get("two_link_arm", "stabilize")
+
+
+def test_the_rl_extra_is_installed():
+  assert sac.available(), "pip install -e '.[rl]' (CI installs it)"
+
+
+def test_a_short_training_saves_a_model_that_scores_through_the_protocol(tmp_path):
+  # 300 steps: one and a half of the arm's 10 s training episodes.
+  payload = benchmark.run(
+    tmp_path / "b", entries=["sac"], chosen=[_ARM], starts=2, videos=False, train_steps=300
+  )
+  (row,) = payload["rows"]
+  assert row["offline_transitions"] == 300 and row["settings"]["train_steps"] == 300
+  assert row["settings"]["loaded_saved_model"] is False
+  assert len(row["learning_curve"]["steps"]) == 1  # One finished training episode.
+  assert row["learning_curve"]["steps"][0] == 200
+  model = tmp_path / "b" / "models" / "sac--two_link_arm-stabilize.zip"
+  record = json.loads(model.with_suffix(".json").read_text())
+  assert record["settings"]["train_steps"] == 300 and record["train_seconds"] > 0
+  assert (tmp_path / "b" / "learning.png").stat().st_size > 0
+  assert 'src="learning.png"' in (tmp_path / "b" / "index.html").read_text()
+  assert check_listed_files(tmp_path / "b", manifest="benchmark.json") == []
+  # The saved model, loaded by a fresh entry (no training), scores the same returns.
+  options = controllers.EntryOptions(train_steps=300, models=model.parent)
+  again, _ = scoring.score(controllers.entry("sac", options), _ARM, episodes=1, seed=0, starts=2)
+  assert again["settings"]["loaded_saved_model"] is True
+  assert again["returns"] == row["returns"]
+  # Another budget is another model: the saved one is not reused for it.
+  other = sac.SoftActorCritic(_ARM, train_steps=301, model_path=model)
+  assert other._load_saved() is False
+
+
+def test_training_is_reproducible_from_its_seed():
+  def actions(seed):
+    controller = sac.SoftActorCritic(_ARM, train_steps=150, seed=seed)
+    controller.prepare(_ARM.environment())
+    return np.array([controller(np.array([0.5, -1.0, 0.2, 0.1 * k])) for k in range(5)])
+
+  np.testing.assert_array_equal(actions(0), actions(0))
+  assert not np.array_equal(actions(0), actions(1))
+
+
+def test_the_policy_sees_the_tasks_observation_computed_from_the_state():
+  # Cartpole's observation (cart position, pole cos/sin, velocities) is not the state: the
+  # controller computes it on its own copy of the task from the observed (qpos, qvel).
+  problem = problems.get("cartpole", "swingup")
+  controller = sac.SoftActorCritic(problem, train_steps=1)
+  controller.prepare(problem.environment())
+  env = problem.environment(random=3)
+  time_step = env.reset()
+  rng = np.random.default_rng(0)
+  for _ in range(20):
+    state = np.concatenate([env.physics.data.qpos, env.physics.data.qvel])
+    flat = np.concatenate([np.ravel(v) for v in time_step.observation.values()])
+    np.testing.assert_array_equal(controller.observation(state), flat)
+    time_step = env.step(rng.uniform(-1, 1, 1))
+
+
+def test_bad_budgets_and_a_missing_extra_are_clear_errors(monkeypatch):
+  for bad in (0, -5, 1.5, True):
+    with pytest.raises(ValidationError, match="train_steps must be a positive integer"):
+      sac.SoftActorCritic(_ARM, train_steps=bad)
+  real = importlib.util.find_spec
+  monkeypatch.setattr(
+    importlib.util, "find_spec", lambda name, *a: None if name == "torch" else real(name, *a)
+  )
+  with pytest.raises(ValidationError, match=r"needs Stable-Baselines3 and torch: pip install"):
+    controllers.entry("sac")

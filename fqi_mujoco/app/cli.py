@@ -1,5 +1,5 @@
 """The command line: `fqi-mujoco reproduce | solve | rollout | evaluate | leaderboard |
-study | benchmark | specs | bench`.
+study | benchmark | robustness | specs | bench`.
 
 Option defaults and choices come from the settings dataclasses and enums of the layers
 below (their one home). No option can be abbreviated, in any subcommand. Exit status: 0
@@ -149,6 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
   _add_rollout(sub, d, [k.value for k in PolicyKind])  # INTERPOLATED first: the default.
   _add_study(sub)
   _add_benchmark(sub)
+  _add_robustness(sub)
   _add_specs(sub)
   _add_bench(sub)
   return parser
@@ -421,6 +422,44 @@ def _add_benchmark(sub: Any) -> None:
   _quiet(p)
 
 
+def _add_robustness(sub: Any) -> None:
+  """The `robustness` subcommand's options."""
+  p = _grid_parser(sub, "robustness", "score controllers on perturbed plants (Real AI Gym's five)")
+  p.set_defaults(problems="two_link_arm/stabilize,pendulum/swingup,cartpole/balance")
+  p.add_argument(
+    "--controllers",
+    default="fqi,fqi-greedy,lqr,mpc",
+    metavar="NAME,...",
+    help="entries as benchmark takes them (default fqi,fqi-greedy,lqr,mpc); sac where "
+    "--models holds its trained model",
+  )
+  p.add_argument(
+    "--criteria",
+    default="model,measurement_noise,torque_noise,torque_response,delay",
+    metavar="NAME,...",
+    help="a subset of model,measurement_noise,torque_noise,torque_response,delay (default all)",
+  )
+  p.add_argument(
+    "--steps", type=_positive_int, default=21, help="values per criterion, odd (default 21)"
+  )
+  p.add_argument(
+    "--starts", type=_positive_int, default=5, help="starts per value, at least 5 (default 5)"
+  )
+  p.add_argument(
+    "--seed", type=_non_negative_int, default=100, help="first start's seed (default 100)"
+  )
+  p.add_argument(
+    "--models",
+    type=str,
+    default=None,
+    metavar="DIR",
+    help="a benchmark's models/ folder: the learned entries' trained models",
+  )
+  p.add_argument("--no-video", action="store_true", help="skip the videos")
+  _ray_option(p)
+  _quiet(p)
+
+
 def _add_specs(sub: Any) -> None:
   """The `specs` subcommand's options."""
   p = sub.add_parser("specs", help="print the environment's specs and timing")
@@ -450,7 +489,7 @@ def _renders(command: str, argv: list[str]) -> bool:
   video = any(a == "--video" or a.startswith("--video=") for a in argv)
   no_video = "--no-video" in argv
   return (
-    (command in ("reproduce", "leaderboard", "benchmark") and not no_video)
+    (command in ("reproduce", "leaderboard", "benchmark", "robustness") and not no_video)
     or (command in ("rollout", "evaluate") and video)
     or command == "bench"
   )
@@ -500,6 +539,7 @@ def _what_is_complete(args: argparse.Namespace) -> str:
     "reproduce": "results.json",
     "leaderboard": "leaderboard.json",
     "benchmark": "benchmark.json",
+    "robustness": "robustness.json",
   }
   manifest = "study.json" if args.command == "study" else manifests.get(args.command)
   if manifest is not None:

@@ -388,6 +388,29 @@ def benchmark(args: argparse.Namespace, reporter: Reporter) -> int:
   return 0
 
 
+def robustness(args: argparse.Namespace, reporter: Reporter) -> int:
+  # scipy.stats and the controllers: only for this command.
+  from fqi_mujoco.experiments import robustness as robustness_lib  # noqa: PLC0415
+
+  chosen = _chosen(args)
+  criteria = [name for name in args.criteria.split(",") if name]
+  payload = robustness_lib.run(
+    pathlib.Path(args.out),
+    entries=[name for name in args.controllers.split(",") if name],
+    chosen=chosen,
+    criteria=criteria,
+    steps=args.steps,
+    starts=args.starts,
+    seed=args.seed,
+    videos=not args.no_video,
+    models=None if args.models is None else pathlib.Path(args.models),
+    **_grid_options(args, reporter),
+  )
+  reporter.end_line()
+  print(robustness_lib.markdown_tables(payload["scores"], criteria), end="")
+  return 0
+
+
 def _grid_options(args: argparse.Namespace, reporter: Reporter) -> dict[str, Any]:
   """What every grid command passes its experiment: the engine, the folder's option, the log."""
   engine = "local" if args.ray is None else "ray"

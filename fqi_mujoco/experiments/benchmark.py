@@ -15,14 +15,10 @@ import pathlib
 import re
 from typing import Any
 
-import numpy as np
-
-from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import cells, controllers, evaluation, scoring, study
+from fqi_mujoco.experiments import cells, controllers, evaluation, scoring, study, trajectory_files
 from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.storage import json_file, markdown, provenance
-from fqi_mujoco.storage.atomic import atomic_path
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 
 __all__ = ["run", "markdown_table", "BENCHMARK_JSON"]
@@ -76,7 +72,7 @@ class EntryCell:
     trajectory_file = f"trajectories/{self.key}.npz"
     path = root / trajectory_file
     path.parent.mkdir(parents=True, exist_ok=True)
-    _save_trajectory(path, first.head(_VIDEO_SECONDS))
+    trajectory_files.save(path, first.head(_VIDEO_SECONDS))
     # A learned entry's saved model and its record, and its learning curve for the plot.
     files = [str(f.relative_to(root)) for f in getattr(made[0], "files", list)()]
     curve = getattr(made[0], "curve", None)
@@ -86,26 +82,6 @@ class EntryCell:
       "row": {"controller": self.controller, **row},
       cells.OUTPUTS: [trajectory_file, *files],
     }
-
-
-def _save_trajectory(path: pathlib.Path, trajectory: closed_loop.Trajectory) -> None:
-  arrays = {f.name: getattr(trajectory, f.name) for f in dataclasses.fields(trajectory)}
-  if arrays["in_goal"] is None:
-    del arrays["in_goal"]
-  with atomic_path(path) as tmp:
-    np.savez(tmp, **arrays)
-
-
-def _load_trajectory(path: pathlib.Path) -> closed_loop.Trajectory:
-  with np.load(path) as f:
-    return closed_loop.Trajectory(
-      times=f["times"],
-      states=f["states"],
-      actions=f["actions"],
-      rewards=f["rewards"],
-      in_goal=f.get("in_goal"),
-      gamma=float(f["gamma"]),
-    )
 
 
 _HEADER = (
@@ -180,7 +156,7 @@ for (const v of document.querySelectorAll("video")) {{
 def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
   from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
 
-  trajectory = _load_trajectory(results.root / f"trajectories/{cell.key}.npz")
+  trajectory = trajectory_files.load(results.root / f"trajectories/{cell.key}.npz")
   env = cell.problem.environment()
   fps = 1.0 / env.control_timestep()
   while fps > 30:  # A frame every few control steps, a whole number of physics steps.

@@ -22,6 +22,7 @@ from fqi_mujoco.algorithm.physics_partition import Spacing, partition_from_physi
 from fqi_mujoco.algorithm.q_iteration import Algorithm
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import environments, paper_setup
+from fqi_mujoco.experiments.success import Success
 
 __all__ = ["Problem", "PROBLEMS", "get"]
 
@@ -54,6 +55,8 @@ class Problem:
     task_kwargs: passed to the task (as a tuple of pairs, so the problem stays hashable).
     target: the mean return over 10 episodes the defaults are meant to reach.
     budget_s: the time the defaults should build and solve in on 2 cores.
+    success: what a successful run is (`success.Success`), written before any result:
+      the robustness scores and the arm's benchmark successes count it.
   """
 
   domain: str
@@ -72,6 +75,7 @@ class Problem:
   task_kwargs: tuple[tuple[str, Any], ...] = ()
   target: float | None = None
   budget_s: float | None = None
+  success: Success | None = None
 
   @property
   def name(self) -> str:
@@ -79,7 +83,9 @@ class Problem:
 
   def settings(self) -> dict[str, Any]:
     """Every field, as JSON can hold it (enums by value, tuples as lists, inf as a string)."""
-    return {f.name: _jsonable(getattr(self, f.name)) for f in dataclasses.fields(self)}
+    out = {f.name: _jsonable(getattr(self, f.name)) for f in dataclasses.fields(self)}
+    out["success"] = None if self.success is None else self.success.description()
+    return out
 
   def environment(self, **task_kwargs: Any) -> control.Environment:
     """A fresh environment of the problem's task (extra task_kwargs, e.g. random=seed)."""
@@ -159,6 +165,7 @@ def arm_problem(
     cores=cores,
     gamma=paper_setup.GAMMA,
     target=None,
+    success=Success("goal_box"),
   )
 
 
@@ -174,6 +181,7 @@ def _cartpole(task: str, *, target: float) -> Problem:
     gamma=0.99,
     target=target,
     budget_s=180,
+    success=Success("pole_and_rails", angle_deg=12.0, pole="hinge_1", cart="slider"),
   )
 
 
@@ -189,6 +197,7 @@ PROBLEMS: Mapping[tuple[str, str], Problem] = {
       gamma=0.99,
       target=850,
       budget_s=60,
+      success=Success("upright", angle_deg=30.0, pole="hinge"),
     ),
     _cartpole("balance", target=980),
     _cartpole("swingup", target=840),

@@ -30,6 +30,7 @@ from fqi_mujoco.algorithm import closed_loop, state
 from fqi_mujoco.experiments import paper_setup, study
 from fqi_mujoco.experiments.controllers.interface import Controller, Preparation
 from fqi_mujoco.experiments.problems import Problem
+from fqi_mujoco.experiments.success import Success
 
 __all__ = ["score", "iqm_interval", "torque_criteria", "ARM_SECONDS", "ARM_STARTS", "FINAL_SECOND"]
 
@@ -131,7 +132,7 @@ def _arm_runs(timed: _Timed, problem: Problem, starts: int) -> _Runs:
   returns, records, first = [], [], None
   kwargs = {**dict(problem.task_kwargs), "time_limit": ARM_SECONDS}
   env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK, task_kwargs=kwargs)
-  final = int(round(FINAL_SECOND / env.control_timestep()))
+  success = problem.success or Success("goal_box", final_s=FINAL_SECOND)
   for x0 in study.starts()[:starts]:
     timed.controller.reset()
     trajectory = closed_loop.closed_loop(
@@ -142,7 +143,7 @@ def _arm_runs(timed: _Timed, problem: Problem, starts: int) -> _Runs:
     records.append(
       {
         "x0": [float(v) for v in x0],
-        "success": bool(trajectory.in_goal[-(final + 1) :].all()),
+        "success": success.holds(trajectory.states, env),
         "time_to_goal_s": trajectory.time_to_goal_s,
         "discounted_return": trajectory.discounted_return,
         **torque_criteria(trajectory, 2),

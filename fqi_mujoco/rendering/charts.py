@@ -165,3 +165,55 @@ def learning_curves_figure(
   axes[0].set_ylabel("training episode's return")
   figure.suptitle("Learning curves (running mean of 10 episodes)")
   return save(figure, path)
+
+
+_ROBUSTNESS_AXES = {
+  "model": "model parameter factor",
+  "measurement_noise": "velocity noise sigma",
+  "torque_noise": "torque noise sigma / range",
+  "torque_response": "torque response k",
+  "delay": "delay, physics steps",
+}
+
+
+def robustness_figure(
+  runs: Sequence[Mapping[str, Any]],
+  criteria: Sequence[str],
+  path: str | os.PathLike[str],
+  *,
+  title: str,
+) -> pathlib.Path:
+  """Success rate against the perturbation's value: a panel per criterion, a line per entry.
+
+  A value's rate is over its starts (and, for `model`, every parameter at that factor);
+  the filtered measurement-noise runs are the dashed lines of that panel.
+  """
+  figure = Figure(figsize=(3.3 * len(criteria), 3.4))
+  figure.subplots_adjust(left=0.06, right=0.99, top=0.8, bottom=0.17, wspace=0.25)
+  axes = np.atleast_1d(figure.subplots(1, len(criteria), sharey=True))
+  entries = list(dict.fromkeys(r["controller"] for r in runs))
+  colours = {e: f"C{i}" for i, e in enumerate(entries)}
+  for ax, criterion in zip(axes, criteria):
+    variants = [(criterion, "-")]
+    if criterion == "measurement_noise":
+      variants.append(("measurement_noise_filtered", "--"))
+    for entry in entries:
+      for name, style in variants:
+        mine = [r for r in runs if r["controller"] == entry and r["criterion"] == name]
+        xs = sorted({r["value"] for r in mine})
+        ys = [100 * np.mean([r["success"] for r in mine if r["value"] == x]) for x in xs]
+        label = entry if name == criterion else f"{entry}, filtered"
+        ax.plot(xs, ys, style, marker=".", color=colours[entry], label=label)
+    ax.set_xlabel(_ROBUSTNESS_AXES.get(criterion, criterion), fontsize=9)
+    ax.set_title(criterion, fontsize=10)
+    ax.set_ylim(-5, 105)
+    ax.grid(alpha=0.3)
+  axes[0].set_ylabel("successful runs, %")
+  handles, labels = (
+    axes[list(criteria).index("measurement_noise")].get_legend_handles_labels()
+    if "measurement_noise" in criteria
+    else axes[0].get_legend_handles_labels()
+  )
+  figure.legend(handles, labels, loc="upper right", fontsize=7, ncol=min(4, len(labels)))
+  figure.suptitle(f"Robustness on {title}", x=0.02, ha="left")
+  return save(figure, path)

@@ -33,11 +33,13 @@ class EntryOptions:
   Attributes:
     train_steps: its training budget, environment steps.
     models: the folder its trained models are saved in (and reused from), None for none.
+    train: False: use a saved model only, never train (the robustness runs).
     log: where its training's plain progress lines go.
   """
 
   train_steps: int = DEFAULT_TRAIN_STEPS
   models: pathlib.Path | None = None
+  train: bool = True
   log: Callable[[str], object] = lambda _: None
 
   def model_path(self, entry: str, problem: Problem) -> pathlib.Path | None:
@@ -67,6 +69,7 @@ BUILT_IN: dict[str, Callable[[Problem, EntryOptions], Controller]] = {
     problem,
     train_steps=options.train_steps,
     model_path=options.model_path("sac", problem),
+    train=options.train,
     log=options.log,
   ),
 }

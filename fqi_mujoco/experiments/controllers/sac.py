@@ -35,7 +35,7 @@ from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.storage import json_file
 from fqi_mujoco.storage.atomic import atomic_path
 
-__all__ = ["SoftActorCritic", "available", "DEFAULT_TRAIN_STEPS"]
+__all__ = ["SoftActorCritic", "available", "has_saved_model", "DEFAULT_TRAIN_STEPS"]
 
 DEFAULT_TRAIN_STEPS = 100_000
 _CURVE_POINTS = 200  # The learning curve's stored episodes, at most (evenly thinned).
@@ -100,6 +100,25 @@ class _Progress:
       self._bar.close()
 
 
+def _task_of(problem_settings: dict[str, Any]) -> dict[str, Any]:
+  """Of a problem's settings, what its training sees: the task (not the partition)."""
+  return {k: problem_settings.get(k) for k in ("domain", "task", "task_kwargs")}
+
+
+def _decisive(settings: Any) -> Any:
+  """A record's settings reduced to what decides the model (a full problem to its task)."""
+  if not isinstance(settings, dict) or not isinstance(settings.get("problem"), dict):
+    return settings
+  return {**settings, "problem": _task_of(settings["problem"])}
+
+
+def has_saved_model(problem: Problem, model_path: pathlib.Path | None) -> bool:
+  """Whether model_path holds a model trained with the default settings on problem."""
+  if model_path is None:
+    return False
+  return SoftActorCritic(problem, model_path=model_path, train=False)._record_matches()
+
+
 class SoftActorCritic:
   """SAC (Stable-Baselines3's defaults) trained on the problem's task, as a controller.
 
@@ -109,6 +128,7 @@ class SoftActorCritic:
     seed: the training's seed (networks, replay sampling, and the training episodes' starts).
     model_path: where the trained model is saved (and loaded from when its record's
       settings match); None keeps it in memory only.
+    train: False refuses to train: only a saved model is used (the robustness runs).
     log: where plain progress lines go when stderr is not a terminal.
   """
 
@@ -119,13 +139,14 @@ class SoftActorCritic:
     train_steps: int = DEFAULT_TRAIN_STEPS,
     seed: int = 0,
     model_path: pathlib.Path | None = None,
+    train: bool = True,
     log: Callable[[str], object] = lambda _: None,
   ):
     if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
       raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
     check_available()
     self.problem, self.train_steps, self.seed = problem, train_steps, seed
-    self.model_path, self.log = model_path, log
+    self.model_path, self.log, self.train = model_path, log, train
     self._policy: Any = None
     self._observer: control.Environment | None = None
     self.curve: Curve | None = None
@@ -136,7 +157,7 @@ class SoftActorCritic:
     return {
       "algorithm": "SAC",
       "library": "stable-baselines3 defaults",
-      "problem": self.problem.settings(),
+      "problem": _task_of(self.problem.settings()),
       "train_steps": self.train_steps,
       "seed": self.seed,
     }
@@ -144,18 +165,30 @@ class SoftActorCritic:
   def _record_path(self) -> pathlib.Path | None:
     return None if self.model_path is None else self.model_path.with_suffix(".json")
 
-  def _load_saved(self) -> bool:
+  def _record(self) -> dict[str, Any] | None:
+    """The saved model's record, if a model and a record with these settings are saved."""
     record_path, model_path = self._record_path(), self.model_path
     if record_path is None or model_path is None:
-      return False
+      return None
     if not (record_path.is_file() and model_path.is_file()):
-      return False
+      return None
     try:
       record = json.loads(record_path.read_text())
     except ValueError:
+      return None
+    if not isinstance(record, dict) or _decisive(record.get("settings")) != self.settings():
+      return None
+    return record
+
+  def _record_matches(self) -> bool:
+    return self._record() is not None
+
+  def _load_saved(self) -> bool:
+    record = self._record()
+    if record is None:
       return False
-    if record.get("settings") != self.settings():
-      return False
+    model_path = self.model_path
+    assert model_path is not None
     from stable_baselines3 import SAC  # noqa: PLC0415  # The optional extra.
 
     self._policy = SAC.load(model_path, device="cpu")
@@ -222,6 +255,11 @@ class SoftActorCritic:
   def prepare(self, env: control.Environment) -> Preparation:
     del env  # Trained on its own environment of the problem's task (the same nominal one).
     loaded = self._load_saved()
+    if not loaded and not self.train:
+      raise ValidationError(
+        f"sac has no trained model of {self.problem.name} at {self.model_path}: train one with "
+        f"`fqi-mujoco benchmark --controllers sac` and give its models/ folder"
+      )
     if not loaded:
       self._train()
     self._observer = self.problem.environment()

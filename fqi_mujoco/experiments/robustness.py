@@ -1,0 +1,463 @@
+"""Robustness: every controller on a plant that is not its model, as Real AI Gym scores it.
+
+Each controller is prepared once on the problem's nominal environment and keeps that
+model; only the plant is perturbed (`perturbations`, `model_parameters`). Five criteria,
+each varied over `steps` values (21 by default), each value run from `starts` starts:
+
+| criterion | what varies | values |
+|---|---|---|
+| `model` | one parameter at a time (`model_parameters`), times a factor | 0.5 to 1.5 |
+| `measurement_noise` | sigma of the noise on the seen velocities, rad/s or m/s | 0 to 0.5 |
+| `torque_noise` | sigma of the noise on the applied torque, a fraction of the range | 0 to 0.2 |
+| `torque_response` | k of tau = tau_prev + k (tau_desired - tau_prev) | 0.1 to 1.9 |
+| `delay` | the age of the seen state, physics steps | 0 to 20 |
+
+`measurement_noise` is also run with a low-pass filter on the seen velocities (alpha =
+0.3, Real AI Gym's choice), reported as `measurement_noise_filtered` beside the five; the
+overall score is the mean of the five with weight 0.2 each. A criterion's score is the
+percentage of successful runs (the problem's registered `success` rule) over its values,
+parameters and starts. `nominal_success` is the same percentage unperturbed, so that a
+controller that fails unperturbed is not mistaken for a fragile one.
+
+Starts: on the arm, the paper's x0 and then the study's rest states (10 s runs); on a suite
+task, the task's own start drawn with `random = seed + start` (its whole episode). Run
+seeds: a run's noise is drawn from its own generator, seeded by (seed + start, criterion,
+value index), so one seed gives the same runs, and the filtered and unfiltered runs of a
+value see the same noise.
+
+A fuzzy Q-iteration entry acts on the perturbed plant with the model it solved on the
+nominal one: on purpose, and recorded (`controller_model: "nominal"`); no saved model's
+fingerprint check is involved because no saved model is loaded.
+"""
+
+from collections.abc import Callable, Sequence
+import dataclasses
+import pathlib
+from typing import Any
+
+import numpy as np
+
+from fqi_mujoco import tasks
+from fqi_mujoco.algorithm import closed_loop, state
+from fqi_mujoco.algorithm.batch_task import BatchTask
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.experiments import (
+  cells,
+  controllers,
+  evaluation,
+  model_parameters,
+  paper_setup,
+  perturbations,
+  problems,
+  scoring,
+  study,
+  trajectory_files,
+)
+from fqi_mujoco.experiments.controllers.interface import Controller
+from fqi_mujoco.experiments.problems import Problem
+from fqi_mujoco.storage import json_file, markdown, provenance
+from fqi_mujoco.storage.results_dir import ResultsDirectory
+
+__all__ = ["run", "markdown_tables", "CRITERIA", "values", "run_one", "ROBUSTNESS_JSON"]
+
+ROBUSTNESS_JSON = "robustness.json"
+CRITERIA = ("model", "measurement_noise", "torque_noise", "torque_response", "delay")
+MODEL_RANGE = (0.5, 1.5)
+MEASUREMENT_SIGMA_MAX = 0.5  # rad/s (m/s on a slide): 5 times the arm's goal box's 0.1.
+FILTER_ALPHA = 0.3
+TORQUE_SIGMA_MAX = 0.2  # Of each actuator's range (max - min).
+RESPONSE_RANGE = (0.1, 1.9)
+DELAY_MAX_PHYSICS_STEPS = 20  # On the arm 0.2 s, 4 control periods.
+MIN_STARTS = 5
+_NOMINAL = "nominal"
+_FILTERED = "measurement_noise_filtered"
+
+
+def values(criterion: str, steps: int) -> list[float]:
+  """The criterion's `steps` values, the unperturbed one among them (steps is odd)."""
+  if criterion == "model":
+    return [float(v) for v in np.linspace(*MODEL_RANGE, steps)]
+  if criterion == "measurement_noise":
+    return [float(v) for v in np.linspace(0.0, MEASUREMENT_SIGMA_MAX, steps)]
+  if criterion == "torque_noise":
+    return [float(v) for v in np.linspace(0.0, TORQUE_SIGMA_MAX, steps)]
+  if criterion == "torque_response":
+    return [float(v) for v in np.linspace(*RESPONSE_RANGE, steps)]
+  if criterion == "delay":
+    return [float(v) for v in np.unique(np.round(np.linspace(0, DELAY_MAX_PHYSICS_STEPS, steps)))]
+  raise ValidationError(f"criteria must be among {', '.join(CRITERIA)}, got {criterion!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Perturbation:
+  """One run's perturbation: a criterion at a value (and a model parameter, for `model`)."""
+
+  criterion: str
+  value: float
+  parameter: str | None = None
+  filtered: bool = False
+
+  def plant(self, problem: Problem, random: int) -> Any:
+    """A fresh plant: the problem's environment, its model scaled for `model`."""
+    if problem.domain == paper_setup.DOMAIN:
+      kwargs = {**dict(problem.task_kwargs), "time_limit": scoring.ARM_SECONDS}
+      env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK, task_kwargs=kwargs)
+    else:
+      env = problem.environment(random=random)
+    if self.criterion == "model":
+      assert self.parameter is not None
+      model_parameters.scaled(env.physics, self.parameter, self.value)
+    return env
+
+  def wrap(self, env: Any, seed: Sequence[int]) -> perturbations.Wrapper:
+    """The loop between the controller and the plant: sensors and motor, perturbed."""
+    wrapped: perturbations.Wrapper = perturbations.Measured(env)
+    c, v = self.criterion, self.value
+    if c == "delay":
+      wrapped = perturbations.Delay(wrapped, physics_steps=int(v))
+    if c == "torque_noise":
+      spec = env.action_spec()
+      sigma = v * (spec.maximum - spec.minimum)
+      wrapped = perturbations.TorqueNoise(wrapped, sigma=sigma, seed=list(seed))
+    if c == "torque_response":
+      wrapped = perturbations.TorqueResponse(wrapped, k=v)
+    if c == "measurement_noise":
+      wrapped = perturbations.MeasurementNoise(wrapped, sigma=v, seed=list(seed))
+      if self.filtered:
+        wrapped = perturbations.LowPass(wrapped, alpha=FILTER_ALPHA)
+    return wrapped
+
+
+def _starts(problem: Problem, seed: int, starts: int) -> list[tuple[int, np.ndarray | None]]:
+  """(random, x0) per start: the arm's fixed starts, or the suite task's seeded ones."""
+  if problem.domain == paper_setup.DOMAIN:
+    return [(seed + k, x0) for k, x0 in enumerate(study.starts()[:starts])]
+  return [(seed + k, None) for k in range(starts)]
+
+
+def run_one(
+  controller: Controller,
+  problem: Problem,
+  perturbation: Perturbation,
+  *,
+  random: int,
+  x0: np.ndarray | None,
+  noise_seed: Sequence[int],
+) -> tuple[closed_loop.Trajectory, Any]:
+  """One run of a prepared controller on the perturbed plant: (trajectory, plant env).
+
+  The trajectory's actions are the controller's (desired) ones; its states the plant's.
+  """
+  plant = perturbation.plant(problem, random)
+  env = perturbation.wrap(plant, noise_seed)
+  controller.reset()
+  time_step = env.reset()
+  steps = None
+  gamma = 1.0
+  if x0 is not None:  # The arm: from this start, for its 10 s, discounted as eq. (14).
+    start = np.asarray(x0, dtype=float)
+    if isinstance(plant.task, BatchTask):
+      start = plant.task.normalize_states(start[None])[0]
+    state.set_physics_state(plant.physics, start)
+    steps, gamma, time_step = closed_loop.control_steps(plant, scoring.ARM_SECONDS), 0.98, None
+  trajectory = closed_loop.run_steps(
+    env,
+    lambda _: controller(env.observed_state()),
+    time_step=time_step,
+    steps=steps,
+    gamma=gamma,
+  )
+  return trajectory, plant
+
+
+def _return(trajectory: closed_loop.Trajectory, arm: bool) -> float:
+  return trajectory.discounted_return if arm else trajectory.total_reward
+
+
+@dataclasses.dataclass(frozen=True)
+class RobustnessCell:
+  """One controller on one problem under one criterion (or unperturbed: "nominal")."""
+
+  controller: str
+  problem: Problem
+  criterion: str
+  steps: int
+  starts: int
+  seed: int
+  root: str
+  models: str | None = None  # A learned entry's trained models (none is trained here).
+
+  @property
+  def key(self) -> str:
+    name = "".join(c if c.isalnum() or c in "_.-" else "_" for c in self.controller)
+    return f"{name}--{self.problem.domain}-{self.problem.task}--{self.criterion}"
+
+  def settings(self) -> dict[str, Any]:
+    return {
+      "controller": self.controller,
+      "problem": self.problem.settings(),
+      "criterion": self.criterion,
+      "steps": self.steps,
+      "starts": self.starts,
+      "seed": self.seed,
+    }
+
+  def perturbations(self, env: Any) -> list[tuple[Perturbation, int]]:
+    """The cell's perturbations, each with its value's index (which seeds its noise)."""
+    if self.criterion == _NOMINAL:
+      return [(Perturbation(_NOMINAL, 1.0), 0)]
+    steps = list(enumerate(values(self.criterion, self.steps)))
+    if self.criterion == "model":
+      names = [p.name for p in model_parameters.parameters_of(env.physics.model)]
+      return [(Perturbation("model", v, name), i) for name in names for i, v in steps]
+    out = [(Perturbation(self.criterion, v), i) for i, v in steps]
+    if self.criterion == "measurement_noise":
+      out += [(dataclasses.replace(p, filtered=True), i) for p, i in out]
+    return out
+
+  def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
+    options = controllers.EntryOptions(
+      models=None if self.models is None else pathlib.Path(self.models), train=False, log=log
+    )
+    controller = controllers.entry(self.controller, options)(self.problem)
+    nominal = self.problem.environment()
+    log(f"preparing {self.controller} on {self.problem.name}")
+    controller.prepare(nominal)
+    success = self.problem.success
+    assert success is not None
+    arm = self.problem.domain == paper_setup.DOMAIN
+    grid = self.perturbations(nominal)
+    criterion_index = ((_NOMINAL, *CRITERIA)).index(self.criterion)
+    runs: list[dict[str, Any]] = []
+    extremes: dict[str, tuple[float, dict[str, Any], closed_loop.Trajectory]] = {}
+    for number, (p, value_index) in enumerate(grid):
+      for start, (random, x0) in enumerate(_starts(self.problem, self.seed, self.starts)):
+        noise_seed = (random, criterion_index, value_index)
+        trajectory, plant = run_one(
+          controller, self.problem, p, random=random, x0=x0, noise_seed=noise_seed
+        )
+        score = _return(trajectory, arm)
+        record: dict[str, Any] = {
+          "controller": self.controller,
+          "problem": self.problem.name,
+          "criterion": _FILTERED if p.filtered else p.criterion,
+          "parameter": p.parameter,
+          "value": p.value,
+          "start": start,
+          "seed": random,
+          "success": success.holds(trajectory.states, plant),
+          "return": score,
+        }
+        runs.append(record)
+        if arm and p.criterion != _NOMINAL:  # The best and worst perturbed runs, for videos.
+          for which, sign in (("best", 1.0), ("worst", -1.0)):
+            if which not in extremes or sign * score > sign * extremes[which][0]:
+              extremes[which] = (score, record, trajectory)
+      if (number + 1) % max(1, len(grid) // 5) == 0:
+        log(f"{number + 1}/{len(grid)} perturbations run")
+    outputs = []
+    chosen = {}
+    for which, (_, record, trajectory) in extremes.items():
+      name = f"trajectories/{self.key}--{which}.npz"
+      trajectory_files.save(pathlib.Path(self.root) / name, trajectory)
+      outputs.append(name)
+      chosen[which] = {**record, "trajectory": name}
+    return {"runs": runs, "extremes": chosen, cells.OUTPUTS: outputs}
+
+
+def _score(runs: Sequence[dict[str, Any]], criterion: str) -> float | None:
+  chosen = [r["success"] for r in runs if r["criterion"] == criterion]
+  return 100.0 * float(np.mean(chosen)) if chosen else None
+
+
+def scores(runs: Sequence[dict[str, Any]], criteria: Sequence[str]) -> list[dict[str, Any]]:
+  """Per (controller, problem): each criterion's score (%), overall, nominal_success."""
+  out = []
+  pairs = list(dict.fromkeys((r["controller"], r["problem"]) for r in runs))
+  for controller, problem in pairs:
+    mine = [r for r in runs if r["controller"] == controller and r["problem"] == problem]
+    row: dict[str, Any] = {"controller": controller, "problem": problem}
+    for criterion in criteria:
+      row[criterion] = _score(mine, criterion)
+    if "measurement_noise" in criteria:
+      row[_FILTERED] = _score(mine, _FILTERED)
+    row["overall"] = float(np.mean([row[c] for c in criteria]))
+    row["nominal_success"] = _score(mine, _NOMINAL)
+    out.append(row)
+  return out
+
+
+def markdown_tables(rows: Sequence[dict[str, Any]], criteria: Sequence[str]) -> str:
+  """Per problem, a controller x criterion table of scores (% successful runs)."""
+  columns = ["nominal_success", *criteria]
+  if "measurement_noise" in criteria:
+    columns.insert(columns.index("measurement_noise") + 1, _FILTERED)
+  header = " | ".join(["controller", *columns, "overall"])
+  parts = []
+  for problem in dict.fromkeys(r["problem"] for r in rows):
+    cells_ = [
+      (r["controller"], *(f"{r[c]:.1f}" for c in columns), f"{r['overall']:.1f}")
+      for r in rows
+      if r["problem"] == problem
+    ]
+    parts.append(f"{problem}\n\n{markdown.table(header, cells_)}")
+  return "\n".join(parts)
+
+
+def _check(
+  entries: Sequence[str],
+  chosen: Sequence[Problem],
+  criteria: Sequence[str],
+  steps: int,
+  starts: int,
+) -> None:
+  for what, names in (
+    ("controllers", list(entries)),
+    ("problems", [p.name for p in chosen]),
+    ("criteria", list(criteria)),
+  ):
+    if not names:
+      raise ValidationError(f"there must be at least one of the {what}")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+      raise ValidationError(f"{what} must be listed once each, got {', '.join(twice)} twice")
+  for criterion in criteria:
+    values(criterion, 3)  # Refuses an unknown one.
+  for name in entries:
+    controllers.entry(name)
+  for problem in chosen:
+    if problem.success is None:
+      raise ValidationError(
+        f"problems: {problem.name} has no success rule in its registry entry, so it has no "
+        f"robustness score"
+      )
+  if isinstance(steps, bool) or not isinstance(steps, int) or steps < 3 or steps % 2 == 0:
+    raise ValidationError(
+      f"steps must be an odd integer >= 3 (the nominal value among them), got {steps!r}"
+    )
+  n_arm = len(study.starts())
+  limit = n_arm if any(p.domain == paper_setup.DOMAIN for p in chosen) else 10**6
+  if isinstance(starts, bool) or not isinstance(starts, int) or not MIN_STARTS <= starts <= limit:
+    raise ValidationError(f"starts must be an integer from {MIN_STARTS} to {limit}, got {starts!r}")
+
+
+def _trained(entry: str, problem: Problem, models: pathlib.Path | None) -> bool:
+  if entry not in controllers.LEARNED:
+    return True
+  options = controllers.EntryOptions(models=models, train=False)
+  return controllers.sac.has_saved_model(problem, options.model_path(entry, problem))
+
+
+def run(
+  out: pathlib.Path,
+  *,
+  entries: Sequence[str],
+  chosen: Sequence[Problem],
+  criteria: Sequence[str] = CRITERIA,
+  steps: int = 21,
+  starts: int = MIN_STARTS,
+  seed: int = 100,
+  videos: bool = True,
+  models: pathlib.Path | None = None,
+  runner: cells.Runner = cells.Runner(),
+  option: str = "out",
+) -> dict[str, Any]:
+  """Runs every controller on every problem under every criterion; writes the folder.
+
+  Args:
+    models: a folder of trained models of the learned entries (a benchmark's `models/`);
+      a learned entry is scored on the problems it has a trained model of, and only there.
+
+  Raises:
+    ValidationError: an unknown entry, criterion or problem, one listed twice, bad counts,
+      an engine that cannot run, or a folder another run is writing into.
+  """
+  _check(entries, chosen, criteria, steps, starts)
+  evaluation.check_protocol(episodes=starts, seed=seed)
+  runner.check()
+  skipped = [f"{e} on {p.name}" for p in chosen for e in entries if not _trained(e, p, models)]
+  for what in skipped:
+    runner.log(f"skipped (no trained model in --models): {what}")
+  with ResultsDirectory(out, option=option, manifest=ROBUSTNESS_JSON, resumable=True) as results:
+    root = results.root
+    grid = [
+      RobustnessCell(
+        e, p, c, steps, starts, seed, str(root), None if models is None else str(models)
+      )
+      for p in chosen
+      for e in entries
+      if _trained(e, p, models)
+      for c in (_NOMINAL, *criteria)
+    ]
+    outcome = runner.run(grid, store=root / "cells", root=root)
+    all_runs = [r for result in outcome for r in result["runs"]]
+    for cell, result in zip(grid, outcome):
+      results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
+      for name in result[cells.OUTPUTS]:
+        results.add(name.removesuffix(".npz"), root / name)
+    rows = scores(all_runs, criteria)
+    json_file.write_text(results.path("robustness.md"), markdown_tables(rows, criteria))
+    results.add("table", results.path("robustness.md"))
+    from fqi_mujoco.rendering import charts  # noqa: PLC0415
+
+    for problem in chosen:
+      mine = [r for r in all_runs if r["problem"] == problem.name]
+      if mine:
+        name = f"robustness-{problem.domain}-{problem.task}.png"
+        results.add(
+          f"plot/{problem.name}",
+          charts.robustness_figure(mine, criteria, results.path(name), title=problem.name),
+        )
+    extremes = _extremes(grid, outcome)
+    if videos:
+      for controller, chosen_runs in extremes.items():
+        for which, record in chosen_runs.items():
+          runner.log(f"video: {controller}, {which} perturbed run on the arm")
+          name = f"videos/{_safe(controller)}--{which}.mp4"
+          results.add(name.removesuffix(".mp4"), _video(record, results, name))
+    payload = {
+      "protocol": __doc__,
+      "criteria": list(criteria),
+      "steps": steps,
+      "starts": starts,
+      "seed": seed,
+      "values": {c: values(c, steps) for c in criteria},
+      "controller_model": "nominal",
+      "skipped": skipped,
+      "runs": all_runs,
+      "scores": rows,
+      "extremes": extremes,
+      "versions": provenance.versions(),
+    }
+    results.commit(payload)
+  return {**payload, "files": results.files}
+
+
+def _safe(name: str) -> str:
+  return "".join(c if c.isalnum() or c in "_.-" else "_" for c in name)
+
+
+def _extremes(
+  grid: Sequence[RobustnessCell], outcome: Sequence[dict[str, Any]]
+) -> dict[str, dict[str, dict[str, Any]]]:
+  """Per controller, its best and worst perturbed runs on the arm (by return)."""
+  out: dict[str, dict[str, dict[str, Any]]] = {}
+  for cell, result in zip(grid, outcome):
+    for which, record in result.get("extremes", {}).items():
+      mine = out.setdefault(cell.controller, {})
+      sign = 1.0 if which == "best" else -1.0
+      if which not in mine or sign * record["return"] > sign * mine[which]["return"]:
+        mine[which] = record
+  return out
+
+
+def _video(record: dict[str, Any], results: ResultsDirectory, name: str) -> pathlib.Path:
+  from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
+
+  trajectory = trajectory_files.load(results.root / record["trajectory"])
+  criterion = record["criterion"].removesuffix("_filtered")
+  perturbation = Perturbation(criterion, record["value"], record["parameter"])
+  arm = problems.get(paper_setup.DOMAIN, paper_setup.TASK)
+  plant = perturbation.plant(arm, record["seed"])  # The perturbed plant, as it was run.
+  settings = video.VideoSettings(width=320, height=240, fps=20.0)
+  return video.render_trajectory(plant, trajectory, results.path(name), settings)

@@ -115,7 +115,7 @@ def test_delay_shows_the_state_a_known_number_of_physics_steps_old():
   mujoco.mj_forward(model, data)
   twin = [x0]
   rng = np.random.default_rng(1)
-  for k in range(12):
+  for _ in range(12):
     seen = delayed.observed_state()
     np.testing.assert_array_equal(seen, twin[max(0, len(twin) - 1 - 7)])
     u = rng.uniform(-1.0, 1.0, 2)
@@ -135,7 +135,8 @@ def test_delay_shows_the_state_a_known_number_of_physics_steps_old():
   "parameter, edit",
   [
     ("upper_arm.mass", [('mass="1.25"', 'mass="1.625"')]),
-    ("forearm.inertia", [('diaginertia="0.001 0.043 0.043"', 'diaginertia="0.0013 0.0559 0.0559"')]),
+    ("forearm.inertia",
+     [('diaginertia="0.001 0.043 0.043"', 'diaginertia="0.0013 0.0559 0.0559"')]),
     ("upper_arm.damping", [('damping="0.08"', 'damping="0.104"')]),
     (
       "upper_arm.length",

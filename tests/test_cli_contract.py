@@ -16,6 +16,7 @@ _REQUIRED = {  # What each subcommand needs to parse, so that only the option un
   "leaderboard": ["--out", "d"],
   "study consistency": ["--out", "d"],
   "benchmark": ["--out", "d"],
+  "robustness": ["--out", "d"],
 }
 
 
@@ -42,6 +43,7 @@ def test_every_subcommand_is_covered():
     "leaderboard",
     "study consistency",
     "benchmark",
+    "robustness",
     "specs",
     "bench",
   }
@@ -128,6 +130,11 @@ def pendulum_model(tmp_path_factory):
     (["study", "consistency", "--out", "{tmp}/file/s"], ["--out", "not a directory"]),
     (["reproduce", "--out", "{tmp}/file/r"], ["--out", "not a directory"]),
     (["solve", "--out", "{tmp}/file/m.npz"], ["--out", "a file"]),
+    (["robustness", "--out", "{tmp}/r", "--steps", "4"], ["--steps", "odd"]),
+    (["robustness", "--out", "{tmp}/r", "--starts", "2"], ["--starts", "from 5"]),
+    (["robustness", "--out", "{tmp}/r", "--criteria", "wind"], ["--criteria", "model"]),
+    (["robustness", "--out", "{tmp}/r", "--controllers", "sac"], ["--models", "sac"]),
+    (["benchmark", "--out", "{tmp}/b", "--train-steps", "0"], ["--train-steps"]),
   ],
 )  # fmt: skip
 def test_bad_input_is_one_line_and_leaves_nothing(args, needles, pendulum_model, tmp_path):

@@ -414,7 +414,9 @@ def robustness(args: argparse.Namespace, reporter: Reporter) -> int:
 def _grid_options(args: argparse.Namespace, reporter: Reporter) -> dict[str, Any]:
   """What every grid command passes its experiment: the engine, the folder's option, the log."""
   engine = "local" if args.ray is None else "ray"
-  runner = cells.Runner(engine=engine, ray_address=args.ray or None, log=reporter.log)
+  runner = cells.Runner(
+    engine=engine, ray_address=args.ray or None, log=reporter.log, progress=reporter.progress
+  )
   return {"runner": runner, "option": "--out"}
 
 

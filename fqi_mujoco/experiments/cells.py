@@ -134,6 +134,7 @@ def run_cells(
   engine: str = "local",
   ray_address: str | None = None,
   log: Callable[[str], object] = lambda _: None,
+  progress: Callable[[str, int, int | None], object] = lambda *_: None,
 ) -> list[dict[str, Any]]:
   """Runs the cells not already done; returns every cell's result, in the cells' order.
 
@@ -145,6 +146,8 @@ def run_cells(
     ray_address: with engine="ray": None starts a local Ray instance, else an address
       to join (e.g. "ray://head:10001" or "auto").
     log: progress notes: "cell k/n: key ..." as each one starts, finishes or is reused.
+    progress: called as progress("cells", done, total) as cells finish (a bar with its
+      ETA on a terminal: `app.reporter`).
 
   Raises:
     ValidationError: duplicate keys, an unknown engine, or Ray asked for but not installed.
@@ -164,6 +167,7 @@ def run_cells(
       log(f"cell {len(results)}/{len(cells)}: {cell.key} already done with the same settings")
     else:
       todo.append(cell)
+  progress("cells", len(results), len(cells))
   if engine == "local":
     started = time.monotonic()
     for finished, cell in enumerate(todo):
@@ -176,8 +180,9 @@ def run_cells(
       left = elapsed / (finished + 1) * (len(todo) - finished - 1)
       log(f"cell {len(results)}/{len(cells)}: {cell.key} done; {elapsed:.0f} s so far, "
           f"about {left:.0f} s left")  # fmt: skip
+      progress("cells", len(results), len(cells))
   elif todo:
-    _run_on_ray(todo, results, store, root, len(cells), ray_address, log)
+    _run_on_ray(todo, results, store, root, len(cells), ray_address, log, progress)
   return [results[k] for k in keys]
 
 
@@ -213,6 +218,7 @@ def _run_on_ray(
   total: int,
   address: str | None,
   log: Callable[[str], object],
+  progress: Callable[[str, int, int | None], object],
 ) -> None:
   import ray  # noqa: PLC0415  # The optional extra: imported only when asked for.
 
@@ -235,6 +241,7 @@ def _run_on_ray(
       results[cell.key] = ray.get(ready[0])
       _keep(store, root, cell, results[cell.key])
       log(f"cell {len(results)}/{total}: {cell.key} done on {results[cell.key]['worker']}")
+      progress("cells", len(results), total)
   finally:
     if started_here:
       ray.shutdown()
@@ -244,12 +251,13 @@ def _run_on_ray(
 class Runner:
   """How a grid's cells run: the engine, Ray's address, and where progress goes.
 
-  The one set of options the leaderboard, the study and the benchmark share.
+  The one set of options the leaderboard, the study, the benchmark and robustness share.
   """
 
   engine: str = "local"
   ray_address: str | None = None
   log: Callable[[str], object] = lambda _: None
+  progress: Callable[[str, int, int | None], object] = lambda *_: None
 
   def check(self) -> None:
     """Refuses an engine that cannot run, before the grid starts (see `check_engine`)."""
@@ -260,5 +268,11 @@ class Runner:
   ) -> list[dict[str, Any]]:
     """`run_cells` with these options."""
     return run_cells(
-      grid, store=store, root=root, engine=self.engine, ray_address=self.ray_address, log=self.log
+      grid,
+      store=store,
+      root=root,
+      engine=self.engine,
+      ray_address=self.ray_address,
+      log=self.log,
+      progress=self.progress,
     )

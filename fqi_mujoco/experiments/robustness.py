@@ -373,11 +373,19 @@ def run(
       an engine that cannot run, or a folder another run is writing into.
   """
   _check(entries, chosen, criteria, steps, starts)
+  learned = sorted(set(entries) & controllers.LEARNED)
+  if learned and models is None:
+    raise ValidationError(
+      f"models must name a benchmark's models/ folder: {', '.join(learned)} is scored only "
+      f"with a trained model, and none is trained here"
+    )
   evaluation.check_protocol(episodes=starts, seed=seed)
   runner.check()
   skipped = [f"{e} on {p.name}" for p in chosen for e in entries if not _trained(e, p, models)]
   for what in skipped:
     runner.log(f"skipped (no trained model in --models): {what}")
+  if len(skipped) == len(entries) * len(chosen):
+    raise ValidationError(f"models: no trained model there for any of {', '.join(skipped)}")
   with ResultsDirectory(out, option=option, manifest=ROBUSTNESS_JSON, resumable=True) as results:
     root = results.root
     grid = [

@@ -327,3 +327,14 @@ def test_bad_input_is_refused_before_any_work(tmp_path, kwargs, match):
   with pytest.raises(ValidationError, match=match):
     robustness.run(tmp_path / "r", **arguments)
   assert not (tmp_path / "r").exists()
+
+
+def test_a_values_runs_are_the_same_in_a_coarser_grid(tmp_path):
+  def runs(steps):
+    cell = robustness.RobustnessCell("lqr", _ARM, "torque_noise", steps, 5, 100, str(tmp_path))
+    return {(round(r["value"], 9), r["start"]): r for r in cell.run()["runs"]}
+
+  coarse, fine = runs(3), runs(5)
+  assert set(coarse) < set(fine)
+  assert all(coarse[k] == fine[k] for k in coarse)
+  assert len({fine[(v, 0)]["return"] for v in (0.05, 0.1, 0.15, 0.2)}) == 4

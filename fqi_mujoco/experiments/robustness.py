@@ -22,8 +22,8 @@ controller that fails unperturbed is not mistaken for a fragile one.
 Starts: on the arm, the paper's x0 and then the study's rest states (10 s runs); on a suite
 task, the task's own start drawn with `random = seed + start` (its whole episode). Run
 seeds: a run's noise is drawn from its own generator, seeded by (seed + start, criterion,
-value index), so one seed gives the same runs, and the filtered and unfiltered runs of a
-value see the same noise.
+the value in millionths), so one seed gives the same runs, a value's runs are the same in
+a grid of any `steps`, and the filtered and unfiltered runs of a value see the same noise.
 
 A fuzzy Q-iteration entry acts on the perturbed plant with the model it solved on the
 nominal one: on purpose, and recorded (`controller_model: "nominal"`); no saved model's
@@ -202,17 +202,17 @@ class RobustnessCell:
       "seed": self.seed,
     }
 
-  def perturbations(self, env: Any) -> list[tuple[Perturbation, int]]:
-    """The cell's perturbations, each with its value's index (which seeds its noise)."""
+  def perturbations(self, env: Any) -> list[Perturbation]:
+    """The cell's perturbations: its criterion's values (per parameter, for `model`)."""
     if self.criterion == _NOMINAL:
-      return [(Perturbation(_NOMINAL, 1.0), 0)]
-    steps = list(enumerate(values(self.criterion, self.steps)))
+      return [Perturbation(_NOMINAL, 1.0)]
+    steps = values(self.criterion, self.steps)
     if self.criterion == "model":
       names = [p.name for p in model_parameters.parameters_of(env.physics.model)]
-      return [(Perturbation("model", v, name), i) for name in names for i, v in steps]
-    out = [(Perturbation(self.criterion, v), i) for i, v in steps]
+      return [Perturbation("model", v, name) for name in names for v in steps]
+    out = [Perturbation(self.criterion, v) for v in steps]
     if self.criterion == "measurement_noise":
-      out += [(dataclasses.replace(p, filtered=True), i) for p, i in out]
+      out += [dataclasses.replace(p, filtered=True) for p in out]
     return out
 
   def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
@@ -230,9 +230,10 @@ class RobustnessCell:
     criterion_index = ((_NOMINAL, *CRITERIA)).index(self.criterion)
     runs: list[dict[str, Any]] = []
     extremes: dict[str, tuple[float, dict[str, Any], closed_loop.Trajectory]] = {}
-    for number, (p, value_index) in enumerate(grid):
+    for number, p in enumerate(grid):
       for start, (random, x0) in enumerate(_starts(self.problem, self.seed, self.starts)):
-        noise_seed = (random, criterion_index, value_index)
+        # Seeded by the value, not its place in the grid: a run is the same in any grid.
+        noise_seed = (random, criterion_index, int(round(p.value * 1e6)))
         trajectory, plant = run_one(
           controller, self.problem, p, random=random, x0=x0, noise_seed=noise_seed
         )

@@ -3,7 +3,7 @@
 Each wrapper changes one thing between the controller and the plant, and nothing else:
 
 - `Measured(env)`: the innermost wrapper; `observed_state()` is the plant's (qpos, qvel),
-  what an exact sensor reads.
+  what an exact sensor reads, and `applied` the actions that reached the plant.
 - `Delay(env, physics_steps=d)`: the controller sees the state d physics steps old. The
   plant's physics records its state after every physics step (its `step` records one step
   at a time; `physics.step(n)` and n single steps give the same bits, tested); a state
@@ -66,7 +66,20 @@ class Wrapper:
 
 
 class Measured(Wrapper):
-  """The innermost wrapper: an exact sensor of the plant's (qpos, qvel)."""
+  """The innermost wrapper: an exact sensor of the plant's (qpos, qvel), and a record of
+  the actions that reach the plant (`applied`, one per step since the last reset)."""
+
+  def __init__(self, env: Any):
+    super().__init__(env)
+    self.applied: list[np.ndarray] = []
+
+  def reset(self) -> Any:
+    self.applied = []
+    return self._env.reset()
+
+  def step(self, action: np.ndarray) -> Any:
+    self.applied.append(np.array(action, dtype=float))
+    return self._env.step(action)
 
   def observed_state(self) -> np.ndarray:
     return state.physics_state(self._env.physics)

@@ -146,7 +146,8 @@ def run_one(
 ) -> tuple[closed_loop.Trajectory, Any]:
   """One run of a prepared controller on the perturbed plant: (trajectory, plant env).
 
-  The trajectory's actions are the controller's (desired) ones; its states the plant's.
+  The trajectory's states are the plant's, and its actions the ones the plant applied
+  (after the motor's response, noise and clipping), so that its video re-simulates it.
   """
   plant = perturbation.plant(problem, random)
   env = perturbation.wrap(plant, noise_seed)
@@ -167,7 +168,8 @@ def run_one(
     steps=steps,
     gamma=gamma,
   )
-  return trajectory, plant
+  applied = np.array(env.applied).reshape(trajectory.actions.shape)  # Measured's record.
+  return dataclasses.replace(trajectory, actions=applied), plant
 
 
 def _return(trajectory: closed_loop.Trajectory, arm: bool) -> float:

@@ -84,3 +84,17 @@ def test_bad_budgets_and_a_missing_extra_are_clear_errors(monkeypatch):
   )
   with pytest.raises(ValidationError, match=r"needs Stable-Baselines3 and torch: pip install"):
     controllers.entry("sac")
+
+
+def test_nothing_imports_the_extra_until_sac_is_asked_for():
+  import subprocess
+  import sys
+
+  code = (
+    "import sys; from fqi_mujoco.experiments import benchmark, controllers, robustness; "
+    "controllers.entry('lqr'); print(sorted(m for m in ('torch', 'stable_baselines3') "
+    "if m in sys.modules))"
+  )
+  result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+  assert result.returncode == 0, result.stderr
+  assert result.stdout.strip() == "[]"

@@ -18,7 +18,7 @@ from fqi_mujoco.experiments import (
   problems,
   robustness,
 )
-from fqi_mujoco.experiments.robustness import Perturbation
+from fqi_mujoco.experiments.robustness_criteria import Perturbation, run_one
 from fqi_mujoco.storage.results_dir import check_listed_files
 from fqi_mujoco.tasks import two_link_arm
 
@@ -216,9 +216,7 @@ def test_a_perturbation_of_zero_is_bit_identical_to_none(problem):
   names = [p.name for p in model_parameters.parameters_of(problem.environment().physics.model)]
   zero += [Perturbation("model", 1.0, name) for name in names]
   for p in zero:
-    trajectory, _ = robustness.run_one(
-      controller, problem, p, random=7, x0=x0, noise_seed=(7, 1, 0)
-    )
+    trajectory, _ = run_one(controller, problem, p, random=7, x0=x0, noise_seed=(7, 1, 0))
     np.testing.assert_array_equal(trajectory.states, reference.states, err_msg=str(p))
     np.testing.assert_array_equal(trajectory.actions, reference.actions, err_msg=str(p))
     np.testing.assert_array_equal(trajectory.rewards, reference.rewards, err_msg=str(p))
@@ -229,7 +227,7 @@ def test_the_same_seed_gives_the_same_run_and_another_seed_another():
   x0 = np.array([0.4, -0.3, 0.0, 0.0])
   for p in (Perturbation("measurement_noise", 0.2), Perturbation("torque_noise", 0.05)):
     runs = [
-      robustness.run_one(controller, _ARM, p, random=3, x0=x0, noise_seed=s)[0]
+      run_one(controller, _ARM, p, random=3, x0=x0, noise_seed=s)[0]
       for s in ((3, 2, 4), (3, 2, 4), (3, 2, 5))
     ]
     np.testing.assert_array_equal(runs[0].states, runs[1].states)
@@ -243,7 +241,7 @@ def test_a_perturbed_plant_never_reaches_the_controllers_model():
   nominal_mass = planned.body_mass.copy()
   x0 = np.array([0.4, -0.3, 0.0, 0.0])
   for controller in (lqr, mpc):
-    _, plant = robustness.run_one(
+    _, plant = run_one(
       controller, _ARM, Perturbation("model", 1.5, "upper_arm.mass"), random=0, x0=x0,
       noise_seed=(0, 1, 20),
     )  # fmt: skip

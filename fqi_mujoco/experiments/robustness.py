@@ -1,23 +1,17 @@
 """Robustness: every controller on a plant that is not its model, as Real AI Gym scores it.
 
 Each controller is prepared once on the problem's nominal environment and keeps that
-model; only the plant is perturbed (`perturbations`, `model_parameters`). Five criteria,
-each varied over `steps` values (21 by default), each value run from `starts` starts:
+model; only the plant is perturbed. The five criteria, their values and one perturbed run
+are `robustness_criteria`; this is the grid: cells of (controller, problem, criterion),
+each run over `steps` values (21 by default) from `starts` starts, their scores, and the
+folder.
 
-| criterion | what varies | values |
-|---|---|---|
-| `model` | one parameter at a time (`model_parameters`), times a factor | 0.5 to 1.5 |
-| `measurement_noise` | sigma of the noise on the seen velocities, rad/s or m/s | 0 to 0.5 |
-| `torque_noise` | sigma of the noise on the applied torque, a fraction of the range | 0 to 0.2 |
-| `torque_response` | k of tau = tau_prev + k (tau_desired - tau_prev) | 0.1 to 1.9 |
-| `delay` | the age of the seen state, physics steps | 0 to 20 |
-
-`measurement_noise` is also run with a low-pass filter on the seen velocities (alpha =
-0.3, Real AI Gym's choice), reported as `measurement_noise_filtered` beside the five; the
-overall score is the mean of the five with weight 0.2 each. A criterion's score is the
-percentage of successful runs (the problem's registered `success` rule) over its values,
-parameters and starts. `nominal_success` is the same percentage unperturbed, so that a
-controller that fails unperturbed is not mistaken for a fragile one.
+`measurement_noise` is also run behind the low-pass filter, reported as
+`measurement_noise_filtered` beside the five; the overall score is the mean of the five
+with weight 0.2 each. A criterion's score is the percentage of successful runs (the
+problem's registered `success` rule) over its values, parameters and starts.
+`nominal_success` is the same percentage unperturbed, so that a controller that fails
+unperturbed is not mistaken for a fragile one.
 
 Starts: on the arm, the paper's x0 and then the study's rest states (10 s runs); on a suite
 task, the task's own start drawn with `random = seed + start` (its whole episode). Run
@@ -37,9 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from fqi_mujoco import tasks
-from fqi_mujoco.algorithm import closed_loop, state
-from fqi_mujoco.algorithm.batch_task import BatchTask
+from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import (
   cells,
@@ -47,133 +39,28 @@ from fqi_mujoco.experiments import (
   evaluation,
   model_parameters,
   paper_setup,
-  perturbations,
   problems,
-  scoring,
   study,
   trajectory_files,
 )
-from fqi_mujoco.experiments.controllers.interface import Controller
 from fqi_mujoco.experiments.problems import Problem
+from fqi_mujoco.experiments.robustness_criteria import (
+  CRITERIA,
+  Perturbation,
+  run_one,
+  run_return,
+  starts_of,
+  values,
+)
 from fqi_mujoco.storage import json_file, markdown, provenance
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 
-__all__ = ["run", "markdown_tables", "CRITERIA", "values", "run_one", "ROBUSTNESS_JSON"]
+__all__ = ["run", "markdown_tables", "scores", "RobustnessCell", "ROBUSTNESS_JSON"]
 
 ROBUSTNESS_JSON = "robustness.json"
-CRITERIA = ("model", "measurement_noise", "torque_noise", "torque_response", "delay")
-MODEL_RANGE = (0.5, 1.5)
-MEASUREMENT_SIGMA_MAX = 0.5  # rad/s (m/s on a slide): 5 times the arm's goal box's 0.1.
-FILTER_ALPHA = 0.3
-TORQUE_SIGMA_MAX = 0.2  # Of each actuator's range (max - min).
-RESPONSE_RANGE = (0.1, 1.9)
-DELAY_MAX_PHYSICS_STEPS = 20  # On the arm 0.2 s, 4 control periods.
 MIN_STARTS = 5
 _NOMINAL = "nominal"
 _FILTERED = "measurement_noise_filtered"
-
-
-def values(criterion: str, steps: int) -> list[float]:
-  """The criterion's `steps` values, the unperturbed one among them (steps is odd)."""
-  if criterion == "model":
-    return [float(v) for v in np.linspace(*MODEL_RANGE, steps)]
-  if criterion == "measurement_noise":
-    return [float(v) for v in np.linspace(0.0, MEASUREMENT_SIGMA_MAX, steps)]
-  if criterion == "torque_noise":
-    return [float(v) for v in np.linspace(0.0, TORQUE_SIGMA_MAX, steps)]
-  if criterion == "torque_response":
-    return [float(v) for v in np.linspace(*RESPONSE_RANGE, steps)]
-  if criterion == "delay":
-    return [float(v) for v in np.unique(np.round(np.linspace(0, DELAY_MAX_PHYSICS_STEPS, steps)))]
-  raise ValidationError(f"criteria must be among {', '.join(CRITERIA)}, got {criterion!r}")
-
-
-@dataclasses.dataclass(frozen=True)
-class Perturbation:
-  """One run's perturbation: a criterion at a value (and a model parameter, for `model`)."""
-
-  criterion: str
-  value: float
-  parameter: str | None = None
-  filtered: bool = False
-
-  def plant(self, problem: Problem, random: int) -> Any:
-    """A fresh plant: the problem's environment, its model scaled for `model`."""
-    if problem.domain == paper_setup.DOMAIN:
-      kwargs = {**dict(problem.task_kwargs), "time_limit": scoring.ARM_SECONDS}
-      env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK, task_kwargs=kwargs)
-    else:
-      env = problem.environment(random=random)
-    if self.criterion == "model":
-      assert self.parameter is not None
-      model_parameters.scaled(env.physics, self.parameter, self.value)
-    return env
-
-  def wrap(self, env: Any, seed: Sequence[int]) -> perturbations.Wrapper:
-    """The loop between the controller and the plant: sensors and motor, perturbed."""
-    wrapped: perturbations.Wrapper = perturbations.Measured(env)
-    c, v = self.criterion, self.value
-    if c == "delay":
-      wrapped = perturbations.Delay(wrapped, physics_steps=int(v))
-    if c == "torque_noise":
-      spec = env.action_spec()
-      sigma = v * (spec.maximum - spec.minimum)
-      wrapped = perturbations.TorqueNoise(wrapped, sigma=sigma, seed=list(seed))
-    if c == "torque_response":
-      wrapped = perturbations.TorqueResponse(wrapped, k=v)
-    if c == "measurement_noise":
-      wrapped = perturbations.MeasurementNoise(wrapped, sigma=v, seed=list(seed))
-      if self.filtered:
-        wrapped = perturbations.LowPass(wrapped, alpha=FILTER_ALPHA)
-    return wrapped
-
-
-def _starts(problem: Problem, seed: int, starts: int) -> list[tuple[int, np.ndarray | None]]:
-  """(random, x0) per start: the arm's fixed starts, or the suite task's seeded ones."""
-  if problem.domain == paper_setup.DOMAIN:
-    return [(seed + k, x0) for k, x0 in enumerate(study.starts()[:starts])]
-  return [(seed + k, None) for k in range(starts)]
-
-
-def run_one(
-  controller: Controller,
-  problem: Problem,
-  perturbation: Perturbation,
-  *,
-  random: int,
-  x0: np.ndarray | None,
-  noise_seed: Sequence[int],
-) -> tuple[closed_loop.Trajectory, Any]:
-  """One run of a prepared controller on the perturbed plant: (trajectory, plant env).
-
-  The trajectory's states are the plant's, and its actions the ones the plant applied
-  (after the motor's response, noise and clipping), so that its video re-simulates it.
-  """
-  plant = perturbation.plant(problem, random)
-  env = perturbation.wrap(plant, noise_seed)
-  controller.reset()
-  time_step = env.reset()
-  steps = None
-  gamma = 1.0
-  if x0 is not None:  # The arm: from this start, for its 10 s, discounted as eq. (14).
-    start = np.asarray(x0, dtype=float)
-    if isinstance(plant.task, BatchTask):
-      start = plant.task.normalize_states(start[None])[0]
-    state.set_physics_state(plant.physics, start)
-    steps, gamma, time_step = closed_loop.control_steps(plant, scoring.ARM_SECONDS), 0.98, None
-  trajectory = closed_loop.run_steps(
-    env,
-    lambda _: controller(env.observed_state()),
-    time_step=time_step,
-    steps=steps,
-    gamma=gamma,
-  )
-  applied = np.array(env.applied).reshape(trajectory.actions.shape)  # Measured's record.
-  return dataclasses.replace(trajectory, actions=applied), plant
-
-
-def _return(trajectory: closed_loop.Trajectory, arm: bool) -> float:
-  return trajectory.discounted_return if arm else trajectory.total_reward
 
 
 @dataclasses.dataclass(frozen=True)
@@ -233,13 +120,13 @@ class RobustnessCell:
     runs: list[dict[str, Any]] = []
     extremes: dict[str, tuple[float, dict[str, Any], closed_loop.Trajectory]] = {}
     for number, p in enumerate(grid):
-      for start, (random, x0) in enumerate(_starts(self.problem, self.seed, self.starts)):
+      for start, (random, x0) in enumerate(starts_of(self.problem, self.seed, self.starts)):
         # Seeded by the value, not its place in the grid: a run is the same in any grid.
         noise_seed = (random, criterion_index, int(round(p.value * 1e6)))
         trajectory, plant = run_one(
           controller, self.problem, p, random=random, x0=x0, noise_seed=noise_seed
         )
-        score = _return(trajectory, arm)
+        score = run_return(trajectory, arm)
         record: dict[str, Any] = {
           "controller": self.controller,
           "problem": self.problem.name,

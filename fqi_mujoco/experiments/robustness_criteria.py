@@ -1,0 +1,148 @@
+"""The robustness criteria: what each perturbs, over which values, and one perturbed run.
+
+| criterion | what varies | values |
+|---|---|---|
+| `model` | one parameter at a time (`model_parameters`), times a factor | 0.5 to 1.5 |
+| `measurement_noise` | sigma of the noise on the seen velocities, rad/s or m/s | 0 to 0.5 |
+| `torque_noise` | sigma of the noise on the applied torque, a fraction of the range | 0 to 0.2 |
+| `torque_response` | k of tau = tau_prev + k (tau_desired - tau_prev) | 0.1 to 1.9 |
+| `delay` | the age of the seen state, physics steps | 0 to 20 |
+
+`measurement_noise` is also run behind a low-pass filter on the seen velocities (alpha =
+0.3, Real AI Gym's choice). A run prepares nothing: it takes a prepared controller, makes
+a fresh plant (the problem's environment, its model scaled for `model`), puts the
+criterion's wrappers (`perturbations`) between the two, and runs the problem's protocol
+from one start: on the arm 10 s from a given state, discounted by gamma = 0.98; on a suite
+task its whole episode from its own seeded start.
+"""
+
+from collections.abc import Sequence
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from fqi_mujoco import tasks
+from fqi_mujoco.algorithm import closed_loop, state
+from fqi_mujoco.algorithm.batch_task import BatchTask
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.experiments import model_parameters, paper_setup, perturbations, scoring, study
+from fqi_mujoco.experiments.controllers.interface import Controller
+from fqi_mujoco.experiments.problems import Problem
+
+__all__ = ["CRITERIA", "values", "Perturbation", "starts_of", "run_one", "run_return"]
+
+CRITERIA = ("model", "measurement_noise", "torque_noise", "torque_response", "delay")
+MODEL_RANGE = (0.5, 1.5)
+MEASUREMENT_SIGMA_MAX = 0.5  # rad/s (m/s on a slide): 5 times the arm's goal box's 0.1.
+FILTER_ALPHA = 0.3
+TORQUE_SIGMA_MAX = 0.2  # Of each actuator's range (max - min).
+RESPONSE_RANGE = (0.1, 1.9)
+DELAY_MAX_PHYSICS_STEPS = 20  # On the arm 0.2 s, 4 control periods.
+
+
+def values(criterion: str, steps: int) -> list[float]:
+  """The criterion's `steps` values, the unperturbed one among them (steps is odd)."""
+  if criterion == "model":
+    return [float(v) for v in np.linspace(*MODEL_RANGE, steps)]
+  if criterion == "measurement_noise":
+    return [float(v) for v in np.linspace(0.0, MEASUREMENT_SIGMA_MAX, steps)]
+  if criterion == "torque_noise":
+    return [float(v) for v in np.linspace(0.0, TORQUE_SIGMA_MAX, steps)]
+  if criterion == "torque_response":
+    return [float(v) for v in np.linspace(*RESPONSE_RANGE, steps)]
+  if criterion == "delay":
+    return [float(v) for v in np.unique(np.round(np.linspace(0, DELAY_MAX_PHYSICS_STEPS, steps)))]
+  raise ValidationError(f"criteria must be among {', '.join(CRITERIA)}, got {criterion!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Perturbation:
+  """One run's perturbation: a criterion at a value (and a model parameter, for `model`)."""
+
+  criterion: str
+  value: float
+  parameter: str | None = None
+  filtered: bool = False
+
+  def plant(self, problem: Problem, random: int) -> Any:
+    """A fresh plant: the problem's environment, its model scaled for `model`."""
+    if problem.domain == paper_setup.DOMAIN:
+      kwargs = {**dict(problem.task_kwargs), "time_limit": scoring.ARM_SECONDS}
+      env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK, task_kwargs=kwargs)
+    else:
+      env = problem.environment(random=random)
+    if self.criterion == "model":
+      assert self.parameter is not None
+      model_parameters.scaled(env.physics, self.parameter, self.value)
+    return env
+
+  def wrap(self, env: Any, seed: Sequence[int]) -> perturbations.Wrapper:
+    """The loop between the controller and the plant: sensors and motor, perturbed."""
+    wrapped: perturbations.Wrapper = perturbations.Measured(env)
+    c, v = self.criterion, self.value
+    if c == "delay":
+      wrapped = perturbations.Delay(wrapped, physics_steps=int(v))
+    if c == "torque_noise":
+      spec = env.action_spec()
+      sigma = v * (spec.maximum - spec.minimum)
+      wrapped = perturbations.TorqueNoise(wrapped, sigma=sigma, seed=list(seed))
+    if c == "torque_response":
+      wrapped = perturbations.TorqueResponse(wrapped, k=v)
+    if c == "measurement_noise":
+      wrapped = perturbations.MeasurementNoise(wrapped, sigma=v, seed=list(seed))
+      if self.filtered:
+        wrapped = perturbations.LowPass(wrapped, alpha=FILTER_ALPHA)
+    return wrapped
+
+
+def starts_of(problem: Problem, seed: int, starts: int) -> list[tuple[int, np.ndarray | None]]:
+  """(random, x0) per start: the arm's fixed starts, or the suite task's seeded ones."""
+  if problem.domain == paper_setup.DOMAIN:
+    return [(seed + k, x0) for k, x0 in enumerate(study.starts()[:starts])]
+  return [(seed + k, None) for k in range(starts)]
+
+
+def run_one(
+  controller: Controller,
+  problem: Problem,
+  perturbation: Perturbation,
+  *,
+  random: int,
+  x0: np.ndarray | None,
+  noise_seed: Sequence[int],
+) -> tuple[closed_loop.Trajectory, Any]:
+  """One run of a prepared controller on the perturbed plant: (trajectory, plant env).
+
+  The trajectory's states are the plant's, and its actions the ones the plant applied
+  (after the motor's response, noise and clipping), so that its video re-simulates it.
+  """
+  plant = perturbation.plant(problem, random)
+  env = perturbation.wrap(plant, noise_seed)
+  controller.reset()
+  time_step = env.reset()
+  steps = None
+  gamma = 1.0
+  if x0 is not None:  # The arm: from this start, for its 10 s, discounted as eq. (14).
+    start = np.asarray(x0, dtype=float)
+    if isinstance(plant.task, BatchTask):
+      start = plant.task.normalize_states(start[None])[0]
+    state.set_physics_state(plant.physics, start)
+    steps, gamma, time_step = (
+      closed_loop.control_steps(plant, scoring.ARM_SECONDS),
+      paper_setup.GAMMA,
+      None,
+    )
+  trajectory = closed_loop.run_steps(
+    env,
+    lambda _: controller(env.observed_state()),
+    time_step=time_step,
+    steps=steps,
+    gamma=gamma,
+  )
+  applied = np.array(env.applied).reshape(trajectory.actions.shape)  # Measured's record.
+  return dataclasses.replace(trajectory, actions=applied), plant
+
+
+def run_return(trajectory: closed_loop.Trajectory, arm: bool) -> float:
+  return trajectory.discounted_return if arm else trajectory.total_reward

@@ -21,6 +21,7 @@ from fqi_mujoco.experiments import (
 from fqi_mujoco.experiments.robustness_criteria import Perturbation, run_one
 from fqi_mujoco.storage.results_dir import check_listed_files
 from fqi_mujoco.tasks import two_link_arm
+from support.cli import decode_mp4, require_gl, run
 
 _ARM = problems.get("two_link_arm", "stabilize")
 _PENDULUM = problems.get("pendulum", "swingup")
@@ -336,3 +337,20 @@ def test_a_values_runs_are_the_same_in_a_coarser_grid(tmp_path):
   assert set(coarse) < set(fine)
   assert all(coarse[k] == fine[k] for k in coarse)
   assert len({fine[(v, 0)]["return"] for v in (0.05, 0.1, 0.15, 0.2)}) == 4
+
+
+def test_the_command_line_films_each_controllers_best_and_worst_perturbed_run(tmp_path):
+  require_gl()
+  out = tmp_path / "r"
+  result = run(
+    "robustness", "--out", str(out), "--controllers", "lqr", "--problems",
+    "two_link_arm/stabilize", "--criteria", "torque_response", "--steps", "3", "--quiet",
+  )  # fmt: skip
+  assert "| lqr | 100.0 |" in result.stdout  # The table: nominal success first.
+  payload = json.loads((out / "robustness.json").read_text())
+  best, worst = payload["extremes"]["lqr"]["best"], payload["extremes"]["lqr"]["worst"]
+  assert best["return"] >= worst["return"] and best["criterion"] == "torque_response"
+  for which in ("best", "worst"):
+    frames, fps = decode_mp4(out / "videos" / f"lqr--{which}.mp4")
+    assert fps == 20 and len(frames) == 201 and frames.std() > 0  # 10 s at 20 fps, x0 too.
+  assert check_listed_files(out, manifest="robustness.json") == []

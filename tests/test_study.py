@@ -11,6 +11,7 @@ import pytest
 
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import actions, builder, closed_loop, q_iteration
+from fqi_mujoco.algorithm.fuzzy_model import factored
 from fqi_mujoco.algorithm.policy import InterpolatedPolicy
 from fqi_mujoco.experiments import cells, paper_setup, study
 from fqi_mujoco.storage import saved_model
@@ -152,10 +153,17 @@ def test_ray_build_is_bit_identical_to_the_local_build():
       "ray: 63,504 transitions in 4 blocks: [(0, 16384), (16384, 32768), (32768, 49152), "
       "(49152, 63504)]"
     ]
+    compact = ray_engine.build_model(
+      make, part, acts, chunks=4, chunk_size=chunk, layout="factored"
+    )
   finally:
     ray.shutdown()
   for name in ("rewards", "next_states", "indptr", "indices", "degrees", "clipped"):
     np.testing.assert_array_equal(getattr(distributed, name), getattr(local, name), err_msg=name)
+  # The factored layout's blocks, assembled, are the local model factored.
+  expected = factored(local)
+  for name in ("rewards", "lower", "upper", "clipped"):
+    np.testing.assert_array_equal(getattr(compact, name), getattr(expected, name), err_msg=name)
 
 
 def test_ray_study_cells_equal_the_local_ones(local_study, tmp_path):

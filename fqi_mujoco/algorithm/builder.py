@@ -17,7 +17,7 @@ from fqi_mujoco.algorithm import durations, memory, representable, state
 from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel, assemble
 from fqi_mujoco.algorithm.model_rewards import RewardFunction
 from fqi_mujoco.algorithm.partition import ProductPartition
-from fqi_mujoco.algorithm.transitions import DEFAULT_CHUNK, build_block
+from fqi_mujoco.algorithm.transitions import DEFAULT_CHUNK, build_block, check_layout
 from fqi_mujoco.errors import ValidationError
 
 __all__ = ["build_model"]
@@ -30,6 +30,7 @@ def check_build(
   *,
   action_repeat: int,
   chunk_size: int = DEFAULT_CHUNK,
+  layout: str = "csr",
 ) -> np.ndarray:
   """Refuses a build that cannot be represented or would not fit; returns the checked actions.
 
@@ -55,8 +56,9 @@ def check_build(
   steps = durations.n_substeps(env) * action_repeat
   rows = min(chunk_size, partition.n_sets * len(actions))
   buffer = rows * steps * mujoco.mj_stateSize(model, state.FULL_PHYSICS) * 8
+  check_layout(layout)
   memory.check_fits(
-    memory.model_bytes(partition.n_sets, len(actions), dim) + buffer,
+    memory.model_bytes(partition.n_sets, len(actions), dim, layout=layout) + buffer,
     what=f"a model of {partition.n_sets:,} sets x {len(actions)} actions, with its rollouts "
     f"of {steps:,} physics steps,",
     advice="use fewer cores, actions or action repeats",
@@ -73,6 +75,7 @@ def build_model(
   chunk_size: int = DEFAULT_CHUNK,
   action_repeat: int = 1,
   rewards: RewardFunction | None = None,
+  layout: str = "csr",
   progress: Callable[[int, int], object] | None = None,
 ) -> FuzzyModel:
   """Builds the fuzzy Q-iteration model of a dm_control environment.
@@ -97,6 +100,9 @@ def build_model(
     rewards: rewards(states, actions, next_states) -> (n,), the task's reward for a batch
       of transitions, used instead of the task's own (it must equal get_reward; see
       `fqi_mujoco.experiments.suite_rewards`).
+    layout: how the model keeps its memberships (`FuzzyModel`): "csr" (the default, with
+      the next states) or "factored" (56 bytes a transition at D = 4 instead of about 227;
+      its sweeps give the same bits; no next states, so no `relabel_rewards`).
     progress: called as progress(done, total) after each chunk.
 
   Returns:
@@ -117,6 +123,7 @@ def build_model(
     actions,
     action_repeat=action_repeat,
     chunk_size=chunk_size,
+    layout=layout,
   )
   representable.reset_for_building(env)
   total = partition.n_sets * len(actions)
@@ -130,6 +137,7 @@ def build_model(
     rewards=rewards,
     n_threads=n_threads,
     chunk_size=chunk_size,
+    layout=layout,
     progress=progress,
   )
   return assemble(

@@ -45,12 +45,10 @@ class FixedPoint:
 
 def bellman_residual(model: FuzzyModel, theta: np.ndarray, *, gamma: float) -> float:
   """||T(theta) - theta||_inf, T the parallel mapping (Algorithm 1's sweep)."""
-  _, parallel_sweep = sweeps.kernels(model.n_actions)
+  _, parallel_sweep = sweeps.kernels(model.n_actions, model.layout, model.partition.ndim)
   theta = np.ascontiguousarray(theta, dtype=np.float64)
   return float(
-    parallel_sweep(
-      theta, np.empty_like(theta), model.rewards, gamma, model.indptr, model.indices, model.degrees
-    )
+    parallel_sweep(theta, np.empty_like(theta), model.rewards, gamma, *model.sweep_arrays())
   )
 
 
@@ -81,8 +79,8 @@ def fixed_point(
   theta = np.zeros(shape) if theta0 is None else np.array(theta0, dtype=np.float64, order="C")
   if theta.shape != shape or not np.isfinite(theta).all():
     raise ValidationError(f"theta0 must be a finite array of shape {shape}, got {theta.shape}")
-  serial_sweep, _ = sweeps.kernels(model.n_actions)
-  args = (model.rewards, float(gamma), model.indptr, model.indices, model.degrees)
+  serial_sweep, _ = sweeps.kernels(model.n_actions, model.layout, model.partition.ndim)
+  args = (model.rewards, float(gamma), *model.sweep_arrays())
   # A serial step of d leaves a residual of the same order; check once below a tenth of it.
   check_below = residual_tol / 10
   best, since_best, residual = np.inf, 0, np.inf

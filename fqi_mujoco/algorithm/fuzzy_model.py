@@ -13,7 +13,7 @@ from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.algorithm.transitions import Block, concatenate_compressed
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["FuzzyModel", "ClippedStatesWarning"]
+__all__ = ["FuzzyModel", "ClippedStatesWarning", "factored"]
 
 CLIP_WARNING_FRACTION = 0.1  # Warn when more next states than this leave a dimension's bounds.
 
@@ -22,17 +22,26 @@ CLIP_WARNING_FRACTION = 0.1  # Warn when more next states than this leave a dime
 class FuzzyModel:
   """All N x M transitions from the cores, with their rewards and next-state memberships.
 
-  Transition r = i * M + j is core i under action j.
+  Transition r = i * M + j is core i under action j. The memberships are kept in one of two
+  layouts (`transitions.LAYOUTS`), which the sweeps read to the same bits:
+
+  - "csr": `next_states`, and the non-zero memberships as CSR (`indptr`, `indices`,
+    `degrees`); about 227 bytes a transition at D = 4.
+  - "factored": per dimension only the lower core and the upper core's degree (`lower`,
+    `upper`), multiplied out in the sweep; no next states (so no relabelling of its
+    rewards); 8 + 12 D bytes a transition, 56 at D = 4.
 
   Attributes:
     partition: the fuzzy partition, N sets over D state dimensions.
     actions: (M, n_actuators) the discrete actions.
     rewards: (N, M) rho(x_i, u_j).
-    next_states: (N * M, D) f(x_i, u_j), normalised by the task.
-    indptr: (N * M + 1,) int64; transition r's non-zero memberships are the entries
+    next_states: "csr": (N * M, D) f(x_i, u_j), normalised by the task.
+    indptr: "csr": (N * M + 1,) int64; transition r's non-zero memberships are the entries
       indptr[r]:indptr[r + 1] of `indices` and `degrees` (at most 2**D, summing to 1).
-    indices: (nnz,) int32 set indices.
-    degrees: (nnz,) float64 membership degrees mu_i'(f(x_i, u_j)).
+    indices: "csr": (nnz,) int32 set indices.
+    degrees: "csr": (nnz,) float64 membership degrees mu_i'(f(x_i, u_j)).
+    lower: "factored": (N * M, D) int32 each dimension's lower core of f(x_i, u_j).
+    upper: "factored": (N * M, D) float64 the upper core's 1-D degree.
     n_substeps: physics steps per control period used to build it.
     action_repeat: control steps of the environment per control period of the model.
     clipped: (D,) per dimension, the fraction of next states outside the partition's
@@ -42,13 +51,15 @@ class FuzzyModel:
   partition: ProductPartition
   actions: np.ndarray
   rewards: np.ndarray
-  next_states: np.ndarray
-  indptr: np.ndarray
-  indices: np.ndarray
-  degrees: np.ndarray
+  next_states: np.ndarray | None
+  indptr: np.ndarray | None
+  indices: np.ndarray | None
+  degrees: np.ndarray | None
   n_substeps: int
   action_repeat: int = 1
   clipped: np.ndarray | None = None
+  lower: np.ndarray | None = None
+  upper: np.ndarray | None = None
 
   @property
   def n_sets(self) -> int:
@@ -63,24 +74,38 @@ class FuzzyModel:
     return self.n_sets * self.n_actions
 
   @property
+  def layout(self) -> str:
+    """ "factored" or "csr" (see the class docstring)."""
+    return "factored" if self.lower is not None else "csr"
+
+  def sweep_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The three arrays the layout's sweep kernels take after (rewards, gamma).
+
+    "csr": (indptr, indices, degrees); "factored": (lower, upper, geometry), geometry the
+    (2, D) int64 core counts and set-index strides of the partition.
+    """
+    if self.lower is not None and self.upper is not None:
+      geometry = np.array([self.partition.shape, self.partition.strides], dtype=np.int64)
+      return self.lower, self.upper, geometry
+    assert self.indptr is not None and self.indices is not None and self.degrees is not None
+    return self.indptr, self.indices, self.degrees
+
+  @property
   def nbytes(self) -> int:
-    return sum(
-      a.nbytes for a in (self.rewards, self.next_states, self.indptr, self.indices, self.degrees)
+    arrays = (
+      self.rewards,
+      self.next_states,
+      self.indptr,
+      self.indices,
+      self.degrees,
+      self.lower,
+      self.upper,
     )
+    return sum(a.nbytes for a in arrays if a is not None)
 
 
 class ClippedStatesWarning(UserWarning):
   """Many next states fall outside the partition's bounds, where memberships saturate."""
-
-
-def clipped_fractions(partition: ProductPartition, next_states: np.ndarray) -> np.ndarray:
-  """(D,) the fraction of (n, D) states outside each bounded dimension's outer cores."""
-  out = np.zeros(partition.ndim)
-  for d, dim in enumerate(partition.dimensions):
-    if not dim.cyclic:
-      x = next_states[:, d]
-      out[d] = float(np.mean((x < dim.cores[0]) | (x > dim.cores[-1])))
-  return out
 
 
 def assemble(
@@ -106,22 +131,29 @@ def assemble(
     raise ValidationError(
       f"blocks must cover transitions 0..{n_sets * n_actions} in order, got {edges}"
     )
+  factored = blocks[0].lower is not None
+  if any((b.lower is not None) != factored for b in blocks):
+    raise ValidationError("blocks must all have the same layout")
+  arrays: dict[str, np.ndarray | None] = {}
   if len(blocks) == 1:  # A local build: its arrays as they are, not a second copy.
     (b,) = blocks
-    indptr, indices, degrees, next_states, reward = (
-      b.indptr,
-      b.indices,
-      b.degrees,
-      b.next_states,
-      b.rewards,
-    )
-  else:
-    indptr, indices, degrees = concatenate_compressed(
-      [(b.indptr, b.indices, b.degrees) for b in blocks]
-    )
-    next_states = np.concatenate([b.next_states for b in blocks])
+    reward = b.rewards
+    arrays = {k: getattr(b, k) for k in ("next_states", "indptr", "indices", "degrees")}
+    arrays |= {"lower": b.lower, "upper": b.upper}
+  elif factored:
     reward = np.concatenate([b.rewards for b in blocks])
-  clipped = clipped_fractions(partition, next_states)
+    arrays = dict.fromkeys(("next_states", "indptr", "indices", "degrees"))
+    arrays["lower"] = np.concatenate([b.lower for b in blocks if b.lower is not None])
+    arrays["upper"] = np.concatenate([b.upper for b in blocks if b.upper is not None])
+  else:
+    csr = [(b.indptr, b.indices, b.degrees) for b in blocks]
+    indptr, indices, degrees = concatenate_compressed(csr)  # type: ignore[arg-type]
+    reward = np.concatenate([b.rewards for b in blocks])
+    next_states = np.concatenate([b.next_states for b in blocks if b.next_states is not None])
+    arrays = {"next_states": next_states, "indptr": indptr, "indices": indices}
+    arrays |= {"degrees": degrees, "lower": None, "upper": None}
+  # The fraction of next states outside each bounded dimension (counted as they were built).
+  clipped = np.sum([b.outside for b in blocks], axis=0) / (n_sets * n_actions)
   worst = int(np.argmax(clipped))
   if clipped[worst] > CLIP_WARNING_FRACTION:
     shown = ", ".join(f"{d.name} {c:.1%}" for d, c in zip(partition.dimensions, clipped) if c > 0)
@@ -135,11 +167,33 @@ def assemble(
     partition=partition,
     actions=actions,
     rewards=reward.reshape(n_sets, n_actions),
-    next_states=next_states,
-    indptr=indptr,
-    indices=indices,
-    degrees=degrees,
     n_substeps=n_substeps,
     action_repeat=action_repeat,
     clipped=clipped,
+    **arrays,
+  )
+
+
+_FACTOR_CHUNK = 1 << 20  # Next states factored at a time: bounds the intermediates' memory.
+
+
+def factored(model: FuzzyModel) -> FuzzyModel:
+  """The same model in the "factored" layout, from its next states ("csr" models only).
+
+  Its sweeps give the CSR model's bits (tested); building with `layout="factored"` gives
+  the same arrays without ever holding the next states.
+
+  Raises:
+    ValidationError: the model is already factored (it keeps no next states).
+  """
+  if model.next_states is None:
+    raise ValidationError("model is already factored: it keeps no next states to factor")
+  n, d = model.next_states.shape
+  lower = np.empty((n, d), dtype=np.int32)
+  upper = np.empty((n, d))
+  for start in range(0, n, _FACTOR_CHUNK):
+    rows = slice(start, start + _FACTOR_CHUNK)
+    lower[rows], upper[rows] = model.partition.factored_memberships(model.next_states[rows])
+  return dataclasses.replace(
+    model, next_states=None, indptr=None, indices=None, degrees=None, lower=lower, upper=upper
   )

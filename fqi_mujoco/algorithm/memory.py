@@ -20,15 +20,19 @@ def available_bytes() -> int:
   return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
 
 
-def model_bytes(n_sets: int, n_actions: int, n_dims: int) -> int:
+def model_bytes(n_sets: int, n_actions: int, n_dims: int, *, layout: str = "csr") -> int:
   """Bytes a built model and its solve need, at most.
 
-  Per transition: its reward and next state (8 + 8 D), its CSR row pointer (8) and at most
-  2**D memberships (int32 index + float64 degree); per set and action, two float64 thetas
-  (the parallel sweep writes into a second array).
+  Per transition, "csr": its reward and next state (8 + 8 D), its CSR row pointer (8) and
+  at most 2**D memberships (int32 index + float64 degree); "factored": its reward and D
+  (int32 lower core, float64 upper degree) pairs (8 + 12 D). Per set and action, two
+  float64 thetas (the parallel sweep writes into a second array).
   """
   transitions = n_sets * n_actions
-  per_transition = 8 + 8 * n_dims + 8 + 12 * 2**n_dims
+  if layout == "factored":
+    per_transition = 8 + 12 * n_dims
+  else:
+    per_transition = 8 + 8 * n_dims + 8 + 12 * 2**n_dims
   return transitions * per_transition + 2 * 8 * transitions
 
 

@@ -52,6 +52,11 @@ def relabel_rewards(
   Two tasks of one domain that differ only in the reward (cartpole balance and swingup)
   share every next state and membership; only rho is recomputed.
   """
+  if model.next_states is None:
+    raise ValidationError(
+      "model keeps no next states (layout 'factored'), so its rewards cannot be relabelled; "
+      "build it with this reward, or with layout='csr'"
+    )
   n = model.n_transitions
   states = model.partition.cores[np.arange(n) // model.n_actions]
   controls = model.actions[np.arange(n) % model.n_actions]

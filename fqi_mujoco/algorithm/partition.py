@@ -174,6 +174,38 @@ class ProductPartition:
       degrees *= deg[:, bit]
     return Memberships(indices, degrees)
 
+  def factored_memberships(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The memberships of (n, D) states, by dimension: what `memberships` multiplies out.
+
+    Returns:
+      lower: (n, D) int32, each dimension's lower (left) core; the upper one is
+        (lower + 1) % n_d (on a bounded dimension lower <= n_d - 2, so that is lower + 1).
+      upper: (n, D) float64, the upper core's 1-D degree t; the lower core's is 1.0 - t.
+    The degree of corner c (bit d of c: the upper core in dimension d) is the product over
+    d = 0, 1, ... of t_d or 1.0 - t_d, starting from 1.0: the same operations in the same
+    order as `memberships`, so `expand` gives its degrees bit for bit.
+    """
+    states = self._check_states(states)
+    lower = np.empty(states.shape, dtype=np.int32)
+    upper = np.empty(states.shape)
+    for d, dimension in enumerate(self.dimensions):
+      idx, deg = dimension.memberships(states[:, d])
+      lower[:, d], upper[:, d] = idx[:, 0], deg[:, 1]
+    return lower, upper
+
+  def expand(self, lower: np.ndarray, upper: np.ndarray) -> Memberships:
+    """The (n, 2**D) memberships of factored ones (`factored_memberships`)."""
+    n = len(lower)
+    indices = np.zeros((n, 2**self.ndim), dtype=np.int64)
+    degrees = np.ones((n, 2**self.ndim))
+    for d, (size, stride) in enumerate(zip(self.shape, self.strides)):
+      idx = np.stack([lower[:, d], (lower[:, d] + 1) % size], -1).astype(np.int64)
+      deg = np.stack([1.0 - upper[:, d], upper[:, d]], -1)
+      bit = (np.arange(2**self.ndim) >> d) & 1
+      indices += idx[:, bit] * stride
+      degrees *= deg[:, bit]
+    return Memberships(indices, degrees)
+
   def set_index(self, multi_index: Sequence[int]) -> int:
     """The flat set index of per-dimension core indices (k_1, ..., k_D)."""
     return int(np.dot(multi_index, self.strides))

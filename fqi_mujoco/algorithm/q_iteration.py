@@ -141,7 +141,9 @@ def q_iteration(
       raise ValidationError(f"theta0 must have shape {shape}, got {theta.shape}")
     if not np.isfinite(theta).all():
       raise ValidationError("theta0 must be finite")
-  serial_sweep, parallel_sweep = sweeps.kernels(model.n_actions)
+  sweeps.kernels(
+    model.n_actions, model.layout, model.partition.ndim
+  )  # Compiled or loaded before the clock starts.
   with sweeps.threads(n_threads):
     return _iterate(model, algorithm, theta, gamma, eps, max_iterations, callback)
 
@@ -155,9 +157,9 @@ def _iterate(
   max_iterations: int,
   callback: Callback | None,
 ) -> QIterationResult:
-  serial_sweep, parallel_sweep = sweeps.kernels(model.n_actions)
+  serial_sweep, parallel_sweep = sweeps.kernels(model.n_actions, model.layout, model.partition.ndim)
   spare = np.empty_like(theta)
-  args = (model.rewards, gamma, model.indptr, model.indices, model.degrees)
+  args = (model.rewards, gamma, *model.sweep_arrays())
   log = []
   status = Status.MAX_ITERATIONS
   start = time.perf_counter()

@@ -26,17 +26,52 @@ __all__: list[str] = []  # Internal to the package: its public face is fqi_mujoc
 DEFAULT_CHUNK = 1 << 16  # Transitions per rollout call: bounds the intermediates' memory.
 
 
+# How a model keeps its next states' memberships: "csr", every non-zero (set, degree) pair
+# and the next states themselves; "factored", per dimension only the lower core and the
+# upper core's degree (the memberships multiplied out as they are used), no next states.
+LAYOUTS = ("csr", "factored")
+
+
+def check_layout(layout: str) -> str:
+  """Refuses an unknown layout.
+
+  Raises:
+    ValidationError: layout is not one of LAYOUTS.
+  """
+  if layout not in LAYOUTS:
+    raise ValidationError(f"layout must be one of {', '.join(LAYOUTS)}, got {layout!r}")
+  return layout
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Block:
-  """Transitions start..stop-1 of a model: their rewards, next states and CSR memberships."""
+  """Transitions start..stop-1 of a model: their rewards and next states' memberships.
+
+  A "csr" block holds next_states, indptr, indices and degrees; a "factored" one lower
+  and upper (`ProductPartition.factored_memberships`). `outside` counts, per dimension,
+  the next states outside the bounds (saturated by the memberships).
+  """
 
   start: int
   stop: int
   rewards: np.ndarray
-  next_states: np.ndarray
-  indptr: np.ndarray
-  indices: np.ndarray
-  degrees: np.ndarray
+  outside: np.ndarray
+  next_states: np.ndarray | None = None
+  indptr: np.ndarray | None = None
+  indices: np.ndarray | None = None
+  degrees: np.ndarray | None = None
+  lower: np.ndarray | None = None
+  upper: np.ndarray | None = None
+
+
+def outside_counts(partition: ProductPartition, states: np.ndarray) -> np.ndarray:
+  """(D,) int64: per bounded dimension, how many of the (n, D) states leave its cores."""
+  out = np.zeros(partition.ndim, dtype=np.int64)
+  for d, dim in enumerate(partition.dimensions):
+    if not dim.cyclic:
+      x = states[:, d]
+      out[d] = int(np.count_nonzero((x < dim.cores[0]) | (x > dim.cores[-1])))
+  return out
 
 
 def compress_memberships(
@@ -70,6 +105,7 @@ def build_block(
   rewards: RewardFunction | None = None,
   n_threads: int | None = None,
   chunk_size: int = DEFAULT_CHUNK,
+  layout: str = "csr",
   progress: Callable[[int, int], object] | None = None,
 ) -> Block:
   """Transitions start..stop-1 (r = i * M + j), in chunks of chunk_size from `start`.
@@ -83,8 +119,14 @@ def build_block(
   n_threads = n_threads or len(os.sched_getaffinity(0))
   model = state.raw_model(physics.model)
   n_actions = len(actions)
+  factored = check_layout(layout) == "factored"
   reward = np.empty(stop - start)
-  next_states = np.empty((stop - start, partition.ndim))
+  outside = np.zeros(partition.ndim, dtype=np.int64)
+  if factored:
+    lower = np.empty((stop - start, partition.ndim), dtype=np.int32)
+    upper = np.empty((stop - start, partition.ndim))
+  else:
+    next_states = np.empty((stop - start, partition.ndim))
   parts = []  # Compressed memberships of each chunk, so the (n, 2**D) arrays stay small.
   datas = [mujoco.MjData(model) for _ in range(n_threads)]
   # A task that normalises after each step (BatchTask) is rolled out one control step at a
@@ -104,13 +146,19 @@ def build_block(
         nxt = _control_steps(env, pool, datas, nxt, controls, steps, rows, partition, actions)
       local = rows - start
       reward[local] = batch_rewards(physics, task, rewards, states, controls, nxt)
-      next_states[local] = nxt
-      memberships = partition.memberships(nxt)
-      parts.append(compress_memberships(memberships.indices, memberships.degrees))
+      outside += outside_counts(partition, nxt)
+      if factored:
+        lower[local], upper[local] = partition.factored_memberships(nxt)
+      else:
+        next_states[local] = nxt
+        memberships = partition.memberships(nxt)
+        parts.append(compress_memberships(memberships.indices, memberships.degrees))
       if progress is not None:
         progress(int(rows[-1]) + 1, stop)
+  if factored:
+    return Block(start, stop, reward, outside, lower=lower, upper=upper)
   indptr, indices, degrees = concatenate_compressed(parts)
-  return Block(start, stop, reward, next_states, indptr, indices, degrees)
+  return Block(start, stop, reward, outside, next_states, indptr, indices, degrees)
 
 
 def _control_steps(

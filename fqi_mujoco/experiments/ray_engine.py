@@ -46,6 +46,7 @@ def _block(
   action_repeat: int,
   rewards: model_rewards.RewardFunction | None,
   chunk_size: int,
+  layout: str = "csr",
 ) -> transitions.Block:
   env = make_env()
   representable.reset_for_building(env)
@@ -60,6 +61,7 @@ def _block(
     rewards=rewards,
     n_threads=1,
     chunk_size=chunk_size,
+    layout=layout,
   )
 
 
@@ -72,6 +74,7 @@ def build_model(
   action_repeat: int = 1,
   rewards: model_rewards.RewardFunction | None = None,
   chunk_size: int = builder.DEFAULT_CHUNK,
+  layout: str = "csr",
   log: Callable[[str], object] = lambda _: None,
 ) -> fuzzy_model.FuzzyModel:
   """`builder.build_model(make_env(), ...)`, its blocks built as Ray tasks.
@@ -82,13 +85,14 @@ def build_model(
     make_env: makes the environment (it is called once here and once per task).
     chunks: the number of Ray tasks to split the transitions into.
     chunk_size: transitions per rollout call; blocks hold whole chunks.
+    layout: the model's layout (`builder.build_model`): each task returns its block so.
     log: told how the transitions were split.
   """
   import ray  # noqa: PLC0415
 
   env = make_env()
   actions = builder.check_build(
-    env, partition, actions, action_repeat=action_repeat, chunk_size=chunk_size
+    env, partition, actions, action_repeat=action_repeat, chunk_size=chunk_size, layout=layout
   )
   representable.reset_for_building(env)
   total = partition.n_sets * len(actions)
@@ -96,7 +100,7 @@ def build_model(
   bounds = block_bounds(total, chunks, chunk_size)
   log(f"ray: {total:,} transitions in {len(bounds)} blocks: {bounds}")
   refs = [
-    remote.remote(make_env, partition, actions, a, b, action_repeat, rewards, chunk_size)
+    remote.remote(make_env, partition, actions, a, b, action_repeat, rewards, chunk_size, layout)
     for a, b in bounds
   ]
   blocks = ray.get(refs)

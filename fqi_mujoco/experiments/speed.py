@@ -203,6 +203,14 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   out = np.empty_like(theta)
   parallel_s = _median(lambda: parallel(theta, out, *args), 3)
   result = q_iteration.serial_q_iteration(model, gamma=paper_setup.GAMMA, eps=eps)
+  # The same transitions in the factored layout, its sweeps timed beside the CSR ones (a
+  # median of 3 sweeps from zero each, one after the other, in this process).
+  csr_serial = _median(lambda: serial(np.zeros_like(theta), *args), 3)
+  compact = fuzzy_model.factored(model)
+  serial_f, parallel_f = sweeps.kernels(len(acts), "factored", partition.ndim)
+  args_f = (model.rewards, paper_setup.GAMMA, *compact.sweep_arrays())
+  factored_serial = _median(lambda: serial_f(np.zeros_like(theta), *args_f), 3)
+  factored_parallel = _median(lambda: parallel_f(theta, out, *args_f), 3)
   return {
     "size": size,
     "sets": model.n_sets,
@@ -215,6 +223,11 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
     "converged": result.converged,
     "solve_s": result.solve_seconds,
     "model_mb": model.nbytes / 2**20,
+    "csr_bytes_per_transition": model.nbytes / model.n_transitions,
+    "factored_bytes_per_transition": compact.nbytes / compact.n_transitions,
+    "csr_serial_sweep_ms": csr_serial * 1e3,
+    "factored_serial_sweep_ms": factored_serial * 1e3,
+    "factored_parallel_sweep_ms": factored_parallel * 1e3,
   }
 
 
@@ -338,6 +351,23 @@ def format_table(report: dict[str, Any]) -> str:
           g["iterations_to_eps"],
           f"{g['wall_s']:.1f}",
           f"{g['peak_mb']:,.0f}",
+        )
+        for g in report["growth"]
+      ],
+    ).rstrip(),
+    "growth, the two model layouts side by side (sweeps: median of 3 from zero)",
+    markdown.table(
+      "sets | bytes / transition csr | factored | serial sweep ms csr | factored"
+      " | parallel sweep ms csr | factored",
+      [
+        (
+          f"{g['sets']:,}",
+          f"{g['csr_bytes_per_transition']:.1f}",
+          f"{g['factored_bytes_per_transition']:.1f}",
+          f"{g['csr_serial_sweep_ms']:.2f}",
+          f"{g['factored_serial_sweep_ms']:.2f}",
+          f"{g['parallel_sweep_ms']:.2f}",
+          f"{g['factored_parallel_sweep_ms']:.2f}",
         )
         for g in report["growth"]
       ],

@@ -109,12 +109,36 @@ def _backup(model: FuzzyModel, theta: np.ndarray, gamma: float, i: int, j: int) 
   return model.rewards[i, j] + gamma * max(q)
 
 
+def _factored_backup(model: FuzzyModel, theta: np.ndarray, gamma: float, i: int, j: int) -> float:
+  """The backup of a factored model, its 2**D memberships multiplied out one by one."""
+  r = i * model.n_actions + j
+  shape, strides = model.partition.shape, model.partition.strides
+  q = [0.0] * model.n_actions
+  for corner in range(2 ** len(shape)):
+    weight, index = 1.0, 0
+    for d in range(len(shape)):
+      low, t = int(model.lower[r, d]), float(model.upper[r, d])
+      upper = (corner >> d) & 1
+      weight *= t if upper else 1.0 - t
+      index += ((low + 1) % shape[d] if upper else low) * int(strides[d])
+    if weight != 0.0:  # The CSR keeps only the non-zero memberships.
+      for a in range(model.n_actions):
+        q[a] += weight * theta[index, a]
+  return model.rewards[i, j] + gamma * max(q)
+
+
+def _any_backup(model, theta, gamma, i, j):
+  if model.layout == "factored":
+    return _factored_backup(model, theta, gamma, i, j)
+  return _backup(model, theta, gamma, i, j)
+
+
 def serial_sweep(model: FuzzyModel, theta: np.ndarray, gamma: float) -> float:
   """Algorithm 2, one sweep in place; returns the inf-norm change."""
   delta = 0.0
   for i in range(model.n_sets):
     for j in range(model.n_actions):
-      new = _backup(model, theta, gamma, i, j)
+      new = _any_backup(model, theta, gamma, i, j)
       delta = max(delta, abs(new - theta[i, j]))
       theta[i, j] = new
   return delta
@@ -124,7 +148,7 @@ def parallel_sweep(model: FuzzyModel, theta: np.ndarray, gamma: float) -> np.nda
   """Algorithm 1, one sweep: returns T(theta) as a new array."""
   return np.array(
     [
-      [_backup(model, theta, gamma, i, j) for j in range(model.n_actions)]
+      [_any_backup(model, theta, gamma, i, j) for j in range(model.n_actions)]
       for i in range(model.n_sets)
     ]
   )

@@ -17,6 +17,7 @@ from fqi_mujoco.experiments import (
   perturbations,
   problems,
   robustness,
+  robustness_criteria,
 )
 from fqi_mujoco.experiments.robustness_criteria import Perturbation, run_one
 from fqi_mujoco.storage.results_dir import check_listed_files
@@ -354,3 +355,14 @@ def test_the_command_line_films_each_controllers_best_and_worst_perturbed_run(tm
     frames, fps = decode_mp4(out / "videos" / f"lqr--{which}.mp4")
     assert fps == 20 and len(frames) == 201 and frames.std() > 0  # 10 s at 20 fps, x0 too.
   assert check_listed_files(out, manifest="robustness.json") == []
+
+
+def test_each_criterions_values_hold_its_unperturbed_value_exactly():
+  unperturbed = {"model": 1.0, "measurement_noise": 0.0, "torque_noise": 0.0,
+                 "torque_response": 1.0, "delay": 0.0}  # fmt: skip
+  for criterion, nominal in unperturbed.items():
+    for steps in (3, 5, 21):
+      grid = robustness_criteria.values(criterion, steps)
+      assert len(grid) == steps and nominal in grid, (criterion, steps)
+  assert robustness_criteria.values("torque_noise", 5)[3] == 0.15  # Not 0.15000000000000002.
+  assert robustness_criteria.values("delay", 21) == [float(d) for d in range(21)]

@@ -87,6 +87,7 @@ class RobustnessCell:
       "problem": self.problem.settings(),
       "criterion": self.criterion,
       "steps": self.steps,
+      "values": [] if self.criterion == _NOMINAL else values(self.criterion, self.steps),
       "starts": self.starts,
       "seed": self.seed,
     }

@@ -42,18 +42,22 @@ DELAY_MAX_PHYSICS_STEPS = 20  # On the arm 0.2 s, 4 control periods.
 
 
 def values(criterion: str, steps: int) -> list[float]:
-  """The criterion's `steps` values, the unperturbed one among them (steps is odd)."""
+  """The criterion's `steps` values, evenly spaced, the unperturbed one among them (steps
+  is odd). Rounded to 12 decimals, so that they are the decimals they stand for: linspace
+  puts torque_response's middle at 0.9999999999999999, not at the perfect motor's 1."""
   if criterion == "model":
-    return [float(v) for v in np.linspace(*MODEL_RANGE, steps)]
-  if criterion == "measurement_noise":
-    return [float(v) for v in np.linspace(0.0, MEASUREMENT_SIGMA_MAX, steps)]
-  if criterion == "torque_noise":
-    return [float(v) for v in np.linspace(0.0, TORQUE_SIGMA_MAX, steps)]
-  if criterion == "torque_response":
-    return [float(v) for v in np.linspace(*RESPONSE_RANGE, steps)]
-  if criterion == "delay":
-    return [float(v) for v in np.unique(np.round(np.linspace(0, DELAY_MAX_PHYSICS_STEPS, steps)))]
-  raise ValidationError(f"criteria must be among {', '.join(CRITERIA)}, got {criterion!r}")
+    grid = np.linspace(*MODEL_RANGE, steps)
+  elif criterion == "measurement_noise":
+    grid = np.linspace(0.0, MEASUREMENT_SIGMA_MAX, steps)
+  elif criterion == "torque_noise":
+    grid = np.linspace(0.0, TORQUE_SIGMA_MAX, steps)
+  elif criterion == "torque_response":
+    grid = np.linspace(*RESPONSE_RANGE, steps)
+  elif criterion == "delay":
+    grid = np.unique(np.round(np.linspace(0, DELAY_MAX_PHYSICS_STEPS, steps)))
+  else:
+    raise ValidationError(f"criteria must be among {', '.join(CRITERIA)}, got {criterion!r}")
+  return [float(v) for v in np.round(grid, 12)]
 
 
 @dataclasses.dataclass(frozen=True)

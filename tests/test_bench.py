@@ -63,6 +63,11 @@ def test_quick_bench_reports_every_key(tmp_path):
   assert f"serial / scipy = {sweep['serial_over_scipy']:.2f}" in result.stdout
   for g in growth:
     np.testing.assert_allclose(g["us_per_transition"], g["build_s"] / g["transitions"] * 1e6)
+    # Both layouts side by side: the factored one at 8 + 12 D bytes a transition.
+    assert g["factored_bytes_per_transition"] == 56.0 < g["csr_bytes_per_transition"]
+    assert g["csr_serial_sweep_ms"] > 0 and g["factored_serial_sweep_ms"] > 0
+    assert g["factored_parallel_sweep_ms"] > 0
+    assert f"| {g['sets']:,} | {g['csr_bytes_per_transition']:.1f} | 56.0 |" in result.stdout
 
 
 def test_bad_sizes_are_a_one_line_error():

@@ -200,11 +200,9 @@ class SoftActorCritic:
     from stable_baselines3 import SAC  # noqa: PLC0415
     from stable_baselines3.common.callbacks import BaseCallback  # noqa: PLC0415
     from stable_baselines3.common.monitor import Monitor  # noqa: PLC0415
-    import torch  # noqa: PLC0415  # The optional extra.
 
     from fqi_mujoco.gymnasium_env import DmControlEnv  # noqa: PLC0415
 
-    torch.set_num_threads(1)  # One core, as each cell's other work; and reproducible.
     env = Monitor(
       DmControlEnv(self.problem.domain, self.problem.task, dict(self.problem.task_kwargs))
     )
@@ -254,6 +252,12 @@ class SoftActorCritic:
 
   def prepare(self, env: control.Environment) -> Preparation:
     del env  # Trained on its own environment of the problem's task (the same nominal one).
+    import torch  # noqa: PLC0415  # The optional extra.
+
+    # One thread: a forward pass of the small MLP is slower on two threads that wait for
+    # each other (several times so while other work shares the cores), and it is what
+    # each cell's other work uses.
+    torch.set_num_threads(1)
     loaded = self._load_saved()
     if not loaded and not self.train:
       raise ValidationError(

@@ -12,7 +12,6 @@ from collections.abc import Callable, Sequence
 import dataclasses
 import html
 import pathlib
-import re
 from typing import Any
 
 from fqi_mujoco.errors import ValidationError
@@ -41,8 +40,7 @@ class EntryCell:
 
   @property
   def key(self) -> str:
-    name = re.sub(r"[^A-Za-z0-9_.-]+", "_", self.controller)
-    return f"{name}--{self.problem.domain}-{self.problem.task}"
+    return f"{controllers.file_name(self.controller)}--{self.problem.domain}-{self.problem.task}"
 
   def settings(self) -> dict[str, Any]:
     return {

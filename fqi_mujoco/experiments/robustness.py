@@ -78,7 +78,7 @@ class RobustnessCell:
 
   @property
   def key(self) -> str:
-    name = "".join(c if c.isalnum() or c in "_.-" else "_" for c in self.controller)
+    name = controllers.file_name(self.controller)
     return f"{name}--{self.problem.domain}-{self.problem.task}--{self.criterion}"
 
   def settings(self) -> dict[str, Any]:
@@ -272,7 +272,9 @@ def run(
     )
   evaluation.check_protocol(episodes=starts, seed=seed)
   runner.check()
-  skipped = [f"{e} on {p.name}" for p in chosen for e in entries if not _trained(e, p, models)]
+  # Which (entry, problem) pairs can be scored: asked once, since it reads the model records.
+  scored = {(e, p.name): _trained(e, p, models) for p in chosen for e in entries}
+  skipped = [f"{e} on {p.name}" for p in chosen for e in entries if not scored[(e, p.name)]]
   for what in skipped:
     runner.log(f"skipped (no trained model in --models): {what}")
   if len(skipped) == len(entries) * len(chosen):
@@ -285,7 +287,7 @@ def run(
       )
       for p in chosen
       for e in entries
-      if _trained(e, p, models)
+      if scored[(e, p.name)]
       for c in (_NOMINAL, *criteria)
     ]
     outcome = runner.run(grid, store=root / "cells", root=root)
@@ -312,7 +314,7 @@ def run(
       for controller, chosen_runs in extremes.items():
         for which, record in chosen_runs.items():
           runner.log(f"video: {controller}, {which} perturbed run on the arm")
-          name = f"videos/{_safe(controller)}--{which}.mp4"
+          name = f"videos/{controllers.file_name(controller)}--{which}.mp4"
           results.add(name.removesuffix(".mp4"), _video(record, results, name))
     payload = {
       "protocol": __doc__,
@@ -330,10 +332,6 @@ def run(
     }
     results.commit(payload)
   return {**payload, "files": results.files}
-
-
-def _safe(name: str) -> str:
-  return "".join(c if c.isalnum() or c in "_.-" else "_" for c in name)
 
 
 def _extremes(

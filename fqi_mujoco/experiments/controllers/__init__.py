@@ -11,6 +11,7 @@ from collections.abc import Callable
 import dataclasses
 import importlib
 import pathlib
+import re
 from typing import Any
 
 from fqi_mujoco.algorithm.policy import PolicyKind
@@ -23,7 +24,13 @@ from fqi_mujoco.experiments.controllers.mpc import SamplingMPC
 from fqi_mujoco.experiments.controllers.sac import DEFAULT_TRAIN_STEPS, SoftActorCritic
 from fqi_mujoco.experiments.problems import Problem
 
-__all__ = ["BUILT_IN", "DEFAULTS", "EntryOptions", "entry", "LEARNED"]
+__all__ = ["BUILT_IN", "DEFAULTS", "EntryOptions", "entry", "file_name", "LEARNED"]
+
+
+def file_name(entry: str) -> str:
+  """The entry's name as a file name: runs of other than [A-Za-z0-9_.-] become one "_"
+  (a user's `package.module:factory` has a colon)."""
+  return re.sub(r"[^A-Za-z0-9_.-]+", "_", entry)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -116,7 +116,7 @@ def has_saved_model(problem: Problem, model_path: pathlib.Path | None) -> bool:
   """Whether model_path holds a model trained with the default settings on problem."""
   if model_path is None:
     return False
-  return SoftActorCritic(problem, model_path=model_path, train=False)._record_matches()
+  return SoftActorCritic(problem, model_path=model_path, train=False)._record() is not None
 
 
 class SoftActorCritic:
@@ -179,9 +179,6 @@ class SoftActorCritic:
     if not isinstance(record, dict) or _decisive(record.get("settings")) != self.settings():
       return None
     return record
-
-  def _record_matches(self) -> bool:
-    return self._record() is not None
 
   def _load_saved(self) -> bool:
     record = self._record()

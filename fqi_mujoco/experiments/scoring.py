@@ -128,12 +128,12 @@ def _suite_runs(timed: _Timed, problem: Problem, episodes: int, seed: int) -> _R
   return _Runs(returns, first, [])
 
 
-def _arm_runs(timed: _Timed, problem: Problem, starts: int) -> _Runs:
+def _arm_runs(timed: _Timed, problem: Problem, x0s: np.ndarray) -> _Runs:
   returns, records, first = [], [], None
   kwargs = {**dict(problem.task_kwargs), "time_limit": ARM_SECONDS}
   env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK, task_kwargs=kwargs)
   success = problem.success or Success("goal_box", final_s=FINAL_SECOND)
-  for x0 in study.starts()[:starts]:
+  for x0 in x0s:
     timed.controller.reset()
     trajectory = closed_loop.closed_loop(
       env, timed, x0, seconds=ARM_SECONDS, gamma=paper_setup.GAMMA
@@ -161,6 +161,7 @@ def score(
   episodes: int,
   seed: int,
   starts: int = ARM_STARTS,
+  start_states: np.ndarray | None = None,
 ) -> tuple[dict[str, Any], closed_loop.Trajectory]:
   """Prepares a fresh controller on the problem's nominal environment and scores it.
 
@@ -169,6 +170,8 @@ def score(
     episodes: suite tasks: the episodes.
     seed: suite tasks: the first episode's seed.
     starts: the arm: how many of its ARM_STARTS starts (x0 first).
+    start_states: the arm: (n, 4) other start states instead (the tuning's, which are
+      not among the ones it is scored on).
 
   Returns:
     (row, the first episode's trajectory): the row holds the scores and the compute.
@@ -180,7 +183,11 @@ def score(
   peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
   timed = _Timed(controller)
   arm = problem.domain == paper_setup.DOMAIN
-  runs = _arm_runs(timed, problem, starts) if arm else _suite_runs(timed, problem, episodes, seed)
+  if arm:
+    x0s = study.starts()[:starts] if start_states is None else np.asarray(start_states)
+    runs = _arm_runs(timed, problem, x0s)
+  else:
+    runs = _suite_runs(timed, problem, episodes, seed)
   iqm, interval = iqm_interval(np.array(runs.returns))
   row: dict[str, Any] = {
     "problem": problem.name,

@@ -1,0 +1,68 @@
+"""The baselines' tuning sweeps: each setting scored on the tuning seeds, SAC's models kept."""
+
+import numpy as np
+import pytest
+
+from fqi_mujoco.algorithm import closed_loop
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.experiments import paper_setup, problems, scoring, study, tuning
+from fqi_mujoco.experiments.controllers.lqr import LQR
+
+
+def test_the_arms_tuning_starts_are_not_among_its_scored_starts():
+  scored = {tuple(np.round(x, 9)) for x in study.starts()}
+  tuned = {tuple(np.round(x, 9)) for x in tuning.ARM_TUNING_STARTS}
+  assert len(tuned) == 5 and not scored & tuned
+
+
+def test_an_lqr_row_is_the_settings_mean_return_on_the_tuning_starts():
+  table = tuning.sweep(
+    "lqr", problem_names=["two_link_arm/stabilize"], setting_indices=[8], log=lambda _: None
+  )
+  (row,) = table.splitlines()[2:]
+  arm = problems.get("two_link_arm", "stabilize")
+  lqr = LQR(q_scale=10.0, r_scale=10.0)
+  lqr.prepare(arm.environment())
+  env, seconds = arm.environment(), scoring.ARM_SECONDS
+  runs = [
+    closed_loop.closed_loop(env, lqr, x0, seconds=seconds, gamma=paper_setup.GAMMA)
+    for x0 in tuning.ARM_TUNING_STARTS
+  ]
+  returns = [run.discounted_return for run in runs]
+  assert row.startswith("| q_scale 10, r_scale 10 | two_link_arm/stabilize | ")
+  assert row.split(" | ")[2] == f"{np.mean(returns):.1f}"
+
+
+def test_the_sac_sweep_trains_each_setting_once_and_resumes_from_its_models(tmp_path):
+  arm = ["two_link_arm/stabilize"]
+  first = tuning.sweep("sac", problem_names=arm, models=tmp_path, train_steps=200, log=print)
+  labels = [row.split(" | ")[0].lstrip("| ") for row in first.splitlines()[2:]]
+  assert labels == [
+    "defaults",
+    "use_sde True, train_freq 64, gradient_steps 64",
+    "learning_starts 10000",
+  ]
+  models = sorted(p.name for p in tmp_path.glob("*.zip"))
+  assert models == [
+    "sac-defaults--two_link_arm-stabilize.zip",
+    "sac-learning_starts_10000--two_link_arm-stabilize.zip",
+    "sac-use_sde_True_train_freq_64_gradient_steps_64--two_link_arm-stabilize.zip",
+  ]
+  stamps = {p: p.stat().st_mtime_ns for p in tmp_path.iterdir()}
+  again = tuning.sweep("sac", problem_names=arm, models=tmp_path, train_steps=200, log=print)
+  assert [r.split(" | ")[2] for r in again.splitlines()[2:]] == [
+    r.split(" | ")[2] for r in first.splitlines()[2:]
+  ]
+  assert {p: p.stat().st_mtime_ns for p in tmp_path.iterdir()} == stamps  # Loaded, not retrained.
+
+
+def test_bad_sweep_arguments_are_clear_errors(capsys):
+  with pytest.raises(ValidationError, match="entry must be one of"):
+    tuning.sweep("ppo")
+  with pytest.raises(ValidationError, match=r"settings: index 3 is not in 0..2"):
+    tuning.sweep("sac", setting_indices=[3])
+  with pytest.raises(ValidationError, match="problems: 'cartpole/balance' is not one of"):
+    tuning.sweep("sac", problem_names=["cartpole/balance"])
+  with pytest.raises(SystemExit):
+    tuning.main(["sac", "--settings", "1,x"])
+  assert "--settings: must be comma-separated indices, got '1,x'" in capsys.readouterr().err

@@ -98,3 +98,36 @@ def test_nothing_imports_the_extra_until_sac_is_asked_for():
   result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
   assert result.returncode == 0, result.stderr
   assert result.stdout.strip() == "[]"
+
+
+def test_hyperparameters_reach_the_library_and_decide_the_saved_model(tmp_path):
+  model = tmp_path / "m.zip"
+  tuned = {"learning_starts": 50, "use_sde": True, "train_freq": 4, "gradient_steps": 4}
+  controller = sac.SoftActorCritic(_ARM, train_steps=100, hyperparameters=tuned, model_path=model)
+  controller.prepare(_ARM.environment())
+  policy = controller._policy
+  assert (policy.learning_starts, policy.use_sde, policy.gradient_steps) == (50, True, 4)
+  assert policy.train_freq.frequency == 4
+  record = json.loads(model.with_suffix(".json").read_text())
+  assert record["settings"]["hyperparameters"] == dict(sorted(tuned.items()))
+  again = sac.SoftActorCritic(_ARM, train_steps=100, hyperparameters=dict(tuned), model_path=model)
+  assert again.has_saved_model()
+  # The defaults are another setting: the saved model is not theirs. With no overrides the
+  # settings carry no "hyperparameters" key, as the records saved before overrides did.
+  plain = sac.SoftActorCritic(_ARM, train_steps=100, model_path=model)
+  assert not plain.has_saved_model() and "hyperparameters" not in plain.settings()
+
+
+@pytest.mark.parametrize(
+  ("bad", "message"),
+  [
+    ([("gamma", 0.9)], "hyperparameters must be a dict"),
+    ({"policy": "CnnPolicy"}, "'policy' is not one of"),
+    ({"gamma": "0.9"}, "gamma must be float, got '0.9'"),
+    ({"learning_starts": True}, "learning_starts must be int, got True"),
+    ({"use_sde": 1}, "use_sde must be bool, got 1"),
+  ],
+)
+def test_bad_hyperparameters_are_clear_errors(bad, message):
+  with pytest.raises(ValidationError, match=message):
+    sac.SoftActorCritic(_ARM, hyperparameters=bad)

@@ -236,7 +236,9 @@ def _trained(entry: str, problem: Problem, models: pathlib.Path | None) -> bool:
   if entry not in controllers.LEARNED:
     return True
   options = controllers.EntryOptions(models=models, train=False)
-  return controllers.sac.has_saved_model(problem, options.model_path(entry, problem))
+  learned = controllers.BUILT_IN[entry](problem, options)
+  assert isinstance(learned, controllers.sac.SoftActorCritic)
+  return learned.has_saved_model()
 
 
 def run(

@@ -1,78 +1,193 @@
 """The baselines' tuning sweeps: small grids of settings, scored on tuning seeds only.
 
-The benchmark scores on seeds 100 onwards (the arm: its 31 starts); the sweeps here use
-seeds 0..2 (the arm: x0 and the first 4 rest starts), so no default is chosen on the
-seeds it is scored on. Each sweep prints one markdown row per (setting, problem) with the
-mean return; the README shows the tables and the defaults they chose
-(`controllers.DEFAULTS`).
+The benchmark scores on seeds 100 onwards (the arm: x0 and the study's 30 rest starts);
+the sweeps here use seeds 0..2 (the arm: 5 rest starts off the study's grid,
+`ARM_TUNING_STARTS`), so no default is chosen on the seeds or starts it is scored on.
+Each sweep prints one markdown row per (setting, problem) with the mean return; the README
+shows the tables and the defaults they chose (`controllers.DEFAULTS`).
 
   python -m fqi_mujoco.experiments.tuning lqr
   python -m fqi_mujoco.experiments.tuning mpc
+  python -m fqi_mujoco.experiments.tuning sac --models DIR [--problems P,...] [--settings I,...]
+
+SAC trains one model per (setting, problem), with the benchmark's training seed and
+budget, and saves it in DIR as `sac-SETTING--DOMAIN-TASK.zip`, so the sweep resumes where
+it stopped and the chosen setting's models are the ones the benchmark then loads (its
+held-out part is the episodes it is scored on). `--problems` and `--settings` split the
+sweep across processes.
 """
 
-from collections.abc import Callable
+import argparse
+from collections.abc import Callable, Sequence
+import functools
 import itertools
-import sys
+import pathlib
+import tempfile
 import time
 from typing import Any
 
 import numpy as np
 
+from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import problems, scoring
+from fqi_mujoco.experiments.controllers import file_name
 from fqi_mujoco.experiments.controllers.interface import Controller
 from fqi_mujoco.experiments.controllers.lqr import LQR
 from fqi_mujoco.experiments.controllers.mpc import SamplingMPC
+from fqi_mujoco.experiments.controllers.sac import DEFAULT_TRAIN_STEPS, SoftActorCritic
+from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.storage import markdown
 
-__all__ = ["GRIDS", "sweep"]
+__all__ = ["ARM_TUNING_STARTS", "GRIDS", "label", "sweep"]
 
 TUNING_SEEDS = (0, 1, 2)
-_ARM_TUNING_STARTS = 5
+# The arm's tuning starts, at rest: (q1, q2) in degrees halfway between the study's grid
+# of scored rest starts (q1 in -150..150 by 60, q2 in -144..144 by 72), so none is scored.
+_ARM_TUNING_DEGREES = [(-120, -108), (-60, 36), (0, 180), (60, -36), (120, 108)]
+ARM_TUNING_STARTS = np.array(
+  [[np.deg2rad(q1), np.deg2rad(q2), 0.0, 0.0] for q1, q2 in _ARM_TUNING_DEGREES]
+)
 
-# entry -> (maker, grid of settings, problems it is tuned on).
-GRIDS: dict[str, tuple[Callable[..., Controller], dict[str, list[Any]], list[str]]] = {
+# SAC's settings: the library's defaults; gSDE, state-dependent exploration noise held for
+# 64 steps between updates (Raffin, Kober, Stulp, CoRL 2021; RL Baselines3 Zoo tunes SAC
+# so on MountainCarContinuous, the sparse-reward task of its set), as many gradient steps
+# as environment steps like the default; 10,000 uniformly random steps before learning
+# (the Zoo's SAC settings of the MuJoCo locomotion tasks), exploration for sparse rewards.
+_SAC_SETTINGS: list[dict[str, Any]] = [
+  {},
+  {"use_sde": True, "train_freq": 64, "gradient_steps": 64},
+  {"learning_starts": 10_000},
+]
+
+# entry -> (maker, grid of settings, problems it is tuned on). The maker takes the
+# problem, the setting, the models folder and the training budget (the last two are for
+# learned entries).
+Maker = Callable[[Problem, dict[str, Any], pathlib.Path, int], Controller]
+GRIDS: dict[str, tuple[Maker, dict[str, list[Any]], list[str]]] = {
   "lqr": (
-    LQR,
+    lambda _, settings, *__: LQR(**settings),
     {"q_scale": [0.1, 1.0, 10.0], "r_scale": [0.1, 1.0, 10.0]},
     ["two_link_arm/stabilize", "cartpole/balance", "point_mass/easy"],
   ),
   "mpc": (
-    SamplingMPC,
+    lambda _, settings, *__: SamplingMPC(**settings),
     {"noise": [0.05, 0.1, 0.2], "horizon_s": [0.5, 1.0], "samples": [32], "knots": [4]},
     ["two_link_arm/stabilize", "cartpole/balance", "cartpole/swingup"],
+  ),
+  "sac": (
+    lambda problem, settings, models, train_steps: SoftActorCritic(
+      problem,
+      train_steps=train_steps,
+      hyperparameters=settings["hyperparameters"],
+      model_path=models / f"sac-{file_name(label(settings))}--{problem.domain}-{problem.task}.zip",
+    ),
+    {"hyperparameters": _SAC_SETTINGS},
+    ["two_link_arm/stabilize", "pendulum/swingup", "cartpole/swingup"],
   ),
 }
 
 
-def _maker(
-  make: Callable[..., Controller], settings: dict[str, Any]
-) -> Callable[[Any], Controller]:
-  return lambda _: make(**settings)
+def label(settings: dict[str, Any]) -> str:
+  """A setting as the tables write it: "q_scale 10, r_scale 0.1"; SAC's overrides
+  likewise, and "defaults" for none."""
+
+  def items(mapping: dict[str, Any]) -> list[str]:
+    out = []
+    for k, v in mapping.items():
+      if isinstance(v, dict):
+        out += items(v)
+      else:
+        out.append(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}")
+    return out
+
+  return ", ".join(items(settings)) or "defaults"
 
 
-def sweep(name: str, log: Callable[[str], object] = print) -> str:
-  """Scores every setting of the entry's grid on its tuning problems; a markdown table."""
-  make, grid, names = GRIDS[name]
+def _make(
+  make: Maker, settings: dict[str, Any], models: pathlib.Path, train_steps: int, problem: Problem
+) -> Controller:
+  return make(problem, settings, models, train_steps)
+
+
+def _settings_of(grid: dict[str, list[Any]]) -> list[dict[str, Any]]:
   keys = sorted(grid)
-  rows = []
-  for values in itertools.product(*(grid[k] for k in keys)):
-    settings = dict(zip(keys, values))
-    for problem_name in names:
-      problem = problems.get(*problem_name.split("/"))
-      arm = problem.domain == "two_link_arm"
-      start = time.perf_counter()
-      returns = []
-      entry = _maker(make, settings)
-      for seed in [0] if arm else TUNING_SEEDS:
-        episodes = _ARM_TUNING_STARTS if arm else 1
-        row, _ = scoring.score(entry, problem, episodes=episodes, seed=seed)
-        returns += row["returns"]
-      seconds = time.perf_counter() - start
-      rows.append((", ".join(f"{k} {v:g}" for k, v in settings.items()), problem_name,
-                   f"{np.mean(returns):.1f}", f"{seconds:.0f}"))  # fmt: skip
-      log(f"{rows[-1]}")
+  return [dict(zip(keys, values)) for values in itertools.product(*(grid[k] for k in keys))]
+
+
+def sweep(
+  name: str,
+  *,
+  problem_names: Sequence[str] | None = None,
+  setting_indices: Sequence[int] | None = None,
+  models: pathlib.Path | None = None,
+  train_steps: int = DEFAULT_TRAIN_STEPS,
+  log: Callable[[str], object] = print,
+) -> str:
+  """Scores the entry's grid (or the settings at `setting_indices`) on its tuning problems
+  (or `problem_names`); a markdown table. `models` keeps a learned entry's models (a
+  temporary folder if None); `train_steps` is its budget.
+
+  Raises:
+    ValidationError: an unknown entry, problem or setting index.
+  """
+  if name not in GRIDS:
+    raise ValidationError(f"entry must be one of {sorted(GRIDS)}, got {name!r}")
+  make, grid, names = GRIDS[name]
+  all_settings = _settings_of(grid)
+  indices = range(len(all_settings)) if setting_indices is None else setting_indices
+  for i in indices:
+    if not 0 <= i < len(all_settings):
+      raise ValidationError(f"settings: index {i} is not in 0..{len(all_settings) - 1}")
+  for problem_name in problem_names or []:
+    if problem_name not in names:
+      raise ValidationError(f"problems: {problem_name!r} is not one of {names} for {name}")
+  with tempfile.TemporaryDirectory() as scratch:
+    folder = pathlib.Path(scratch) if models is None else models
+    rows = []
+    for i in indices:
+      settings = all_settings[i]
+      for problem_name in problem_names or names:
+        problem = problems.get(*problem_name.split("/"))
+        arm = problem.domain == "two_link_arm"
+        start = time.perf_counter()
+        returns = []
+        entry = functools.partial(_make, make, settings, folder, train_steps)
+        for seed in [0] if arm else TUNING_SEEDS:
+          row, _ = scoring.score(
+            entry, problem, episodes=1, seed=seed, start_states=ARM_TUNING_STARTS
+          )
+          returns += row["returns"]
+        seconds = time.perf_counter() - start
+        rows.append((label(settings), problem_name, f"{np.mean(returns):.1f}", f"{seconds:.0f}"))
+        log(f"{rows[-1]}")
   return markdown.table("settings | problem | mean return (tuning seeds) | seconds", rows)
 
 
+def _indices(text: str) -> list[int]:
+  try:
+    return [int(t) for t in text.split(",")]
+  except ValueError:
+    raise argparse.ArgumentTypeError(f"must be comma-separated indices, got {text!r}") from None
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+  parser = argparse.ArgumentParser(prog="python -m fqi_mujoco.experiments.tuning")
+  parser.add_argument("entry", choices=sorted(GRIDS))
+  parser.add_argument("--problems", type=lambda t: t.split(","), default=None)
+  parser.add_argument("--settings", type=_indices, default=None)
+  parser.add_argument("--models", type=pathlib.Path, default=None)
+  parser.add_argument("--train-steps", type=int, default=DEFAULT_TRAIN_STEPS)
+  args = parser.parse_args(argv)
+  print(
+    sweep(
+      args.entry,
+      problem_names=args.problems,
+      setting_indices=args.settings,
+      models=args.models,
+      train_steps=args.train_steps,
+    )
+  )
+
+
 if __name__ == "__main__":
-  print(sweep(sys.argv[1]))
+  main()

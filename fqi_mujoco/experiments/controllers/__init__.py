@@ -64,6 +64,7 @@ class EntryOptions:
 DEFAULTS: dict[str, dict[str, Any]] = {
   "lqr": {"q_scale": 10.0, "r_scale": 0.1},
   "mpc": {"samples": 32, "horizon_s": 1.0, "noise": 0.05, "knots": 4},
+  "sac": {"hyperparameters": {}},
 }
 
 # name -> make(problem, options) -> controller.
@@ -75,6 +76,7 @@ BUILT_IN: dict[str, Callable[[Problem, EntryOptions], Controller]] = {
   "sac": lambda problem, options: SoftActorCritic(
     problem,
     train_steps=options.train_steps,
+    hyperparameters=DEFAULTS["sac"]["hyperparameters"],
     model_path=options.model_path("sac", problem),
     train=options.train,
     log=options.log,

@@ -2,7 +2,8 @@
 
 Haarnoja, Zhou, Abbeel, Levine, "Soft Actor-Critic: Off-Policy Maximum Entropy Deep
 Reinforcement Learning with a Stochastic Actor" (ICML 2018), as Stable-Baselines3 implements
-it (Raffin et al., JMLR 2021), with its default settings, trained through the task's
+it (Raffin et al., JMLR 2021), with its default settings or the hyperparameters given
+(the benchmark's are chosen by a tuning sweep, `experiments/tuning.py`), trained through the task's
 Gymnasium environment (`fqi_mujoco.gymnasium_env`) for a budget counted in environment
 steps. It needs the optional extra `pip install -e '.[rl]'` (Stable-Baselines3 and torch);
 nothing imports them without it.
@@ -35,9 +36,52 @@ from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.storage import json_file
 from fqi_mujoco.storage.atomic import atomic_path
 
-__all__ = ["SoftActorCritic", "available", "has_saved_model", "DEFAULT_TRAIN_STEPS"]
+__all__ = [
+  "SoftActorCritic",
+  "available",
+  "check_hyperparameters",
+  "DEFAULT_TRAIN_STEPS",
+  "HYPERPARAMETERS",
+]
 
 DEFAULT_TRAIN_STEPS = 100_000
+
+# The constructor arguments of Stable-Baselines3's SAC a setting may override, with the
+# types they take here (what a JSON record holds): the rest keep the library's defaults.
+HYPERPARAMETERS: dict[str, tuple[type, ...]] = {
+  "learning_rate": (float,),
+  "buffer_size": (int,),
+  "learning_starts": (int,),
+  "batch_size": (int,),
+  "tau": (float,),
+  "gamma": (float,),
+  "train_freq": (int,),
+  "gradient_steps": (int,),
+  "ent_coef": (str, float),
+  "use_sde": (bool,),
+  "sde_sample_freq": (int,),
+}
+
+
+def check_hyperparameters(hyperparameters: Any) -> dict[str, Any]:
+  """A copy of the overrides of SAC's defaults, checked by name and type.
+
+  Raises:
+    ValidationError: not a mapping, an unknown name, or a value of the wrong type.
+  """
+  if not isinstance(hyperparameters, dict):
+    raise ValidationError(f"hyperparameters must be a dict, got {hyperparameters!r}")
+  for name, value in hyperparameters.items():
+    if name not in HYPERPARAMETERS:
+      raise ValidationError(f"hyperparameters: {name!r} is not one of {sorted(HYPERPARAMETERS)}")
+    types = HYPERPARAMETERS[name]
+    wrong_bool = isinstance(value, bool) and bool not in types
+    if wrong_bool or not isinstance(value, types):
+      kinds = " or ".join(t.__name__ for t in types)
+      raise ValidationError(f"hyperparameters: {name} must be {kinds}, got {value!r}")
+  return dict(hyperparameters)
+
+
 _CURVE_POINTS = 200  # The learning curve's stored episodes, at most (evenly thinned).
 
 
@@ -112,19 +156,14 @@ def _decisive(settings: Any) -> Any:
   return {**settings, "problem": _task_of(settings["problem"])}
 
 
-def has_saved_model(problem: Problem, model_path: pathlib.Path | None) -> bool:
-  """Whether model_path holds a model trained with the default settings on problem."""
-  if model_path is None:
-    return False
-  return SoftActorCritic(problem, model_path=model_path, train=False)._record() is not None
-
-
 class SoftActorCritic:
-  """SAC (Stable-Baselines3's defaults) trained on the problem's task, as a controller.
+  """SAC (Stable-Baselines3's) trained on the problem's task, as a controller.
 
   Args:
     problem: the task to train on (its Gymnasium environment, its task_kwargs).
     train_steps: the training budget, environment steps (control steps).
+    hyperparameters: overrides of the library's defaults, by SAC's argument names
+      (`HYPERPARAMETERS`); none keeps every default.
     seed: the training's seed (networks, replay sampling, and the training episodes' starts).
     model_path: where the trained model is saved (and loaded from when its record's
       settings match); None keeps it in memory only.
@@ -137,6 +176,7 @@ class SoftActorCritic:
     problem: Problem,
     *,
     train_steps: int = DEFAULT_TRAIN_STEPS,
+    hyperparameters: dict[str, Any] | None = None,
     seed: int = 0,
     model_path: pathlib.Path | None = None,
     train: bool = True,
@@ -144,6 +184,7 @@ class SoftActorCritic:
   ):
     if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
       raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
+    self.hyperparameters = check_hyperparameters({} if hyperparameters is None else hyperparameters)
     check_available()
     self.problem, self.train_steps, self.seed = problem, train_steps, seed
     self.model_path, self.log, self.train = model_path, log, train
@@ -153,14 +194,21 @@ class SoftActorCritic:
     self.train_seconds: float | None = None
 
   def settings(self) -> dict[str, Any]:
-    """What decides the trained model: a saved one with other settings is not reused."""
-    return {
+    """What decides the trained model: a saved one with other settings is not reused.
+
+    The library's defaults hold except where `hyperparameters` overrides them; with no
+    overrides the key is left out, so a model saved before overrides existed still matches.
+    """
+    settings = {
       "algorithm": "SAC",
       "library": "stable-baselines3 defaults",
       "problem": _task_of(self.problem.settings()),
       "train_steps": self.train_steps,
       "seed": self.seed,
     }
+    if self.hyperparameters:
+      settings["hyperparameters"] = dict(sorted(self.hyperparameters.items()))
+    return settings
 
   def _record_path(self) -> pathlib.Path | None:
     return None if self.model_path is None else self.model_path.with_suffix(".json")
@@ -179,6 +227,10 @@ class SoftActorCritic:
     if not isinstance(record, dict) or _decisive(record.get("settings")) != self.settings():
       return None
     return record
+
+  def has_saved_model(self) -> bool:
+    """Whether model_path holds a model trained with these settings."""
+    return self._record() is not None
 
   def _load_saved(self) -> bool:
     record = self._record()
@@ -216,7 +268,7 @@ class SoftActorCritic:
         return True
 
     start = time.perf_counter()
-    model = SAC("MlpPolicy", env, seed=self.seed, device="cpu", verbose=0)
+    model = SAC("MlpPolicy", env, seed=self.seed, device="cpu", verbose=0, **self.hyperparameters)
     try:
       model.learn(total_timesteps=self.train_steps, callback=_Record())
     finally:

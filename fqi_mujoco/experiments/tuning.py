@@ -30,7 +30,7 @@ import numpy as np
 
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import problems, scoring
-from fqi_mujoco.experiments.controllers import file_name
+from fqi_mujoco.experiments.controllers import EntryOptions, file_name
 from fqi_mujoco.experiments.controllers.interface import Controller
 from fqi_mujoco.experiments.controllers.lqr import LQR
 from fqi_mujoco.experiments.controllers.mpc import SamplingMPC
@@ -60,26 +60,26 @@ _SAC_SETTINGS: list[dict[str, Any]] = [
 ]
 
 # entry -> (maker, grid of settings, problems it is tuned on). The maker takes the
-# problem, the setting, the models folder and the training budget (the last two are for
-# learned entries).
-Maker = Callable[[Problem, dict[str, Any], pathlib.Path, int], Controller]
+# problem, the setting and a learned entry's options (its budget, models folder, log).
+Maker = Callable[[Problem, dict[str, Any], EntryOptions], Controller]
 GRIDS: dict[str, tuple[Maker, dict[str, list[Any]], list[str]]] = {
   "lqr": (
-    lambda _, settings, *__: LQR(**settings),
+    lambda _, settings, __: LQR(**settings),
     {"q_scale": [0.1, 1.0, 10.0], "r_scale": [0.1, 1.0, 10.0]},
     ["two_link_arm/stabilize", "cartpole/balance", "point_mass/easy"],
   ),
   "mpc": (
-    lambda _, settings, *__: SamplingMPC(**settings),
+    lambda _, settings, __: SamplingMPC(**settings),
     {"noise": [0.05, 0.1, 0.2], "horizon_s": [0.5, 1.0], "samples": [32], "knots": [4]},
     ["two_link_arm/stabilize", "cartpole/balance", "cartpole/swingup"],
   ),
   "sac": (
-    lambda problem, settings, models, train_steps: SoftActorCritic(
+    lambda problem, settings, options: SoftActorCritic(
       problem,
-      train_steps=train_steps,
+      train_steps=options.train_steps,
       hyperparameters=settings["hyperparameters"],
-      model_path=models / f"sac-{file_name(label(settings))}--{problem.domain}-{problem.task}.zip",
+      model_path=options.model_path(f"sac-{file_name(label(settings))}", problem),
+      log=options.log,
     ),
     {"hyperparameters": _SAC_SETTINGS},
     ["two_link_arm/stabilize", "pendulum/swingup", "cartpole/swingup"],
@@ -104,9 +104,9 @@ def label(settings: dict[str, Any]) -> str:
 
 
 def _make(
-  make: Maker, settings: dict[str, Any], models: pathlib.Path, train_steps: int, problem: Problem
+  make: Maker, settings: dict[str, Any], options: EntryOptions, problem: Problem
 ) -> Controller:
-  return make(problem, settings, models, train_steps)
+  return make(problem, settings, options)
 
 
 def _settings_of(grid: dict[str, list[Any]]) -> list[dict[str, Any]]:
@@ -143,6 +143,7 @@ def sweep(
       raise ValidationError(f"problems: {problem_name!r} is not one of {names} for {name}")
   with tempfile.TemporaryDirectory() as scratch:
     folder = pathlib.Path(scratch) if models is None else models
+    options = EntryOptions(train_steps=train_steps, models=folder, log=log)
     rows = []
     for i in indices:
       settings = all_settings[i]
@@ -151,7 +152,7 @@ def sweep(
         arm = problem.domain == "two_link_arm"
         start = time.perf_counter()
         returns = []
-        entry = functools.partial(_make, make, settings, folder, train_steps)
+        entry = functools.partial(_make, make, settings, options)
         for seed in [0] if arm else TUNING_SEEDS:
           row, _ = scoring.score(
             entry, problem, episodes=1, seed=seed, start_states=ARM_TUNING_STARTS

@@ -131,3 +131,51 @@ def test_hyperparameters_reach_the_library_and_decide_the_saved_model(tmp_path):
 def test_bad_hyperparameters_are_clear_errors(bad, message):
   with pytest.raises(ValidationError, match=message):
     sac.SoftActorCritic(_ARM, hyperparameters=bad)
+
+
+def test_a_benchmark_reuses_a_model_trained_elsewhere_and_reports_its_training_time(tmp_path):
+  # A tuning sweep's folder: models named by their setting. The benchmark's entry finds the
+  # one whose record has its settings, copies it into OUT/models and does not train.
+  sweep = tmp_path / "sweep"
+  hyperparameters = controllers.SAC_HYPERPARAMETERS[_ARM.name]
+  other = sac.SoftActorCritic(
+    _ARM, train_steps=200, model_path=sweep / "sac-x--two_link_arm-stabilize.zip"
+  )
+  other.prepare(_ARM.environment())  # The library's defaults: not the benchmark's setting.
+  trained = sac.SoftActorCritic(
+    _ARM,
+    train_steps=200,
+    hyperparameters=dict(hyperparameters),
+    model_path=sweep / "sac-y--two_link_arm-stabilize.zip",
+  )
+  trained.prepare(_ARM.environment())
+  payload = benchmark.run(
+    tmp_path / "b", entries=["sac"], chosen=[_ARM], starts=2, videos=False, train_steps=200,
+    models=sweep,
+  )  # fmt: skip
+  (row,) = payload["rows"]
+  assert row["settings"]["loaded_saved_model"] is True
+  assert row["settings"]["hyperparameters"] == dict(sorted(hyperparameters.items()))
+  copied = tmp_path / "b" / "models" / "sac--two_link_arm-stabilize.zip"
+  assert copied.read_bytes() == (sweep / "sac-y--two_link_arm-stabilize.zip").read_bytes()
+  assert row["offline_s"] >= trained.train_seconds > 0
+  assert check_listed_files(tmp_path / "b", manifest="benchmark.json") == []
+  # Nothing there with its settings: it trains (the wrong budget's model is not taken).
+  fresh = sac.SoftActorCritic(
+    _ARM, train_steps=201, model_path=tmp_path / "c" / "m.zip", reuse_from=sweep
+  )
+  assert fresh.prepare(_ARM.environment()).settings["loaded_saved_model"] is False
+  assert fresh.has_saved_model()
+  assert sorted(p.name for p in sweep.iterdir()) == [
+    "sac-x--two_link_arm-stabilize.json", "sac-x--two_link_arm-stabilize.zip",
+    "sac-y--two_link_arm-stabilize.json", "sac-y--two_link_arm-stabilize.zip",
+  ]  # fmt: skip
+
+
+def test_bad_reuse_folders_are_clear_errors(tmp_path):
+  with pytest.raises(ValidationError, match="reuse_from needs a model_path"):
+    sac.SoftActorCritic(_ARM, reuse_from=tmp_path)
+  with pytest.raises(ValidationError, match="is not a folder"):
+    sac.SoftActorCritic(_ARM, model_path=tmp_path / "m.zip", reuse_from=tmp_path / "none")
+  with pytest.raises(ValidationError, match="models must be a folder of trained models"):
+    benchmark.run(tmp_path / "b", entries=["sac"], chosen=[_ARM], models=tmp_path / "none")

@@ -403,6 +403,14 @@ def _add_benchmark(sub: Any) -> None:
     help="a learned entry's (sac) training budget, environment steps (default 100000)",
   )
   p.add_argument(
+    "--models",
+    type=str,
+    default=None,
+    metavar="DIR",
+    help="trained models to reuse (a tuning sweep's --models folder, a benchmark's models/): "
+    "a learned entry loads one trained with its settings instead of training",
+  )
+  p.add_argument(
     "--episodes",
     type=_positive_int,
     default=10,

@@ -37,6 +37,9 @@ class EntryCell:
   starts: int
   root: str
   train_steps: int = controllers.sac.DEFAULT_TRAIN_STEPS
+  # Where trained models may be reused from: not a setting, since a reused model was
+  # trained with the same settings (its record is checked) and training is seeded.
+  reuse: str | None = None
 
   @property
   def key(self) -> str:
@@ -56,7 +59,12 @@ class EntryCell:
   def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
     log(f"preparing {self.controller} on {self.problem.name}")
     root = pathlib.Path(self.root)
-    options = controllers.EntryOptions(self.train_steps, models=root / "models", log=log)
+    options = controllers.EntryOptions(
+      self.train_steps,
+      models=root / "models",
+      log=log,
+      reuse=None if self.reuse is None else pathlib.Path(self.reuse),
+    )
     make = controllers.entry(self.controller, options)
     made: list[Any] = []
 
@@ -173,10 +181,15 @@ def run(
   starts: int = scoring.ARM_STARTS,
   videos: bool = True,
   train_steps: int = controllers.sac.DEFAULT_TRAIN_STEPS,
+  models: pathlib.Path | None = None,
   runner: cells.Runner = cells.Runner(),
   option: str = "out",
 ) -> dict[str, Any]:
   """Scores every entry on every problem and writes the benchmark's folder.
+
+  `models` is a folder of trained models to reuse (a tuning sweep's, another benchmark's
+  models/): a learned entry with a model there trained with its settings copies it into
+  OUT/models and loads it instead of training.
 
   Raises:
     ValidationError: an unknown entry, a problem or entry listed twice, bad counts, an
@@ -196,11 +209,22 @@ def run(
   n_starts = len(study.starts())
   if isinstance(starts, bool) or not isinstance(starts, int) or not 1 <= starts <= n_starts:
     raise ValidationError(f"starts must be an integer from 1 to {n_starts}, got {starts!r}")
+  if models is not None and not models.is_dir():
+    raise ValidationError(f"models must be a folder of trained models, got {str(models)!r}")
   runner.check()
   with ResultsDirectory(out, option=option, manifest=BENCHMARK_JSON, resumable=True) as results:
     root = results.root
     grid = [
-      EntryCell(e, p, episodes, seed, starts, str(root), train_steps)
+      EntryCell(
+        e,
+        p,
+        episodes,
+        seed,
+        starts,
+        str(root),
+        train_steps,
+        None if models is None else str(models.resolve()),
+      )
       for p in chosen
       for e in entries
     ]

@@ -179,7 +179,7 @@ def score(
   controller = make(problem)
   start = time.perf_counter()
   prepared: Preparation = controller.prepare(problem.environment())
-  offline_s = time.perf_counter() - start
+  offline_s = time.perf_counter() - start + prepared.earlier_offline_s
   peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
   timed = _Timed(controller)
   arm = problem.domain == paper_setup.DOMAIN

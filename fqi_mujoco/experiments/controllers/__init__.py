@@ -24,7 +24,15 @@ from fqi_mujoco.experiments.controllers.mpc import SamplingMPC
 from fqi_mujoco.experiments.controllers.sac import DEFAULT_TRAIN_STEPS, SoftActorCritic
 from fqi_mujoco.experiments.problems import Problem
 
-__all__ = ["BUILT_IN", "DEFAULTS", "EntryOptions", "entry", "file_name", "LEARNED"]
+__all__ = [
+  "BUILT_IN",
+  "DEFAULTS",
+  "EntryOptions",
+  "entry",
+  "file_name",
+  "LEARNED",
+  "SAC_HYPERPARAMETERS",
+]
 
 
 def file_name(entry: str) -> str:
@@ -42,12 +50,15 @@ class EntryOptions:
     models: the folder its trained models are saved in (and reused from), None for none.
     train: False: use a saved model only, never train (the robustness runs).
     log: where its training's plain progress lines go.
+    reuse: a folder of models trained elsewhere (a tuning sweep's, another benchmark's);
+      one trained with the entry's settings is copied into `models` instead of training.
   """
 
   train_steps: int = DEFAULT_TRAIN_STEPS
   models: pathlib.Path | None = None
   train: bool = True
   log: Callable[[str], object] = lambda _: None
+  reuse: pathlib.Path | None = None
 
   def model_path(self, entry: str, problem: Problem) -> pathlib.Path | None:
     """Where `entry`'s model of `problem` is saved: MODELS/ENTRY--DOMAIN-TASK.zip."""
@@ -64,7 +75,18 @@ class EntryOptions:
 DEFAULTS: dict[str, dict[str, Any]] = {
   "lqr": {"q_scale": 10.0, "r_scale": 0.1},
   "mpc": {"samples": 32, "horizon_s": 1.0, "noise": 0.05, "knots": 4},
-  "sac": {"hyperparameters": {}},
+}
+
+# SAC's overrides of Stable-Baselines3's defaults, per problem: the setting of its sweep
+# with the best mean return on the tuning seeds (no one setting was best everywhere). gSDE
+# swung pendulum up (931.7 against the defaults' 64.3) and cartpole (835.4 against 736.3);
+# 10,000 random steps before learning was the only setting that reached the arm's box
+# (-26.7 against -49.1). A problem not listed keeps the library's defaults.
+_GSDE = {"use_sde": True, "train_freq": 64, "gradient_steps": 64}
+SAC_HYPERPARAMETERS: dict[str, dict[str, Any]] = {
+  "two_link_arm/stabilize": {"learning_starts": 10_000},
+  "pendulum/swingup": _GSDE,
+  "cartpole/swingup": _GSDE,
 }
 
 # name -> make(problem, options) -> controller.
@@ -76,10 +98,11 @@ BUILT_IN: dict[str, Callable[[Problem, EntryOptions], Controller]] = {
   "sac": lambda problem, options: SoftActorCritic(
     problem,
     train_steps=options.train_steps,
-    hyperparameters=DEFAULTS["sac"]["hyperparameters"],
+    hyperparameters=dict(SAC_HYPERPARAMETERS.get(problem.name, {})),
     model_path=options.model_path("sac", problem),
     train=options.train,
     log=options.log,
+    reuse_from=options.reuse,
   ),
 }
 

@@ -35,11 +35,15 @@ class Preparation:
     online_steps_per_control_step: physics steps simulated per control step when acting
       (a sampling planner's K x H x substeps; 0 for a policy that only evaluates).
     settings: the entry's settings, for the report.
+    earlier_offline_s: wall seconds of offline work done before prepare whose result it
+      loaded (a saved model's recorded training time); the runner adds them to prepare's
+      measured time, so a reused model reports what it cost.
   """
 
   offline_transitions: int
   online_steps_per_control_step: int = 0
   settings: dict[str, Any] = dataclasses.field(default_factory=dict)
+  earlier_offline_s: float = 0.0
 
 
 @runtime_checkable

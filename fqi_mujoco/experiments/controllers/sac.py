@@ -23,6 +23,7 @@ import dataclasses
 import importlib.util
 import json
 import pathlib
+import shutil
 import sys
 import time
 from typing import Any
@@ -169,6 +170,9 @@ class SoftActorCritic:
       settings match); None keeps it in memory only.
     train: False refuses to train: only a saved model is used (the robustness runs).
     log: where plain progress lines go when stderr is not a terminal.
+    reuse_from: a folder of models trained elsewhere (a tuning sweep's, another
+      benchmark's): one trained with these settings is copied to model_path and loaded
+      instead of training. Needs model_path.
   """
 
   def __init__(
@@ -181,13 +185,19 @@ class SoftActorCritic:
     model_path: pathlib.Path | None = None,
     train: bool = True,
     log: Callable[[str], object] = lambda _: None,
+    reuse_from: pathlib.Path | None = None,
   ):
+    if reuse_from is not None and model_path is None:
+      raise ValidationError("reuse_from needs a model_path to copy the reused model to")
+    if reuse_from is not None and not reuse_from.is_dir():
+      raise ValidationError(f"models: {str(reuse_from)!r} is not a folder")
     if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
       raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
     self.hyperparameters = check_hyperparameters({} if hyperparameters is None else hyperparameters)
     check_available()
     self.problem, self.train_steps, self.seed = problem, train_steps, seed
     self.model_path, self.log, self.train = model_path, log, train
+    self.reuse_from = reuse_from
     self._policy: Any = None
     self._observer: control.Environment | None = None
     self.curve: Curve | None = None
@@ -213,11 +223,13 @@ class SoftActorCritic:
   def _record_path(self) -> pathlib.Path | None:
     return None if self.model_path is None else self.model_path.with_suffix(".json")
 
-  def _record(self) -> dict[str, Any] | None:
-    """The saved model's record, if a model and a record with these settings are saved."""
-    record_path, model_path = self._record_path(), self.model_path
-    if record_path is None or model_path is None:
+  def _record(self, model_path: pathlib.Path | None = None) -> dict[str, Any] | None:
+    """The record of the model at model_path (default this entry's), if a model and a
+    record with these settings are saved there."""
+    model_path = self.model_path if model_path is None else model_path
+    if model_path is None:
       return None
+    record_path = model_path.with_suffix(".json")
     if not (record_path.is_file() and model_path.is_file()):
       return None
     try:
@@ -231,6 +243,23 @@ class SoftActorCritic:
   def has_saved_model(self) -> bool:
     """Whether model_path holds a model trained with these settings."""
     return self._record() is not None
+
+  def _adopt(self, folder: pathlib.Path) -> bool:
+    """Copies to model_path a model of `folder` trained with these settings (any
+    `*--DOMAIN-TASK.zip` there whose record matches: a tuning sweep's names say their
+    setting); whether one was found."""
+    assert self.model_path is not None
+    suffix = f"--{self.problem.domain}-{self.problem.task}.zip"
+    for candidate in sorted(folder.glob(f"*{suffix}")):
+      if self._record(candidate) is None:
+        continue
+      self.model_path.parent.mkdir(parents=True, exist_ok=True)
+      # The record last: a model is only reused where its record is.
+      for source in (candidate, candidate.with_suffix(".json")):
+        with atomic_path(self.model_path.with_suffix(source.suffix)) as tmp:
+          shutil.copyfile(source, tmp)
+      return True
+    return False
 
   def _load_saved(self) -> bool:
     record = self._record()
@@ -308,6 +337,8 @@ class SoftActorCritic:
     # each cell's other work uses.
     torch.set_num_threads(1)
     loaded = self._load_saved()
+    if not loaded and self.reuse_from is not None and self._adopt(self.reuse_from):
+      loaded = self._load_saved()
     if not loaded and not self.train:
       raise ValidationError(
         f"sac has no trained model of {self.problem.name} at {self.model_path}: train one with "
@@ -318,8 +349,10 @@ class SoftActorCritic:
     self._observer = self.problem.environment()
     self._observer.reset()
     assert self.curve is not None
+    assert self.train_seconds is not None
     return Preparation(
       offline_transitions=self.train_steps,
+      earlier_offline_s=self.train_seconds if loaded else 0.0,
       settings={
         **{k: v for k, v in self.settings().items() if k != "problem"},
         "train_seconds": self.train_seconds,

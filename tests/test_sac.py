@@ -172,6 +172,22 @@ def test_a_benchmark_reuses_a_model_trained_elsewhere_and_reports_its_training_t
   ]  # fmt: skip
 
 
+def test_another_training_seed_is_another_model_and_another_cell(tmp_path):
+  payload = benchmark.run(
+    tmp_path / "b", entries=["sac"], chosen=[_ARM], starts=1, videos=False, train_steps=150,
+    train_seed=1,
+  )  # fmt: skip
+  (row,) = payload["rows"]
+  assert row["settings"]["seed"] == 1
+  model = tmp_path / "b" / "models" / "sac--two_link_arm-stabilize.zip"
+  assert json.loads(model.with_suffix(".json").read_text())["settings"]["seed"] == 1
+  (cell,) = (tmp_path / "b" / "cells").glob("*.json")
+  assert json.loads(cell.read_text())["settings"]["train_seed"] == 1
+  for bad in (-1, 1.0, True):
+    with pytest.raises(ValidationError, match="train_seed must be a non-negative integer"):
+      benchmark.run(tmp_path / "c", entries=["sac"], chosen=[_ARM], train_seed=bad)
+
+
 def test_bad_reuse_folders_are_clear_errors(tmp_path):
   with pytest.raises(ValidationError, match="reuse_from needs a model_path"):
     sac.SoftActorCritic(_ARM, reuse_from=tmp_path)

@@ -403,6 +403,12 @@ def _add_benchmark(sub: Any) -> None:
     help="a learned entry's (sac) training budget, environment steps (default 100000)",
   )
   p.add_argument(
+    "--train-seed",
+    type=_non_negative_int,
+    default=0,
+    help="a learned entry's training seed (default 0, the tuning sweep's)",
+  )
+  p.add_argument(
     "--models",
     type=str,
     default=None,

@@ -381,6 +381,7 @@ def benchmark(args: argparse.Namespace, reporter: Reporter) -> int:
     starts=scoring.ARM_STARTS if args.starts is None else args.starts,
     videos=not args.no_video,
     train_steps=args.train_steps,
+    train_seed=args.train_seed,
     models=None if args.models is None else pathlib.Path(args.models),
     **_grid_options(args, reporter),
   )

@@ -37,6 +37,7 @@ class EntryCell:
   starts: int
   root: str
   train_steps: int = controllers.sac.DEFAULT_TRAIN_STEPS
+  train_seed: int = 0
   # Where trained models may be reused from: not a setting, since a reused model was
   # trained with the same settings (its record is checked) and training is seeded.
   reuse: str | None = None
@@ -53,7 +54,11 @@ class EntryCell:
       "seed": self.seed,
       "starts": self.starts,
       # Only a learned entry's result depends on the budget; the others' cells are kept.
-      **({"train_steps": self.train_steps} if self.controller in controllers.LEARNED else {}),
+      **(
+        {"train_steps": self.train_steps, "train_seed": self.train_seed}
+        if self.controller in controllers.LEARNED
+        else {}
+      ),
     }
 
   def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
@@ -62,6 +67,7 @@ class EntryCell:
     options = controllers.EntryOptions(
       self.train_steps,
       models=root / "models",
+      train_seed=self.train_seed,
       log=log,
       reuse=None if self.reuse is None else pathlib.Path(self.reuse),
     )
@@ -181,6 +187,7 @@ def run(
   starts: int = scoring.ARM_STARTS,
   videos: bool = True,
   train_steps: int = controllers.sac.DEFAULT_TRAIN_STEPS,
+  train_seed: int = 0,
   models: pathlib.Path | None = None,
   runner: cells.Runner = cells.Runner(),
   option: str = "out",
@@ -205,6 +212,8 @@ def run(
     controllers.entry(name)  # Refuses an unknown one, or a missing extra, before any work.
   if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
     raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
+  if isinstance(train_seed, bool) or not isinstance(train_seed, int) or train_seed < 0:
+    raise ValidationError(f"train_seed must be a non-negative integer, got {train_seed!r}")
   evaluation.check_protocol(episodes=episodes, seed=seed)
   n_starts = len(study.starts())
   if isinstance(starts, bool) or not isinstance(starts, int) or not 1 <= starts <= n_starts:
@@ -223,6 +232,7 @@ def run(
         starts,
         str(root),
         train_steps,
+        train_seed,
         None if models is None else str(models.resolve()),
       )
       for p in chosen

@@ -47,6 +47,7 @@ class EntryOptions:
 
   Attributes:
     train_steps: its training budget, environment steps.
+    train_seed: its training's seed.
     models: the folder its trained models are saved in (and reused from), None for none.
     train: False: use a saved model only, never train (the robustness runs).
     log: where its training's plain progress lines go.
@@ -56,6 +57,7 @@ class EntryOptions:
 
   train_steps: int = DEFAULT_TRAIN_STEPS
   models: pathlib.Path | None = None
+  train_seed: int = 0
   train: bool = True
   log: Callable[[str], object] = lambda _: None
   reuse: pathlib.Path | None = None
@@ -98,6 +100,7 @@ BUILT_IN: dict[str, Callable[[Problem, EntryOptions], Controller]] = {
   "sac": lambda problem, options: SoftActorCritic(
     problem,
     train_steps=options.train_steps,
+    seed=options.train_seed,
     hyperparameters=dict(SAC_HYPERPARAMETERS.get(problem.name, {})),
     model_path=options.model_path("sac", problem),
     train=options.train,

@@ -3,9 +3,9 @@
 Haarnoja, Zhou, Abbeel, Levine, "Soft Actor-Critic: Off-Policy Maximum Entropy Deep
 Reinforcement Learning with a Stochastic Actor" (ICML 2018), as Stable-Baselines3 implements
 it (Raffin et al., JMLR 2021), with its default settings or the hyperparameters given
-(the benchmark's are chosen by a tuning sweep, `experiments/tuning.py`), trained through the task's
-Gymnasium environment (`fqi_mujoco.gymnasium_env`) for a budget counted in environment
-steps. It needs the optional extra `pip install -e '.[rl]'` (Stable-Baselines3 and torch);
+(the benchmark's, per problem, are chosen by a tuning sweep: `experiments/tuning.py`),
+trained through the task's Gymnasium environment (`fqi_mujoco.gymnasium_env`) for a
+budget counted in environment steps. It needs the optional extra `pip install -e '.[rl]'` (Stable-Baselines3 and torch);
 nothing imports them without it.
 
 The policy acts on the task's observation. At each control step the controller computes

@@ -5,8 +5,8 @@ Reinforcement Learning with a Stochastic Actor" (ICML 2018), as Stable-Baselines
 it (Raffin et al., JMLR 2021), with its default settings or the hyperparameters given
 (the benchmark's, per problem, are chosen by a tuning sweep: `experiments/tuning.py`),
 trained through the task's Gymnasium environment (`fqi_mujoco.gymnasium_env`) for a
-budget counted in environment steps. It needs the optional extra `pip install -e '.[rl]'` (Stable-Baselines3 and torch);
-nothing imports them without it.
+budget counted in environment steps. It needs the optional extra
+`pip install -e '.[rl]'` (Stable-Baselines3 and torch); nothing imports them without it.
 
 The policy acts on the task's observation. At each control step the controller computes
 that observation from the observed (qpos, qvel) on its own nominal copy of the task, as a

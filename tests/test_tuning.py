@@ -66,3 +66,6 @@ def test_bad_sweep_arguments_are_clear_errors(capsys):
   with pytest.raises(SystemExit):
     tuning.main(["sac", "--settings", "1,x"])
   assert "--settings: must be comma-separated indices, got '1,x'" in capsys.readouterr().err
+  with pytest.raises(SystemExit):
+    tuning.main(["sac", "--train-steps", "0"])
+  assert "train_steps must be a positive integer, got 0" in capsys.readouterr().err

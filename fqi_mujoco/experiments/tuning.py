@@ -29,8 +29,8 @@ from typing import Any
 import numpy as np
 
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import problems, scoring
-from fqi_mujoco.experiments.controllers import EntryOptions, file_name
+from fqi_mujoco.experiments import paper_setup, problems, scoring
+from fqi_mujoco.experiments.controllers import EntryOptions, file_name, sac
 from fqi_mujoco.experiments.controllers.interface import Controller
 from fqi_mujoco.experiments.controllers.lqr import LQR
 from fqi_mujoco.experiments.controllers.mpc import SamplingMPC
@@ -48,16 +48,9 @@ ARM_TUNING_STARTS = np.array(
   [[np.deg2rad(q1), np.deg2rad(q2), 0.0, 0.0] for q1, q2 in _ARM_TUNING_DEGREES]
 )
 
-# SAC's settings: the library's defaults; gSDE, state-dependent exploration noise held for
-# 64 steps between updates (Raffin, Kober, Stulp, CoRL 2021; RL Baselines3 Zoo tunes SAC
-# so on MountainCarContinuous, the sparse-reward task of its set), as many gradient steps
-# as environment steps like the default; 10,000 uniformly random steps before learning
-# (the Zoo's SAC settings of the MuJoCo locomotion tasks), exploration for sparse rewards.
-_SAC_SETTINGS: list[dict[str, Any]] = [
-  {},
-  {"use_sde": True, "train_freq": 64, "gradient_steps": 64},
-  {"learning_starts": 10_000},
-]
+# SAC's settings: the library's defaults, gSDE and a random warm-up (`sac.GSDE`,
+# `sac.WARM_UP`: exploration for sparse rewards).
+_SAC_SETTINGS: list[dict[str, Any]] = [{}, sac.GSDE, sac.WARM_UP]
 
 # entry -> (maker, grid of settings, problems it is tuned on). The maker takes the
 # problem, the setting and a learned entry's options (its budget, models folder, log).
@@ -149,7 +142,7 @@ def sweep(
       settings = all_settings[i]
       for problem_name in problem_names or names:
         problem = problems.get(*problem_name.split("/"))
-        arm = problem.domain == "two_link_arm"
+        arm = problem.domain == paper_setup.DOMAIN
         start = time.perf_counter()
         returns = []
         entry = functools.partial(_make, make, settings, options)
@@ -179,15 +172,17 @@ def main(argv: Sequence[str] | None = None) -> None:
   parser.add_argument("--models", type=pathlib.Path, default=None)
   parser.add_argument("--train-steps", type=int, default=DEFAULT_TRAIN_STEPS)
   args = parser.parse_args(argv)
-  print(
-    sweep(
+  try:
+    table = sweep(
       args.entry,
       problem_names=args.problems,
       setting_indices=args.settings,
       models=args.models,
       train_steps=args.train_steps,
     )
-  )
+  except ValidationError as e:
+    parser.error(str(e))  # One line naming what was wrong, not a traceback.
+  print(table)
 
 
 if __name__ == "__main__":

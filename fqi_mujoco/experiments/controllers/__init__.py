@@ -84,11 +84,10 @@ DEFAULTS: dict[str, dict[str, Any]] = {
 # swung pendulum up (931.7 against the defaults' 64.3) and cartpole (835.4 against 736.3);
 # 10,000 random steps before learning was the only setting that reached the arm's box
 # (-26.7 against -49.1). A problem not listed keeps the library's defaults.
-_GSDE = {"use_sde": True, "train_freq": 64, "gradient_steps": 64}
 SAC_HYPERPARAMETERS: dict[str, dict[str, Any]] = {
-  "two_link_arm/stabilize": {"learning_starts": 10_000},
-  "pendulum/swingup": _GSDE,
-  "cartpole/swingup": _GSDE,
+  "two_link_arm/stabilize": sac.WARM_UP,
+  "pendulum/swingup": sac.GSDE,
+  "cartpole/swingup": sac.GSDE,
 }
 
 # name -> make(problem, options) -> controller.

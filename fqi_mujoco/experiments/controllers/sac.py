@@ -43,6 +43,8 @@ __all__ = [
   "check_hyperparameters",
   "DEFAULT_TRAIN_STEPS",
   "HYPERPARAMETERS",
+  "GSDE",
+  "WARM_UP",
 ]
 
 DEFAULT_TRAIN_STEPS = 100_000
@@ -62,6 +64,16 @@ HYPERPARAMETERS: dict[str, tuple[type, ...]] = {
   "use_sde": (bool,),
   "sde_sample_freq": (int,),
 }
+
+
+# The named settings its tuning sweep tries (`experiments/tuning.py`) and the benchmark
+# picks from (`controllers.SAC_HYPERPARAMETERS`). gSDE: state-dependent exploration noise
+# held for the 64 steps between updates (Raffin, Kober, Stulp, CoRL 2021; RL Baselines3
+# Zoo tunes SAC so on MountainCarContinuous, the sparse-reward task of its set), with as
+# many gradient steps as environment steps, like the defaults. WARM_UP: 10,000 uniformly
+# random steps before learning (the Zoo's SAC setting of the MuJoCo locomotion tasks).
+GSDE: dict[str, Any] = {"use_sde": True, "train_freq": 64, "gradient_steps": 64}
+WARM_UP: dict[str, Any] = {"learning_starts": 10_000}
 
 
 def check_hyperparameters(hyperparameters: Any) -> dict[str, Any]:

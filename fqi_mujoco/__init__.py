@@ -8,6 +8,11 @@ The package's face is the handful of names a user needs, importable from here:
   result = fqi.serial_q_iteration(model, gamma=0.99)
   policy = fqi.InterpolatedPolicy(partition, result.theta, model.actions).bound_to(env)
 
+and what a user needs to write and score a benchmark entry of their own:
+
+  row, _ = fqi.score(make, fqi.problem("cartpole/balance"), episodes=2)
+  # make() -> a fqi.Controller, whose prepare(env) returns a fqi.Preparation (or None)
+
 Each name is imported on first use (PEP 562), so `import fqi_mujoco` stays cheap for the
 command line, which needs only a few of them. It also makes `gymnasium.make` know the
 package's ids ("fqi_mujoco/TwoLinkArm-v0", ...; `fqi_mujoco.gymnasium_ids`).
@@ -15,7 +20,18 @@ package's ids ("fqi_mujoco/TwoLinkArm-v0", ...; `fqi_mujoco.gymnasium_ids`).
 
 import importlib
 import importlib.metadata
+import os
+import sys
 from typing import TYPE_CHECKING, Any
+
+# Headless, with no backend named: EGL, before dm_control or mujoco is first imported.
+# Left alone, dm_control tries GLFW first, which warns without a display (the command line
+# chooses its own backend first: `rendering.gl_backend`).
+_DEFAULTED_GL = (
+  "MUJOCO_GL" not in os.environ and "DISPLAY" not in os.environ and "mujoco" not in sys.modules
+)
+if _DEFAULTED_GL:
+  os.environ["MUJOCO_GL"] = "egl"
 
 if TYPE_CHECKING:  # What the lazy names below are, for type checkers and editors.
   from fqi_mujoco.algorithm.actions import action_grid, bound_levels
@@ -25,8 +41,17 @@ if TYPE_CHECKING:  # What the lazy names below are, for type checkers and editor
   from fqi_mujoco.algorithm.physics_partition import Spacing, partition_from_physics
   from fqi_mujoco.algorithm.policy import GreedyPolicy, InterpolatedPolicy
   from fqi_mujoco.algorithm.q_iteration import parallel_q_iteration, serial_q_iteration
-  from fqi_mujoco.errors import ValidationError
+  from fqi_mujoco.errors import EntryError, ValidationError
+  from fqi_mujoco.experiments.controllers.interface import (
+    Controller,
+    EntryOptions,
+    Preparation,
+  )
   from fqi_mujoco.experiments.evaluation import evaluate
+  from fqi_mujoco.experiments.problems import Problem
+  from fqi_mujoco.experiments.problems import named as problem
+  from fqi_mujoco.experiments.problems import names as problem_names
+  from fqi_mujoco.experiments.scoring import score
   from fqi_mujoco.storage.saved_model import load, save, save_result
   from fqi_mujoco.tasks import load as load_task
 
@@ -55,13 +80,28 @@ _FACE = {
   "load": "fqi_mujoco.storage.saved_model",
   "evaluate": "fqi_mujoco.experiments.evaluation",
   "ValidationError": "fqi_mujoco.errors",
+  "EntryError": "fqi_mujoco.errors",
+  "Controller": "fqi_mujoco.experiments.controllers.interface",
+  "Preparation": "fqi_mujoco.experiments.controllers.interface",
+  "EntryOptions": "fqi_mujoco.experiments.controllers.interface",
+  "score": "fqi_mujoco.experiments.scoring",
+  "Problem": "fqi_mujoco.experiments.problems",
+  "problem": "fqi_mujoco.experiments.problems",
+  "problem_names": "fqi_mujoco.experiments.problems",
 }
-_RENAMED = {"load_task": "load"}  # fqi_mujoco.tasks.load, named apart from saved_model.load.
+# Names the face gives another name: tasks.load, named apart from saved_model.load; a
+# problem by its name.
+_RENAMED = {"load_task": "load", "problem": "named", "problem_names": "names"}
 
 __all__ = [  # The face; a test checks it is exactly _FACE.
+  "Controller",
+  "EntryError",
+  "EntryOptions",
   "FuzzyModel",
   "GreedyPolicy",
   "InterpolatedPolicy",
+  "Preparation",
+  "Problem",
   "ProductPartition",
   "Spacing",
   "TriangularPartition",
@@ -74,8 +114,11 @@ __all__ = [  # The face; a test checks it is exactly _FACE.
   "load_task",
   "parallel_q_iteration",
   "partition_from_physics",
+  "problem",
+  "problem_names",
   "save",
   "save_result",
+  "score",
   "serial_q_iteration",
 ]
 

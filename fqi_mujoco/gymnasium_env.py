@@ -2,11 +2,15 @@
 
 A wrapper of our own rather than shimmy's: it is 80 lines, keeps the dm_control task's
 seeding (`task_kwargs={"random": seed}`, the evaluation protocol's), and brings in no
-further pins. Observations are the task's own, flattened in their key order (the arm's:
-angles, then velocities); actions are the task's bounded action spec; an episode ends
-at the task's time limit (`truncated`; the suite's tasks never terminate early, a task
-whose last step has discount 0 does: `terminated`). `render_mode="rgb_array"` renders
-off-screen (EGL) from the task's camera.
+further pins. Each action is checked as the benchmark checks it
+(`algorithm.action_check`: an array of numbers of the actuators' shape, finite) and, as
+the arm's own task does, refused outside the action space (up to float32's rounding of
+its bounds); `step` after the episode ended is refused until `reset`. Observations are
+the task's own, flattened in their key order (the arm's: angles, then velocities);
+actions are the task's bounded action spec; an episode ends at the task's time limit
+(`truncated`; the suite's tasks never terminate early, a task whose last step has
+discount 0 does: `terminated`). `render_mode="rgb_array"` renders off-screen (EGL) from
+the task's camera.
 """
 
 from typing import Any
@@ -15,6 +19,8 @@ from dm_control.rl import control
 import gymnasium
 import numpy as np
 
+from fqi_mujoco.algorithm.action_check import checked_action
+from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import environments
 
 __all__ = ["DmControlEnv"]
@@ -48,6 +54,7 @@ class DmControlEnv(gymnasium.Env):
     self._task_kwargs = dict(task_kwargs or {})
     self._size, self._camera = (height, width), camera_id
     self._env = self._load(None)
+    self._ended = True  # Until the first reset.
     spec = self._env.action_spec()
     self.action_space = gymnasium.spaces.Box(
       spec.minimum.astype(np.float32), spec.maximum.astype(np.float32), dtype=np.float32
@@ -71,12 +78,30 @@ class DmControlEnv(gymnasium.Env):
     if seed is not None:  # The task's own seeding: the same start as the protocol's seed.
       self._env = self._load(seed)
     time_step = self._env.reset()
+    self._ended = False
     return self._flat(time_step.observation), {}
 
+  def _checked(self, action: Any) -> np.ndarray:
+    spec = self._env.action_spec()
+    value, clipped = checked_action(action, spec)  # Raises BadAction, a ValueError.
+    # The float32 action space's bounds are the task's rounded; past that is out of range.
+    slack = 1e-6 * (spec.maximum - spec.minimum)
+    raw = np.asarray(action, dtype=float)
+    if clipped and (np.any(raw < spec.minimum - slack) or np.any(raw > spec.maximum + slack)):
+      raise ValidationError(
+        f"action must lie in the action space [{spec.minimum}, {spec.maximum}], got {raw}"
+      )
+    return value
+
   def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-    time_step = self._env.step(np.asarray(action, dtype=np.float64))
+    if self._ended:
+      raise ValidationError(
+        "step() after the episode ended (terminated or truncated): call reset() first"
+      )
+    time_step = self._env.step(self._checked(action))
     terminated = bool(time_step.last() and time_step.discount == 0.0)
     truncated = bool(time_step.last() and not terminated)
+    self._ended = terminated or truncated
     return self._flat(time_step.observation), float(time_step.reward), terminated, truncated, {}
 
   def render(self) -> np.ndarray | None:

@@ -61,3 +61,18 @@ def test_index_page_shows_every_row_and_loads_every_video(tmp_path):
   assert "support.user_entry:make" in rows[2] and "two_link_arm/stabilize" in rows[1]
   states = re.findall(r'<video[^>]*data-state="(\w+)"', dom)
   assert states == ["loaded", "loaded"], re.findall(r"<video[^>]*>", dom)
+  assert "the arm: 1 starts, the paper's x0, 10 s each" in dom
+  # The arm's videos run its whole 10 s episode, its final second (the success) included.
+  from support.cli import decode_mp4
+
+  frames, fps = decode_mp4(next((out / "videos").glob("lqr*.mp4")))
+  assert len(frames) / fps == pytest.approx(10.0, abs=0.1)
+
+
+def test_a_page_without_videos_has_no_videos_section():
+  from fqi_mujoco.rendering import benchmark_page
+
+  text = benchmark_page.page(["a"], [("1",)], {}, False, "suite tasks: 2 episodes")
+  assert "Videos" not in text and "<video" not in text and "Learning curves" not in text
+  assert '<p id="protocol">suite tasks: 2 episodes</p>' in text
+  assert "<h2>Videos</h2>" in benchmark_page.page(["a"], [("1",)], {"x": "v.mp4"}, False, "")

@@ -17,6 +17,7 @@ _REQUIRED = {  # What each subcommand needs to parse, so that only the option un
   "study consistency": ["--out", "d"],
   "benchmark": ["--out", "d"],
   "robustness": ["--out", "d"],
+  "tune": ["lqr"],
 }
 
 
@@ -44,6 +45,7 @@ def test_every_subcommand_is_covered():
     "study consistency",
     "benchmark",
     "robustness",
+    "tune",
     "specs",
     "bench",
   }

@@ -63,7 +63,7 @@ def test_no_goal_for_an_unknown_model_is_a_clear_error():
 
 def test_lqr_entry_keeps_its_own_model():
   env = tasks.load("two_link_arm", "stabilize")
-  controller = controllers.entry("lqr")(problems.get("two_link_arm", "stabilize"))
+  controller = controllers.entry("lqr").make(problems.get("two_link_arm", "stabilize")).controller
   assert isinstance(controller, Controller)
   controller.prepare(env)
   before = controller(np.array([0.3, -0.2, 0.0, 0.0]))
@@ -143,9 +143,7 @@ def test_a_user_entry_from_a_module_path_is_scored_like_a_built_in(tmp_path):
   user = rows["support.user_entry:make"]
   assert user["settings"] == {"kp": 3.0, "kd": 1.0} and len(user["starts"]) == 2
   # Its returns are the protocol's: x0 first, 10 s, the discounted box return.
-  row, _ = scoring.score(
-    controllers.entry("support.user_entry:make"), arm, episodes=1, seed=0, starts=2
-  )
+  row, _ = scoring.score("support.user_entry:make", arm, episodes=1, seed=0, starts=2)
   assert row["returns"] == user["returns"]
   assert check_listed_files(tmp_path / "b", manifest="benchmark.json") == []
 

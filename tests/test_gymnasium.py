@@ -69,3 +69,50 @@ def test_rgb_array_renders_off_screen():
   assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8 and frame.std() > 0
   env.step(np.array([1.5, -1.0], dtype=np.float32))
   assert not np.array_equal(env.render(), frame)  # The arm moved.
+
+
+@pytest.mark.parametrize("env_id", ["fqi_mujoco/TwoLinkArm-v0", "fqi_mujoco/CartpoleBalance-v0"])
+def test_actions_are_checked_as_the_benchmark_checks_them(env_id):
+  gymnasium = _gymnasium()
+  import fqi_mujoco  # noqa: F401
+
+  env = gymnasium.make(env_id).unwrapped
+  env.reset(seed=0)
+  n = env.action_space.shape[0]
+  high = env.action_space.high
+  for bad, match in (
+    (np.zeros(n + 1), "has shape"),
+    (np.full(n, np.nan), "is not finite"),
+    ("abc", "not an array of numbers"),
+    (None, "is None"),
+    (2 * high + 1, "must lie in the action space"),
+  ):
+    with pytest.raises(ValueError, match=match):
+      env.step(bad)
+  env.step(high)  # Its own bounds, as float32 rounds them, are in range.
+
+
+def test_step_after_the_episode_ended_is_a_clear_error():
+  gymnasium = _gymnasium()
+  import fqi_mujoco  # noqa: F401
+
+  env = gymnasium.make("fqi_mujoco/CartpoleBalance-v0").unwrapped
+  with pytest.raises(ValueError, match=r"call reset\(\) first"):
+    env.step(np.zeros(1))  # Before any reset.
+  env.reset(seed=0)
+  truncated = False
+  while not truncated:
+    _, _, _, truncated, _ = env.step(np.zeros(1))
+  with pytest.raises(ValueError, match=r"step\(\) after the episode ended"):
+    env.step(np.zeros(1))
+  env.reset(seed=1)
+  env.step(np.zeros(1))  # A reset starts a new one.
+
+
+def test_making_an_env_headless_prints_no_glfw_warning():
+  _gymnasium()
+  code = "import gymnasium, fqi_mujoco; gymnasium.make('fqi_mujoco/TwoLinkArm-v0').reset(seed=0)"
+  env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+  result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+  assert result.returncode == 0, result.stderr
+  assert "GLFW" not in result.stderr, result.stderr

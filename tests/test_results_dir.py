@@ -149,7 +149,10 @@ def test_interrupted_at_any_moment_leaves_a_whole_run(tmp_path, signum, delays):
       assert (
         stderr.strip()
         .splitlines()[-1]
-        .endswith("never a mix of the two (its results.json lists every file with its SHA-256)")
+        .endswith(
+          "holds a complete run, never a mix of two (its results.json lists every file "
+          "with its SHA-256)"
+        )
       )
       assert "Traceback" not in stderr
   # The next run removes what a killed run left (its staging folder and lock).
@@ -243,3 +246,19 @@ def test_out_under_a_regular_file_is_refused_in_one_line(tmp_path):
     ResultsDirectory(tmp_path / "file" / "out")
   with pytest.raises(ValidationError, match="exists and is not a directory"):
     ResultsDirectory(tmp_path / "file")
+
+
+def test_a_directory_that_cannot_be_renamed_is_refused_before_any_work(tmp_path, monkeypatch):
+  out = tmp_path / "out"
+  _fake_run(out, ["a.txt"], "first")
+
+  def refuse(a, b):
+    raise OSError(16, "Device or resource busy")
+
+  monkeypatch.setattr(os, "rename", refuse)
+  refused = pytest.raises(ValidationError, match="cannot be renamed, so a run could not replace")
+  with refused, ResultsDirectory(out, option="--out"):
+    pytest.fail("the run must not start")
+  monkeypatch.undo()
+  assert json.loads((out / "results.json").read_text())["marker"] == "first"
+  assert _hidden(tmp_path) == []

@@ -186,7 +186,7 @@ def test_suite_parameters_are_each_bodys_mass_and_each_damped_joint():
 
 
 def _prepared(name, problem):
-  controller = controllers.entry(name)(problem)
+  controller = controllers.entry(name).make(problem)
   controller.prepare(problem.environment())
   return controller
 
@@ -238,8 +238,8 @@ def test_the_same_seed_gives_the_same_run_and_another_seed_another():
 
 def test_a_perturbed_plant_never_reaches_the_controllers_model():
   lqr, mpc = _prepared("lqr", _ARM), _prepared("mpc", _ARM)
-  gain = lqr._gain.copy()
-  planned = mpc._planner.model
+  gain = lqr.controller._gain.copy()
+  planned = mpc.controller._planner.model
   nominal_mass = planned.body_mass.copy()
   x0 = np.array([0.4, -0.3, 0.0, 0.0])
   for controller in (lqr, mpc):
@@ -248,7 +248,7 @@ def test_a_perturbed_plant_never_reaches_the_controllers_model():
       noise_seed=(0, 1, 20),
     )  # fmt: skip
     assert state.raw_model(plant.physics.model).body_mass[1] == 1.25 * 1.5
-  np.testing.assert_array_equal(lqr._gain, gain)
+  np.testing.assert_array_equal(lqr.controller._gain, gain)
   np.testing.assert_array_equal(planned.body_mass, nominal_mass)
   assert _ARM.environment().physics.model.body_mass[1] == 1.25
 

@@ -40,7 +40,7 @@ def test_a_short_training_saves_a_model_that_scores_through_the_protocol(tmp_pat
   assert check_listed_files(tmp_path / "b", manifest="benchmark.json") == []
   # The saved model, loaded by a fresh entry (no training), scores the same returns.
   options = controllers.EntryOptions(train_steps=300, models=model.parent)
-  again, _ = scoring.score(controllers.entry("sac", options), _ARM, episodes=1, seed=0, starts=2)
+  again, _ = scoring.score("sac", _ARM, episodes=1, seed=0, starts=2, options=options)
   assert again["settings"]["loaded_saved_model"] is True
   assert again["returns"] == row["returns"]
   # Another budget is another model: the saved one is not reused for it.
@@ -83,7 +83,7 @@ def test_bad_budgets_and_a_missing_extra_are_clear_errors(monkeypatch):
     importlib.util, "find_spec", lambda name, *a: None if name == "torch" else real(name, *a)
   )
   with pytest.raises(ValidationError, match=r"needs Stable-Baselines3 and torch: pip install"):
-    controllers.entry("sac")
+    controllers.entry("sac").make(_ARM)
 
 
 def test_nothing_imports_the_extra_until_sac_is_asked_for():
@@ -137,7 +137,7 @@ def test_a_benchmark_reuses_a_model_trained_elsewhere_and_reports_its_training_t
   # A tuning sweep's folder: models named by their setting. The benchmark's entry finds the
   # one whose record has its settings, copies it into OUT/models and does not train.
   sweep = tmp_path / "sweep"
-  hyperparameters = controllers.SAC_HYPERPARAMETERS[_ARM.name]
+  hyperparameters = sac.PRESETS[_ARM.name]
   other = sac.SoftActorCritic(
     _ARM, train_steps=200, model_path=sweep / "sac-x--two_link_arm-stabilize.zip"
   )

@@ -7,6 +7,7 @@ from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import paper_setup, problems, scoring, study, tuning
 from fqi_mujoco.experiments.controllers.lqr import LQR
+from support.cli import main_in_process
 
 
 def test_the_arms_tuning_starts_are_not_among_its_scored_starts():
@@ -56,16 +57,24 @@ def test_the_sac_sweep_trains_each_setting_once_and_resumes_from_its_models(tmp_
   assert {p: p.stat().st_mtime_ns for p in tmp_path.iterdir()} == stamps  # Loaded, not retrained.
 
 
-def test_bad_sweep_arguments_are_clear_errors(capsys):
+def test_bad_sweep_arguments_are_clear_errors(capsys, tmp_path, monkeypatch):
   with pytest.raises(ValidationError, match="entry must be one of"):
     tuning.sweep("ppo")
   with pytest.raises(ValidationError, match=r"settings: index 3 is not in 0..2"):
     tuning.sweep("sac", setting_indices=[3])
   with pytest.raises(ValidationError, match="problems: 'cartpole/balance' is not one of"):
     tuning.sweep("sac", problem_names=["cartpole/balance"])
-  with pytest.raises(SystemExit):
-    tuning.main(["sac", "--settings", "1,x"])
-  assert "--settings: must be comma-separated indices, got '1,x'" in capsys.readouterr().err
-  with pytest.raises(SystemExit):
-    tuning.main(["sac", "--train-steps", "0"])
-  assert "train_steps must be a positive integer, got 0" in capsys.readouterr().err
+  a_file = tmp_path / "a_file"
+  a_file.write_text("")
+  for argv, needle in (
+    (["sac", "--settings", "1,x"], "--settings: must be comma-separated integers, got '1,x'"),
+    (["sac", "--train-steps", "0"], "--train-steps: must be >= 1, got '0'"),
+    (["lqr", "--train-steps", "5"], "--train-steps applies only to the entries that train"),
+    (["mpc", "--models", str(tmp_path)], "--models applies only to the entries that train"),
+    # Checked before any training, not at the first save 25 minutes later.
+    (["sac", "--models", str(a_file)], "exists and is not a folder"),
+    (["sac", "--problems", "cartpole/balance"], "is not one of"),
+  ):
+    assert main_in_process(monkeypatch, ["tune", *argv]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], lines

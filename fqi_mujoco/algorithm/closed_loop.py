@@ -8,6 +8,7 @@ from dm_control.rl import control
 import numpy as np
 
 from fqi_mujoco.algorithm import durations, memory, state
+from fqi_mujoco.algorithm.action_check import BadAction, checked_action
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.errors import ValidationError
 
@@ -25,6 +26,8 @@ class Trajectory:
     rewards: (T,) rewards r_{k+1}.
     in_goal: (T + 1,) bool, or None when the task has no `in_goal`.
     gamma: the discount of `discounted_return`.
+    clipped: (T,) bool, whether the controller's action had to be clipped to the
+      actuators' range at that step (None: not recorded, as in a file written before).
   """
 
   times: np.ndarray
@@ -33,6 +36,12 @@ class Trajectory:
   rewards: np.ndarray
   in_goal: np.ndarray | None
   gamma: float
+  clipped: np.ndarray | None = None
+
+  @property
+  def clipped_steps(self) -> int:
+    """How many control steps' actions were clipped to the actuators' range."""
+    return 0 if self.clipped is None else int(np.count_nonzero(self.clipped))
 
   def head(self, seconds: float) -> "Trajectory":
     """The trajectory's first `seconds` (all of it if shorter)."""
@@ -45,6 +54,7 @@ class Trajectory:
       rewards=self.rewards[:n],
       in_goal=None if self.in_goal is None else self.in_goal[: n + 1],
       gamma=self.gamma,
+      clipped=None if self.clipped is None else self.clipped[:n],
     )
 
   @property
@@ -183,7 +193,9 @@ def run_steps(
 
   Every roll-out of the package goes through here (`closed_loop` from a state, `episode`
   from the task's own start), so a trajectory's states, actions, rewards and times are
-  recorded one way.
+  recorded one way, and every action is checked one way (`action_check`): refused if it
+  is not a finite array of the actuators' shape, clipped to their range (and counted in
+  `clipped`) if it lies outside it. The actions recorded are the ones applied.
 
   Args:
     env: a dm_control environment, already reset (and set to its start state).
@@ -192,15 +204,25 @@ def run_steps(
     time_step: the TimeStep that env.reset() returned, if any.
     steps: stop after this many steps, or at the episode's end if sooner (None: its end).
     gamma: the discount of the trajectory's `discounted_return`.
+
+  Raises:
+    BadAction: an action that is None, not numbers, of the wrong shape or not finite,
+      with its control step.
   """
   physics = env.physics
+  spec = env.action_spec()
   states = [state.physics_state(physics)]
   actions: list[np.ndarray] = []
   rewards: list[float] = []
+  clipped: list[bool] = []
   while steps is None or len(actions) < steps:
-    action = np.asarray(act(time_step), dtype=float)
+    try:
+      action, was_clipped = checked_action(act(time_step), spec)
+    except BadAction as e:
+      raise BadAction(e.what, step=len(actions)) from None
     time_step = env.step(action)
     actions.append(action)
+    clipped.append(was_clipped)
     rewards.append(time_step.reward)
     states.append(state.physics_state(physics))
     if time_step.last():
@@ -217,4 +239,5 @@ def run_steps(
     rewards=np.array(rewards, dtype=float),
     in_goal=None if goal is None else np.asarray(goal(visited), dtype=bool),
     gamma=float(gamma),
+    clipped=np.array(clipped, dtype=bool),
   )

@@ -1,19 +1,20 @@
-"""The command line: `fqi-mujoco reproduce | solve | rollout | evaluate | leaderboard |
-study | benchmark | robustness | specs | bench`.
+"""The command line: `fqi-mujoco reproduce | solve | rollout | evaluate | leaderboard | study |
+benchmark | robustness | tune | specs | bench`.
 
-Option defaults and choices come from the settings dataclasses and enums of the layers
-below (their one home). No option can be abbreviated, in any subcommand. Exit status: 0
-when the command did its work (a solver that did not converge is a warning on stderr and
-`converged: false` in what it wrote), 2 for a mistake you can fix (a `ValidationError`: a
-bad option, file or environment, reported in one line, naming the option), 130 when
-interrupted, and 1 for a bug, which keeps its traceback. Heavy imports (mujoco,
-dm_control, numba) wait for the start-up step, which chooses the GL backend first: MuJoCo
-reads MUJOCO_GL once, when it is first imported.
+Option defaults and choices come from the layers below (their settings dataclasses, enums
+and constants: their one home), where a layer has them. No option can be abbreviated, in
+any subcommand. Exit status: 0 when the command did its work (a solver that did not
+converge is a warning on stderr and `converged: false` in what it wrote), 2 for a mistake
+you can fix (a `ValidationError`: a bad option, file or environment, reported in one
+line, naming the option), 130 when interrupted, and 1 for a bug, which keeps its
+traceback. Heavy imports (mujoco, dm_control, numba) wait for the start-up step, which
+chooses the GL backend first: MuJoCo reads MUJOCO_GL once, when it is first imported.
 """
 
 import argparse
 from collections.abc import Callable
 import math
+import os
 import pathlib
 import sys
 import tempfile
@@ -66,14 +67,17 @@ def _int_where(check: Callable[[int], bool], requirement: str) -> Callable[[str]
   several = _ints_where(check, requirement)
 
   def parse(text: str) -> int:
-    if "," in text:
-      raise argparse.ArgumentTypeError(f"must be one integer, got {text!r}")
+    try:
+      int(text)
+    except ValueError:
+      raise argparse.ArgumentTypeError(f"must be one integer, got {text!r}") from None
     return several(text)[0]
 
   return parse
 
 
 _positive_int = _int_where(lambda v: v >= 1, ">= 1")
+_odd_steps = _int_where(lambda v: v >= 3 and v % 2 == 1, "an odd integer >= 3")
 _non_negative_int = _int_where(lambda v: v >= 0, ">= 0")
 _levels = _ints_where(lambda v: v in (0, 1, 2, 3), "levels 0 to 3")
 
@@ -150,6 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
   _add_study(sub)
   _add_benchmark(sub)
   _add_robustness(sub)
+  _add_tune(sub)
   _add_specs(sub)
   _add_bench(sub)
   return parser
@@ -215,6 +220,13 @@ def _ray_option(p: argparse.ArgumentParser) -> None:
     metavar="ADDRESS",
     help="run the cells as Ray tasks: a local instance, or join ADDRESS",
   )
+
+
+def _directory(text: str) -> str:
+  """An argparse type: a directory's name, not empty (pathlib would read "" as ".")."""
+  if not text.strip():
+    raise argparse.ArgumentTypeError(f"must name a directory, got {text!r}")
+  return text
 
 
 def _quiet(p: argparse.ArgumentParser) -> None:
@@ -304,7 +316,7 @@ def _add_evaluate(sub: Any, d: Any) -> None:
 def _grid_parser(sub: Any, name: str, text: str) -> argparse.ArgumentParser:
   """A grid command's parser, with the options every grid over problems takes."""
   p = sub.add_parser(name, help=text)
-  p.add_argument("--out", type=str, required=True, help=f"directory for the {name}")
+  p.add_argument("--out", type=_directory, required=True, help=f"directory for the {name}")
   p.add_argument(
     "--problems",
     default=None,
@@ -388,19 +400,24 @@ def _add_study(sub: Any) -> None:
 
 def _add_benchmark(sub: Any) -> None:
   """The `benchmark` subcommand's options."""
+  from fqi_mujoco.experiments import benchmark, controllers  # noqa: PLC0415  # After start-up.
+
   p = _grid_parser(sub, "benchmark", "score controllers (fqi, lqr, mpc, yours) by one protocol")
+  default = ",".join(benchmark.DEFAULT_CONTROLLERS)
   p.add_argument(
     "--controllers",
-    default="fqi,fqi-greedy,lqr,mpc",
+    default=default,
     metavar="NAME,...",
-    help="built-in entries (fqi, fqi-greedy, lqr, mpc, sac with the rl extra) and "
-    "package.module:factory (default fqi,fqi-greedy,lqr,mpc)",
+    help=f"registered entries ({', '.join(controllers.registered())}; sac needs the rl "
+    f"extra) and package.module:factory, found from the current directory too "
+    f"(default {default})",
   )
   p.add_argument(
     "--train-steps",
     type=_positive_int,
-    default=100_000,
-    help="a learned entry's (sac) training budget, environment steps (default 100000)",
+    default=controllers.DEFAULT_TRAIN_STEPS,
+    help=f"a learned entry's (sac) training budget, environment steps "
+    f"(default {controllers.DEFAULT_TRAIN_STEPS})",
   )
   p.add_argument(
     "--train-seed",
@@ -438,26 +455,36 @@ def _add_benchmark(sub: Any) -> None:
 
 def _add_robustness(sub: Any) -> None:
   """The `robustness` subcommand's options."""
+  from fqi_mujoco.experiments import robustness  # noqa: PLC0415  # After the start-up step.
+
   p = _grid_parser(sub, "robustness", "score controllers on perturbed plants (Real AI Gym's five)")
   p.set_defaults(problems="two_link_arm/stabilize,pendulum/swingup,cartpole/balance")
+  default = ",".join(robustness.DEFAULT_CONTROLLERS)
   p.add_argument(
     "--controllers",
-    default="fqi,fqi-greedy,lqr,mpc",
+    default=default,
     metavar="NAME,...",
-    help="entries as benchmark takes them (default fqi,fqi-greedy,lqr,mpc); sac where "
-    "--models holds its trained model",
+    help=f"entries as benchmark takes them (default {default}: those that finish the default "
+    f"grid in minutes; mpc takes hours); sac where --models holds its trained model",
   )
+  criteria = ",".join(robustness.CRITERIA)
   p.add_argument(
     "--criteria",
-    default="model,measurement_noise,torque_noise,torque_response,delay",
+    default=criteria,
     metavar="NAME,...",
-    help="a subset of model,measurement_noise,torque_noise,torque_response,delay (default all)",
+    help=f"a subset of {criteria} (default all)",
   )
   p.add_argument(
-    "--steps", type=_positive_int, default=21, help="values per criterion, odd (default 21)"
+    "--steps",
+    type=_odd_steps,
+    default=robustness.DEFAULT_STEPS,
+    help=f"values per criterion, odd, >= 3 (default {robustness.DEFAULT_STEPS})",
   )
   p.add_argument(
-    "--starts", type=_positive_int, default=5, help="starts per value, at least 5 (default 5)"
+    "--starts",
+    type=_positive_int,
+    default=robustness.MIN_STARTS,
+    help=f"starts per value, at least {robustness.MIN_STARTS} (default {robustness.MIN_STARTS})",
   )
   p.add_argument(
     "--seed", type=_non_negative_int, default=100, help="first start's seed (default 100)"
@@ -471,6 +498,45 @@ def _add_robustness(sub: Any) -> None:
   )
   p.add_argument("--no-video", action="store_true", help="skip the videos")
   _ray_option(p)
+  _quiet(p)
+
+
+def _add_tune(sub: Any) -> None:
+  """The `tune` subcommand's options."""
+  from fqi_mujoco.experiments import controllers, tuning  # noqa: PLC0415  # After start-up.
+
+  p = sub.add_parser(
+    "tune", help="a baseline's tuning sweep, scored on the tuning seeds and starts only"
+  )
+  p.add_argument("entry", choices=sorted(tuning.GRIDS), help="the entry whose grid is swept")
+  p.add_argument(
+    "--problems",
+    default=None,
+    metavar="DOMAIN/TASK,...",
+    help="a subset of the entry's tuning problems (default all of them)",
+  )
+  p.add_argument(
+    "--settings",
+    type=_ints_where(lambda v: v >= 0, "indices >= 0"),
+    default=None,
+    metavar="I,...",
+    help="a subset of the grid's settings, by index (default all): splits a sweep across processes",
+  )
+  p.add_argument(
+    "--models",
+    type=_directory,
+    default=None,
+    metavar="DIR",
+    help="sac: the folder its trained models are kept in, so a sweep resumes (default a "
+    "temporary one)",
+  )
+  p.add_argument(
+    "--train-steps",
+    type=_positive_int,
+    default=None,
+    help=f"sac: the training budget, environment steps (default "
+    f"{controllers.DEFAULT_TRAIN_STEPS}, the benchmark's)",
+  )
   _quiet(p)
 
 
@@ -509,9 +575,21 @@ def _renders(command: str, argv: list[str]) -> bool:
   )
 
 
+def _current_directory_importable() -> None:
+  """Puts the current directory first on the module path, as `python -m` does, so that
+  `--controllers myctl:make` finds myctl.py here; and on PYTHONPATH, for Ray's workers."""
+  here = os.getcwd()
+  if here not in sys.path and "" not in sys.path:
+    sys.path.insert(0, here)
+  paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+  if here not in paths:
+    os.environ["PYTHONPATH"] = os.pathsep.join([here, *paths])
+
+
 def main(argv: list[str] | None = None) -> int:
   """Runs one subcommand; returns the exit status."""
   argv = list(sys.argv[1:] if argv is None else argv)
+  _current_directory_importable()
   command = next((a for a in argv if not a.startswith("-")), "")
   reporter = Reporter(quiet="--quiet" in argv)
   try:
@@ -532,11 +610,17 @@ def main(argv: list[str] | None = None) -> int:
   except ValidationError as e:
     reporter.end_line()
     print(f"fqi-mujoco {args.command}: error: {_as_options(str(e), args)}", file=sys.stderr)
+    details = getattr(e, "details", "")  # An entry's own traceback frames (`EntryError`).
+    if details:
+      print(details, end="" if details.endswith("\n") else "\n", file=sys.stderr)
     return 2
   except KeyboardInterrupt:
     reporter.end_line()
     print(f"fqi-mujoco {args.command}: interrupted; {_what_is_complete(args)}", file=sys.stderr)
     return 130
+  except BaseException:
+    reporter.end_line()  # A bug's traceback starts on a line of its own, below any bar.
+    raise
 
 
 def _as_options(message: str, args: argparse.Namespace) -> str:
@@ -557,10 +641,19 @@ def _what_is_complete(args: argparse.Namespace) -> str:
   }
   manifest = "study.json" if args.command == "study" else manifests.get(args.command)
   if manifest is not None:
-    return (
-      f"{args.out!r} holds the previous complete run or this one, never a mix of the two "
-      f"(its {manifest} lists every file with its SHA-256)"
+    out = pathlib.Path(args.out)
+    kept = (
+      f"; the finished cells are kept in {str(out.parent / f'.{out.name}.partial')!r}, and a "
+      f"rerun resumes from them"
+      if args.command != "reproduce"
+      else ""
     )
+    if (out / manifest).is_file():
+      return (
+        f"{args.out!r} holds a complete run, never a mix of two (its {manifest} lists every "
+        f"file with its SHA-256){kept}"
+      )
+    return f"{args.out!r} was not written{kept}"
   return "every file is written atomically, so each output is complete or was not written"
 
 

@@ -413,6 +413,22 @@ def robustness(args: argparse.Namespace, reporter: Reporter) -> int:
   return 0
 
 
+def tune(args: argparse.Namespace, reporter: Reporter) -> int:
+  from fqi_mujoco.experiments import tuning  # noqa: PLC0415  # scipy: only for this command.
+
+  table = tuning.sweep(
+    args.entry,
+    problem_names=None if args.problems is None else args.problems.split(","),
+    setting_indices=args.settings,
+    models=None if args.models is None else pathlib.Path(args.models),
+    train_steps=args.train_steps,
+    log=reporter.log,
+  )
+  reporter.end_line()
+  print(table)
+  return 0
+
+
 def _grid_options(args: argparse.Namespace, reporter: Reporter) -> dict[str, Any]:
   """What every grid command passes its experiment: the engine, the folder's option, the log."""
   engine = "local" if args.ray is None else "ray"

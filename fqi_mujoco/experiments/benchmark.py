@@ -10,12 +10,12 @@ and the folder is committed whole (`storage.results_dir`: benchmark.json is the 
 
 from collections.abc import Callable, Sequence
 import dataclasses
-import html
 import pathlib
 from typing import Any
 
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import cells, controllers, evaluation, scoring, study, trajectory_files
+from fqi_mujoco.experiments.controllers.contract import in_context
 from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.storage import json_file, markdown, provenance
 from fqi_mujoco.storage.results_dir import ResultsDirectory
@@ -23,7 +23,11 @@ from fqi_mujoco.storage.results_dir import ResultsDirectory
 __all__ = ["run", "markdown_table", "BENCHMARK_JSON"]
 
 BENCHMARK_JSON = "benchmark.json"
-_VIDEO_SECONDS = 8.0
+# The entries run when none are named: every built-in that needs no optional extra.
+DEFAULT_CONTROLLERS = ("fqi", "fqi-greedy", "lqr", "mpc")
+# Each cell's first episode is kept and filmed up to here: the arm's whole 10 s episode,
+# its final second (the success window) included.
+_VIDEO_SECONDS = 10.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -36,7 +40,7 @@ class EntryCell:
   seed: int
   starts: int
   root: str
-  train_steps: int = controllers.sac.DEFAULT_TRAIN_STEPS
+  train_steps: int = controllers.DEFAULT_TRAIN_STEPS
   train_seed: int = 0
   # Where trained models may be reused from: not a setting, since a reused model was
   # trained with the same settings (its record is checked) and training is seeded.
@@ -47,18 +51,17 @@ class EntryCell:
     return f"{controllers.file_name(self.controller)}--{self.problem.domain}-{self.problem.task}"
 
   def settings(self) -> dict[str, Any]:
+    entry = controllers.entry(self.controller)
     return {
       "controller": self.controller,
+      # What decides the entry's results: its code's version or source (`entries`).
+      "entry": entry.identity,
       "problem": self.problem.settings(),
       "episodes": self.episodes,
       "seed": self.seed,
       "starts": self.starts,
       # Only a learned entry's result depends on the budget; the others' cells are kept.
-      **(
-        {"train_steps": self.train_steps, "train_seed": self.train_seed}
-        if self.controller in controllers.LEARNED
-        else {}
-      ),
+      **({"train_steps": self.train_steps, "train_seed": self.train_seed} if entry.learned else {}),
     }
 
   def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
@@ -71,23 +74,19 @@ class EntryCell:
       log=log,
       reuse=None if self.reuse is None else pathlib.Path(self.reuse),
     )
-    make = controllers.entry(self.controller, options)
-    made: list[Any] = []
-
-    def keep(problem: Problem) -> Any:
-      made.append(make(problem))
-      return made[-1]
-
-    row, first = scoring.score(
-      keep, self.problem, episodes=self.episodes, seed=self.seed, starts=self.starts
+    entry = controllers.entry(self.controller)
+    with in_context(entry.name, self.problem.name):
+      made = entry.make(self.problem, options)
+    row, first = scoring.score_controller(
+      made, self.problem, episodes=self.episodes, seed=self.seed, starts=self.starts
     )
     trajectory_file = f"trajectories/{self.key}.npz"
     path = root / trajectory_file
     path.parent.mkdir(parents=True, exist_ok=True)
     trajectory_files.save(path, first.head(_VIDEO_SECONDS))
     # A learned entry's saved model and its record, and its learning curve for the plot.
-    files = [str(f.relative_to(root)) for f in getattr(made[0], "files", list)()]
-    curve = getattr(made[0], "curve", None)
+    files = [str(f.relative_to(root)) for f in getattr(made.controller, "files", list)()]
+    curve = getattr(made.controller, "curve", None)
     if curve is not None:
       row["learning_curve"] = dataclasses.asdict(curve.thinned())
     return {
@@ -126,45 +125,6 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
   return markdown.table(_HEADER, _table_cells(rows))
 
 
-def _page(rows: Sequence[dict[str, Any]], videos: dict[str, str], learned: bool) -> str:
-  """index.html: the table, the plots and the videos, all relative to the folder."""
-  head = "".join(f"<th>{html.escape(h)}</th>" for h in _HEADER.split(" | "))
-  body = [
-    "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
-    for row in _table_cells(rows)
-  ]
-  clips = "".join(
-    f'<figure><video controls muted preload="auto" src="{html.escape(src)}"></video>'
-    f"<figcaption>{html.escape(name)}</figcaption></figure>"
-    for name, src in videos.items()
-  )
-  learning = (
-    '<h2>Learning curves</h2><img src="learning.png" alt="return against environment steps">'
-    if learned
-    else ""
-  )
-  return f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>fqi-mujoco controllers benchmark</title>
-<style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}
-td,th{{border:1px solid #999;padding:4px 8px}}figure{{display:inline-block;margin:8px}}
-video{{width:320px}}</style></head><body>
-<h1>Controllers benchmark</h1>
-<table id="results"><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table>
-<h2>Returns</h2><img src="returns.png" alt="interquartile mean and interval per problem">
-<h2>Return against compute</h2><img src="compute.png" alt="return against compute">
-{learning}
-<h2>Videos</h2>{clips}
-<script>
-for (const v of document.querySelectorAll("video")) {{
-  const mark = (s) => {{ v.dataset.state = s; }};
-  v.addEventListener("loadeddata", () => mark("loaded"));
-  v.addEventListener("error", () => mark("error"));
-  if (v.readyState >= 2) mark("loaded");
-}}
-</script></body></html>
-"""
-
-
 def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
   from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
 
@@ -180,13 +140,13 @@ def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
 def run(
   out: pathlib.Path,
   *,
-  entries: Sequence[str],
+  entries: Sequence[str] = DEFAULT_CONTROLLERS,
   chosen: Sequence[Problem],
   episodes: int = 10,
   seed: int = 100,
   starts: int = scoring.ARM_STARTS,
   videos: bool = True,
-  train_steps: int = controllers.sac.DEFAULT_TRAIN_STEPS,
+  train_steps: int = controllers.DEFAULT_TRAIN_STEPS,
   train_seed: int = 0,
   models: pathlib.Path | None = None,
   runner: cells.Runner = cells.Runner(),
@@ -208,8 +168,7 @@ def run(
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
       raise ValidationError(f"{what} must be listed once each, got {', '.join(twice)} twice")
-  for name in entries:
-    controllers.entry(name)  # Refuses an unknown one, or a missing extra, before any work.
+  controllers.check_entries(entries, chosen)
   if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
     raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
   if isinstance(train_seed, bool) or not isinstance(train_seed, int) or train_seed < 0:
@@ -244,6 +203,7 @@ def run(
       results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
       for name in result[cells.OUTPUTS]:
         results.add(name.removesuffix(".npz"), root / name)
+    from fqi_mujoco.rendering import benchmark_page as page  # noqa: PLC0415
     from fqi_mujoco.rendering import charts  # noqa: PLC0415
 
     results.add("returns", charts.benchmark_returns_figure(rows, results.path("returns.png")))
@@ -261,7 +221,9 @@ def run(
         runner.log(f"video: {cell.key}")
         results.add(f"videos/{cell.key}", _video(cell, results))
         clips[f"{cell.controller} on {cell.problem.name}"] = f"videos/{cell.key}.mp4"
-    json_file.write_text(results.path("index.html"), _page(rows, clips, bool(learned)))
+    protocol = page.protocol_line(episodes=episodes, seed=seed, starts=starts, rows=rows)
+    text = page.page(_HEADER.split(" | "), _table_cells(rows), clips, bool(learned), protocol)
+    json_file.write_text(results.path("index.html"), text)
     results.add("page", results.path("index.html"))
     payload = {
       "protocol": scoring.__doc__,

@@ -1,13 +1,13 @@
 """A runner of independent solve-and-evaluate cells, locally or on a Ray cluster.
 
-The leaderboard and the consistency study are both grids of cells. A cell has a stable
-key, the settings that decide its result, and a `run()` that returns a JSON-able dict.
-A result may name files the cell wrote (`outputs`: paths relative to the run's root, such
-as its saved models). The runner keeps each result as it finishes (`STORE/KEY.json`,
-written atomically, with the settings and the SHA-256 of each output), and skips a cell
-whose stored settings are the same and whose outputs are still the files it computed, so
-an interrupted grid resumes where it stopped and a file overwritten since (by a run with
-other settings) makes its cell run again.
+The leaderboard, the consistency study, the benchmark and robustness are grids of cells.
+A cell has a stable key, the settings that decide its result, and a `run()` that returns
+a JSON-able dict. A result may name files the cell wrote (`outputs`: paths relative to
+the run's root, such as its saved models). The runner keeps each result as it finishes
+(`STORE/KEY.json`, written atomically, with the settings and the SHA-256 of each output),
+and skips a cell whose stored settings are the same and whose outputs are still the files
+it computed, so an interrupted grid resumes where it stopped and a file overwritten since
+(by a run with other settings) makes its cell run again.
 
 Locally the cells run one after the other in this process (each one already uses both
 cores); no Ray module is imported. With `engine="ray"`, each cell is a Ray task
@@ -93,18 +93,39 @@ def _hashes(root: pathlib.Path, result: dict[str, Any]) -> dict[str, str | None]
   return out
 
 
-def _stored(store: pathlib.Path, root: pathlib.Path, cell: Cell) -> dict[str, Any] | None:
+def changed(old: Any, new: dict[str, Any]) -> str:
+  """Why stored settings no longer decide the cell, in a few words: the entry whose code
+  changed ("myctl:make changed"), or the settings that differ."""
+  if not isinstance(old, dict):
+    return "its stored record is unreadable"
+  keys = [k for k in dict.fromkeys([*new, *old]) if old.get(k) != new.get(k)]
+  entry = new.get("entry")
+  if keys == ["entry"] and isinstance(entry, dict) and "name" in entry:
+    return f"{entry['name']} changed since the cell was computed"
+  return f"{', '.join(keys)} changed since the cell was computed"
+
+
+def _stored(
+  store: pathlib.Path, root: pathlib.Path, cell: Cell
+) -> tuple[dict[str, Any] | None, str | None]:
+  """(the stored result if it is still what the cell computes, else None; why not, or None
+  where nothing was stored)."""
   path = store / f"{cell.key}.json"
   try:
     record = json.loads(path.read_text())
-  except (OSError, ValueError):
-    return None
-  if not isinstance(record, dict) or record.get("settings") != cell.settings():
-    return None
+  except OSError:
+    return None, None
+  except ValueError:
+    return None, "its stored record is unreadable"
+  settings = cell.settings()
+  if not isinstance(record, dict) or record.get("settings") != settings:
+    old = record.get("settings") if isinstance(record, dict) else None
+    return None, changed(old, settings)
   result = record.get("result")
   if not isinstance(result, dict) or record.get("files") != _hashes(root, result):
-    return None  # Its outputs are gone or were overwritten since: not what it computed.
-  return result
+    # Its outputs are gone or were overwritten since: not what it computed.
+    return None, "its output files changed since the cell was computed"
+  return result, None
 
 
 def _keep(store: pathlib.Path, root: pathlib.Path, cell: Cell, result: dict[str, Any]) -> None:
@@ -161,25 +182,25 @@ def run_cells(
   results: dict[str, dict[str, Any]] = {}
   todo = []
   for cell in cells:
-    done = _stored(store, root, cell)
+    done, why = _stored(store, root, cell)
     if done is not None:
       results[cell.key] = done
       log(f"cell {len(results)}/{len(cells)}: {cell.key} already done with the same settings")
     else:
+      if why is not None:
+        log(f"cell {cell.key} is computed again: {why}")
       todo.append(cell)
   progress("cells", len(results), len(cells))
   if engine == "local":
     started = time.monotonic()
-    for finished, cell in enumerate(todo):
+    for cell in todo:
       where = f"cell {len(results) + 1}/{len(cells)}: {cell.key}"
       log(f"{where} running")
       results[cell.key] = _run_one(cell, _prefixed(log, where))
       _keep(store, root, cell, results[cell.key])
-      # The remaining cells at the mean pace so far: a rough ETA (cells differ in size).
+      # The ETA is progress's to give (a bar's, or its plain lines in a log): once.
       elapsed = time.monotonic() - started
-      left = elapsed / (finished + 1) * (len(todo) - finished - 1)
-      log(f"cell {len(results)}/{len(cells)}: {cell.key} done; {elapsed:.0f} s so far, "
-          f"about {left:.0f} s left")  # fmt: skip
+      log(f"cell {len(results)}/{len(cells)}: {cell.key} done; {elapsed:.0f} s so far")
       progress("cells", len(results), len(cells))
   elif todo:
     _run_on_ray(todo, results, store, root, len(cells), ray_address, log, progress)
@@ -238,7 +259,12 @@ def _run_on_ray(
     while pending:
       ready, _ = ray.wait(list(pending), num_returns=1)
       cell = pending.pop(ready[0])
-      results[cell.key] = ray.get(ready[0])
+      try:
+        results[cell.key] = ray.get(ready[0])
+      except ray.exceptions.RayTaskError as e:
+        if isinstance(e.cause, ValidationError):  # A mistake to fix, not a crash: as locally.
+          raise e.cause from None
+        raise
       _keep(store, root, cell, results[cell.key])
       log(f"cell {len(results)}/{total}: {cell.key} done on {results[cell.key]['worker']}")
       progress("cells", len(results), total)

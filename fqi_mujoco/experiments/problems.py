@@ -24,7 +24,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import environments, paper_setup
 from fqi_mujoco.experiments.success import Success
 
-__all__ = ["Problem", "PROBLEMS", "get"]
+__all__ = ["Problem", "PROBLEMS", "get", "named", "names"]
 
 
 def _jsonable(value: Any) -> Any:
@@ -228,6 +228,18 @@ PROBLEMS: Mapping[tuple[str, str], Problem] = {
 def names() -> list[str]:
   """The registered problems, as "domain/task"."""
   return [p.name for p in PROBLEMS.values()]
+
+
+def named(name: str) -> Problem:
+  """The registered problem "domain/task" (`get`, by its name).
+
+  Raises:
+    ValidationError: a name that is not DOMAIN/TASK, or no problem registered for it.
+  """
+  if not isinstance(name, str) or name.count("/") != 1:
+    raise ValidationError(f"problem must be DOMAIN/TASK, one of {names()}, got {name!r}")
+  domain, task = name.split("/")
+  return get(domain, task)
 
 
 def get(domain: str, task: str) -> Problem:

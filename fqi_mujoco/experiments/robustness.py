@@ -43,6 +43,7 @@ from fqi_mujoco.experiments import (
   study,
   trajectory_files,
 )
+from fqi_mujoco.experiments.controllers.contract import in_context
 from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.experiments.robustness_criteria import (
   CRITERIA,
@@ -59,6 +60,11 @@ __all__ = ["run", "markdown_tables", "scores", "RobustnessCell", "ROBUSTNESS_JSO
 
 ROBUSTNESS_JSON = "robustness.json"
 MIN_STARTS = 5
+DEFAULT_STEPS = 21
+# The entries run when none are named: those that finish the default grid (21 steps, 5
+# starts, three problems) in minutes. mpc replans at every step and takes hours there
+# (4.7 h measured on 0.4.1), so it is run when named, on a coarser grid.
+DEFAULT_CONTROLLERS = ("fqi", "fqi-greedy", "lqr")
 _NOMINAL = "nominal"
 _FILTERED = "measurement_noise_filtered"
 
@@ -84,6 +90,8 @@ class RobustnessCell:
   def settings(self) -> dict[str, Any]:
     return {
       "controller": self.controller,
+      # What decides the entry's results: its code's version or source (`entries`).
+      "entry": controllers.entry(self.controller).identity,
       "problem": self.problem.settings(),
       "criterion": self.criterion,
       "steps": self.steps,
@@ -109,10 +117,12 @@ class RobustnessCell:
     options = controllers.EntryOptions(
       models=None if self.models is None else pathlib.Path(self.models), train=False, log=log
     )
-    controller = controllers.entry(self.controller, options)(self.problem)
+    entry = controllers.entry(self.controller)
     nominal = self.problem.environment()
     log(f"preparing {self.controller} on {self.problem.name}")
-    controller.prepare(nominal)
+    with in_context(entry.name, self.problem.name):
+      controller = entry.make(self.problem, options)
+      controller.prepare(nominal)
     success = self.problem.success
     assert success is not None
     arm = self.problem.domain == paper_setup.DOMAIN
@@ -124,9 +134,11 @@ class RobustnessCell:
       for start, (random, x0) in enumerate(starts_of(self.problem, self.seed, self.starts)):
         # Seeded by the value, not its place in the grid: a run is the same in any grid.
         noise_seed = (random, criterion_index, int(round(p.value * 1e6)))
-        trajectory, plant = run_one(
-          controller, self.problem, p, random=random, x0=x0, noise_seed=noise_seed
-        )
+        where = f"{self.problem.name}, {p.label()}, start {start}"
+        with in_context(entry.name, where):
+          trajectory, plant = run_one(
+            controller, self.problem, p, random=random, x0=x0, noise_seed=noise_seed
+          )
         score = run_return(trajectory, arm)
         record: dict[str, Any] = {
           "controller": self.controller,
@@ -214,8 +226,7 @@ def _check(
       raise ValidationError(f"{what} must be listed once each, got {', '.join(twice)} twice")
   for criterion in criteria:
     values(criterion, 3)  # Refuses an unknown one.
-  for name in entries:
-    controllers.entry(name)
+  controllers.check_entries(entries, chosen, controllers.EntryOptions(train=False))
   for problem in chosen:
     if problem.success is None:
       raise ValidationError(
@@ -232,22 +243,22 @@ def _check(
     raise ValidationError(f"starts must be an integer from {MIN_STARTS} to {limit}, got {starts!r}")
 
 
-def _trained(entry: str, problem: Problem, models: pathlib.Path | None) -> bool:
-  if entry not in controllers.LEARNED:
+def _trained(name: str, problem: Problem, models: pathlib.Path | None) -> bool:
+  entry = controllers.entry(name)
+  if not entry.learned:
     return True
   options = controllers.EntryOptions(models=models, train=False)
-  learned = controllers.BUILT_IN[entry](problem, options)
-  assert isinstance(learned, controllers.sac.SoftActorCritic)
-  return learned.has_saved_model()
+  made = entry.make(problem, options).controller
+  return bool(getattr(made, "has_saved_model", lambda: True)())
 
 
 def run(
   out: pathlib.Path,
   *,
-  entries: Sequence[str],
+  entries: Sequence[str] = DEFAULT_CONTROLLERS,
   chosen: Sequence[Problem],
   criteria: Sequence[str] = CRITERIA,
-  steps: int = 21,
+  steps: int = DEFAULT_STEPS,
   starts: int = MIN_STARTS,
   seed: int = 100,
   videos: bool = True,
@@ -266,7 +277,7 @@ def run(
       an engine that cannot run, or a folder another run is writing into.
   """
   _check(entries, chosen, criteria, steps, starts)
-  learned = sorted(set(entries) & controllers.LEARNED)
+  learned = sorted(name for name in entries if controllers.entry(name).learned)
   if learned and models is None:
     raise ValidationError(
       f"models must name a benchmark's models/ folder: {', '.join(learned)} is scored only "

@@ -27,7 +27,7 @@ from fqi_mujoco.algorithm import closed_loop, state
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import model_parameters, paper_setup, perturbations, scoring, study
-from fqi_mujoco.experiments.controllers.interface import Controller
+from fqi_mujoco.experiments.controllers.contract import Checked
 from fqi_mujoco.experiments.problems import Problem
 
 __all__ = ["CRITERIA", "values", "Perturbation", "starts_of", "run_one", "run_return"]
@@ -69,6 +69,12 @@ class Perturbation:
   parameter: str | None = None
   filtered: bool = False
 
+  def label(self) -> str:
+    """The run's perturbation in words, for messages: "model body_mass_upper x 0.5"."""
+    if self.criterion == "model":
+      return f"model {self.parameter} x {self.value:g}"
+    return f"{self.criterion}{' filtered' if self.filtered else ''} {self.value:g}"
+
   def plant(self, problem: Problem, random: int) -> Any:
     """A fresh plant: the problem's environment, its model scaled for `model`."""
     if problem.domain == paper_setup.DOMAIN:
@@ -108,7 +114,7 @@ def starts_of(problem: Problem, seed: int, starts: int) -> list[tuple[int, np.nd
 
 
 def run_one(
-  controller: Controller,
+  controller: Checked,
   problem: Problem,
   perturbation: Perturbation,
   *,

@@ -11,6 +11,10 @@
   resamples, seed 0).
 - Compute: the preparation's wall seconds, its simulator transitions and the process's
   peak memory after it, and each control step's wall time (median, 99th percentile).
+- Every action is checked by the control loop (`algorithm.action_check`): one that is not
+  a finite array of the actuators' shape stops the run with an error naming the entry,
+  the problem, the episode or start and the control step; one outside the actuators'
+  range is clipped to it, as the actuator would, and counted (`clipped_steps`).
 
 The controller sees the observed (qpos, qvel), read by this runner from the plant's
 physics after each step, as a sensor would report it; it never reads the plant itself.
@@ -28,11 +32,21 @@ import scipy.stats
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import closed_loop, state
 from fqi_mujoco.experiments import paper_setup, study
-from fqi_mujoco.experiments.controllers.interface import Controller, Preparation
+from fqi_mujoco.experiments.controllers.contract import Checked, in_context
+from fqi_mujoco.experiments.controllers.entries import Entry, as_entry
+from fqi_mujoco.experiments.controllers.interface import EntryOptions, Preparation
 from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.experiments.success import Success
 
-__all__ = ["score", "iqm_interval", "torque_criteria", "ARM_SECONDS", "ARM_STARTS", "FINAL_SECOND"]
+__all__ = [
+  "score",
+  "score_controller",
+  "iqm_interval",
+  "torque_criteria",
+  "ARM_SECONDS",
+  "ARM_STARTS",
+  "FINAL_SECOND",
+]
 
 ARM_SECONDS = 10.0
 ARM_STARTS = len(study.starts())  # The paper's x0 and the study's 30 rest states.
@@ -84,7 +98,7 @@ def torque_criteria(trajectory: closed_loop.Trajectory, n_qpos: int) -> dict[str
 class _Timed:
   """The controller with the wall time of each call recorded, ms."""
 
-  def __init__(self, controller: Controller):
+  def __init__(self, controller: Checked):
     self.controller = controller
     self.ms: list[float] = []
 
@@ -112,50 +126,95 @@ class _Runs:
   returns: list[float]
   first: closed_loop.Trajectory
   starts: list[dict[str, Any]]
+  clipped_steps: int
 
 
 def _suite_runs(timed: _Timed, problem: Problem, episodes: int, seed: int) -> _Runs:
-  returns, first = [], None
+  returns, first, clipped = [], None, 0
   for k in range(episodes):
-    env = problem.environment(random=seed + k)
-    timed.controller.reset()
-    time_step = env.reset()
-    sensor = _Sensor(env.physics, timed)
-    trajectory = closed_loop.run_steps(env, sensor, time_step=time_step)
+    with in_context(timed.controller.name, f"{problem.name}, episode {k} (seed {seed + k})"):
+      env = problem.environment(random=seed + k)
+      timed.controller.reset()
+      time_step = env.reset()
+      sensor = _Sensor(env.physics, timed)
+      trajectory = closed_loop.run_steps(env, sensor, time_step=time_step)
     returns.append(trajectory.total_reward)
+    clipped += trajectory.clipped_steps
     first = trajectory if first is None else first
   assert first is not None
-  return _Runs(returns, first, [])
+  return _Runs(returns, first, [], clipped)
 
 
 def _arm_runs(timed: _Timed, problem: Problem, x0s: np.ndarray) -> _Runs:
-  returns, records, first = [], [], None
+  returns, records, first, clipped = [], [], None, 0
   kwargs = {**dict(problem.task_kwargs), "time_limit": ARM_SECONDS}
   env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK, task_kwargs=kwargs)
   success = problem.success or Success("goal_box", final_s=FINAL_SECOND)
-  for x0 in x0s:
-    timed.controller.reset()
-    trajectory = closed_loop.closed_loop(
-      env, timed, x0, seconds=ARM_SECONDS, gamma=paper_setup.GAMMA
-    )
+  for i, x0 in enumerate(x0s):
+    with in_context(timed.controller.name, f"{problem.name}, start {i}"):
+      timed.controller.reset()
+      trajectory = closed_loop.closed_loop(
+        env, timed, x0, seconds=ARM_SECONDS, gamma=paper_setup.GAMMA
+      )
     assert trajectory.in_goal is not None
     returns.append(trajectory.discounted_return)
+    clipped += trajectory.clipped_steps
     records.append(
       {
         "x0": [float(v) for v in x0],
         "success": success.holds(trajectory.states, env),
         "time_to_goal_s": trajectory.time_to_goal_s,
         "discounted_return": trajectory.discounted_return,
+        "clipped_steps": trajectory.clipped_steps,
         **torque_criteria(trajectory, 2),
       }
     )
     first = trajectory if first is None else first
   assert first is not None
-  return _Runs(returns, first, records)
+  return _Runs(returns, first, records, clipped)
 
 
 def score(
-  make: Callable[[Problem], Controller],
+  controller: "str | Callable[..., Any] | Entry",
+  problem: Problem,
+  *,
+  episodes: int = 10,
+  seed: int = 100,
+  starts: int = ARM_STARTS,
+  start_states: np.ndarray | None = None,
+  options: EntryOptions = EntryOptions(),
+) -> tuple[dict[str, Any], closed_loop.Trajectory]:
+  """Makes a fresh controller, prepares it on the problem's nominal environment, scores it.
+
+  Args:
+    controller: the entry: a registered name ("lqr"), "package.module:factory", or the
+      factory itself (`make()` or `make(problem, options)`: `controllers.interface`).
+    problem: what it is scored on (`problems.get`).
+    episodes: suite tasks: the episodes.
+    seed: suite tasks: the first episode's seed.
+    starts: the arm: how many of its ARM_STARTS starts (x0 first).
+    start_states: the arm: (n, 4) other start states instead (the tuning's, which are
+      not among the ones it is scored on).
+    options: what a learned entry is told (its budget, seed, models folder).
+
+  Returns:
+    (row, the first episode's trajectory): the row holds the scores and the compute.
+
+  Raises:
+    EntryError: the entry broke its contract (a bad action, a factory that returned no
+      controller, settings JSON cannot hold) or its own code raised: one line naming the
+      entry, the problem, the episode or start and the control step.
+  """
+  entry = as_entry(controller)
+  with in_context(entry.name, problem.name):
+    made = entry.make(problem, options)
+  return score_controller(
+    made, problem, episodes=episodes, seed=seed, starts=starts, start_states=start_states
+  )
+
+
+def score_controller(
+  controller: Checked,
   problem: Problem,
   *,
   episodes: int,
@@ -163,22 +222,10 @@ def score(
   starts: int = ARM_STARTS,
   start_states: np.ndarray | None = None,
 ) -> tuple[dict[str, Any], closed_loop.Trajectory]:
-  """Prepares a fresh controller on the problem's nominal environment and scores it.
-
-  Args:
-    make: makes the controller for the problem (`controllers.entry(name)`).
-    episodes: suite tasks: the episodes.
-    seed: suite tasks: the first episode's seed.
-    starts: the arm: how many of its ARM_STARTS starts (x0 first).
-    start_states: the arm: (n, 4) other start states instead (the tuning's, which are
-      not among the ones it is scored on).
-
-  Returns:
-    (row, the first episode's trajectory): the row holds the scores and the compute.
-  """
-  controller = make(problem)
+  """`score` of a controller already made (`Entry.make`), not yet prepared."""
   start = time.perf_counter()
-  prepared: Preparation = controller.prepare(problem.environment())
+  with in_context(controller.name, problem.name):
+    prepared: Preparation = controller.prepare(problem.environment())
   offline_s = time.perf_counter() - start + prepared.earlier_offline_s
   peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
   timed = _Timed(controller)
@@ -203,6 +250,7 @@ def score(
     "online_ms_p99": float(np.percentile(timed.ms, 99)),
     "online_steps_per_control_step": prepared.online_steps_per_control_step,
     "control_steps": len(timed.ms),
+    "clipped_steps": runs.clipped_steps,
     "peak_mb": peak_mb,
     "settings": prepared.settings,
   }

@@ -14,8 +14,9 @@ __all__ = ["save", "load"]
 def save(path: pathlib.Path, trajectory: closed_loop.Trajectory) -> pathlib.Path:
   """Writes the trajectory's arrays to path (.npz), atomically, making its folder."""
   arrays = {f.name: getattr(trajectory, f.name) for f in dataclasses.fields(trajectory)}
-  if arrays["in_goal"] is None:
-    del arrays["in_goal"]
+  for optional in ("in_goal", "clipped"):
+    if arrays[optional] is None:
+      del arrays[optional]
   path.parent.mkdir(parents=True, exist_ok=True)
   with atomic_path(path) as tmp:
     np.savez(tmp, **arrays)
@@ -32,4 +33,5 @@ def load(path: pathlib.Path) -> closed_loop.Trajectory:
       rewards=f["rewards"],
       in_goal=f.get("in_goal"),
       gamma=float(f["gamma"]),
+      clipped=f.get("clipped"),
     )

@@ -4,11 +4,12 @@ The benchmark scores on seeds 100 onwards (the arm: x0 and the study's 30 rest s
 the sweeps here use seeds 0..2 (the arm: 5 rest starts off the study's grid,
 `ARM_TUNING_STARTS`), so no default is chosen on the seeds or starts it is scored on.
 Each sweep prints one markdown row per (setting, problem) with the mean return; the README
-shows the tables and the defaults they chose (`controllers.DEFAULTS`).
+shows the tables and the defaults they chose (each entry's class defaults, and SAC's
+`sac.PRESETS` per problem).
 
-  python -m fqi_mujoco.experiments.tuning lqr
-  python -m fqi_mujoco.experiments.tuning mpc
-  python -m fqi_mujoco.experiments.tuning sac --models DIR [--problems P,...] [--settings I,...]
+  fqi-mujoco tune lqr
+  fqi-mujoco tune mpc
+  fqi-mujoco tune sac --models DIR [--problems P,...] [--settings I,...]
 
 SAC trains one model per (setting, problem), with the benchmark's training seed and
 budget, and saves it in DIR as `sac-SETTING--DOMAIN-TASK.zip`, so the sweep resumes where
@@ -17,7 +18,6 @@ held-out part is the episodes it is scored on). `--problems` and `--settings` sp
 sweep across processes.
 """
 
-import argparse
 from collections.abc import Callable, Sequence
 import functools
 import itertools
@@ -30,11 +30,11 @@ import numpy as np
 
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.experiments import paper_setup, problems, scoring
-from fqi_mujoco.experiments.controllers import EntryOptions, file_name, sac
-from fqi_mujoco.experiments.controllers.interface import Controller
+from fqi_mujoco.experiments.controllers import Entry, EntryOptions, file_name, sac
+from fqi_mujoco.experiments.controllers.interface import DEFAULT_TRAIN_STEPS, Controller
 from fqi_mujoco.experiments.controllers.lqr import LQR
 from fqi_mujoco.experiments.controllers.mpc import SamplingMPC
-from fqi_mujoco.experiments.controllers.sac import DEFAULT_TRAIN_STEPS, SoftActorCritic
+from fqi_mujoco.experiments.controllers.sac import SoftActorCritic
 from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.storage import markdown
 
@@ -80,6 +80,21 @@ GRIDS: dict[str, tuple[Maker, dict[str, list[Any]], list[str]]] = {
 }
 
 
+LEARNED = ("sac",)  # The entries whose sweeps train, and so take a budget and a folder.
+
+
+def _check_writable_folder(folder: pathlib.Path) -> None:
+  """Refuses, before any training, a models folder that cannot hold the trained models."""
+  if folder.exists() and not folder.is_dir():
+    raise ValidationError(f"models {str(folder)!r} exists and is not a folder")
+  try:
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile(dir=folder):
+      pass
+  except OSError as e:
+    raise ValidationError(f"models {str(folder)!r} cannot be written: {e.strerror or e}") from None
+
+
 def label(settings: dict[str, Any]) -> str:
   """A setting as the tables write it: "q_scale 10, r_scale 0.1"; SAC's overrides
   likewise, and "defaults" for none."""
@@ -97,7 +112,7 @@ def label(settings: dict[str, Any]) -> str:
 
 
 def _make(
-  make: Maker, settings: dict[str, Any], options: EntryOptions, problem: Problem
+  make: Maker, settings: dict[str, Any], problem: Problem, options: EntryOptions
 ) -> Controller:
   return make(problem, settings, options)
 
@@ -113,18 +128,28 @@ def sweep(
   problem_names: Sequence[str] | None = None,
   setting_indices: Sequence[int] | None = None,
   models: pathlib.Path | None = None,
-  train_steps: int = DEFAULT_TRAIN_STEPS,
+  train_steps: int | None = None,
   log: Callable[[str], object] = print,
 ) -> str:
   """Scores the entry's grid (or the settings at `setting_indices`) on its tuning problems
   (or `problem_names`); a markdown table. `models` keeps a learned entry's models (a
-  temporary folder if None); `train_steps` is its budget.
+  temporary folder if None); `train_steps` is its budget (None: the benchmark's).
 
   Raises:
-    ValidationError: an unknown entry, problem or setting index.
+    ValidationError: an unknown entry, problem or setting index, a budget or models folder
+      given to an entry that does not train, a bad budget, or a models folder that cannot
+      be written (checked before any training).
   """
   if name not in GRIDS:
     raise ValidationError(f"entry must be one of {sorted(GRIDS)}, got {name!r}")
+  if name not in LEARNED and (models is not None or train_steps is not None):
+    given = "models" if models is not None else "train_steps"
+    raise ValidationError(f"{given} applies only to the entries that train ({', '.join(LEARNED)})")
+  train_steps = DEFAULT_TRAIN_STEPS if train_steps is None else train_steps
+  if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
+    raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
+  if models is not None:
+    _check_writable_folder(models)
   make, grid, names = GRIDS[name]
   all_settings = _settings_of(grid)
   indices = range(len(all_settings)) if setting_indices is None else setting_indices
@@ -145,45 +170,19 @@ def sweep(
         arm = problem.domain == paper_setup.DOMAIN
         start = time.perf_counter()
         returns = []
-        entry = functools.partial(_make, make, settings, options)
+        factory = functools.partial(_make, make, settings)
+        entry = Entry(f"{name} {label(settings)}", factory, False, True, name == "sac", {})
         for seed in [0] if arm else TUNING_SEEDS:
           row, _ = scoring.score(
-            entry, problem, episodes=1, seed=seed, start_states=ARM_TUNING_STARTS
+            entry,
+            problem,
+            episodes=1,
+            seed=seed,
+            start_states=ARM_TUNING_STARTS,
+            options=options,
           )
           returns += row["returns"]
         seconds = time.perf_counter() - start
         rows.append((label(settings), problem_name, f"{np.mean(returns):.1f}", f"{seconds:.0f}"))
         log(f"{rows[-1]}")
   return markdown.table("settings | problem | mean return (tuning seeds) | seconds", rows)
-
-
-def _indices(text: str) -> list[int]:
-  try:
-    return [int(t) for t in text.split(",")]
-  except ValueError:
-    raise argparse.ArgumentTypeError(f"must be comma-separated indices, got {text!r}") from None
-
-
-def main(argv: Sequence[str] | None = None) -> None:
-  parser = argparse.ArgumentParser(prog="python -m fqi_mujoco.experiments.tuning")
-  parser.add_argument("entry", choices=sorted(GRIDS))
-  parser.add_argument("--problems", type=lambda t: t.split(","), default=None)
-  parser.add_argument("--settings", type=_indices, default=None)
-  parser.add_argument("--models", type=pathlib.Path, default=None)
-  parser.add_argument("--train-steps", type=int, default=DEFAULT_TRAIN_STEPS)
-  args = parser.parse_args(argv)
-  try:
-    table = sweep(
-      args.entry,
-      problem_names=args.problems,
-      setting_indices=args.settings,
-      models=args.models,
-      train_steps=args.train_steps,
-    )
-  except ValidationError as e:
-    parser.error(str(e))  # One line naming what was wrong, not a traceback.
-  print(table)
-
-
-if __name__ == "__main__":
-  main()

@@ -116,23 +116,44 @@ def benchmark_returns_figure(
 
 
 def compute_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]) -> pathlib.Path:
-  """Return against compute: offline seconds plus one episode's online seconds, log x."""
-  figure = Figure(figsize=(7.0, 4.5))
-  figure.subplots_adjust(left=0.12, right=0.72, top=0.9, bottom=0.13)
-  ax = figure.subplots()
-  problems = sorted({r["problem"] for r in rows})
-  markers = dict(zip(problems, "osD^v<>"))
-  for r in rows:
-    episodes = max(1, len(r["returns"]))
-    seconds = r["offline_s"] + r["online_ms_median"] * r["control_steps"] / episodes / 1e3
-    ax.semilogx(
-      seconds, r["iqm"], markers[r["problem"]], label=f"{r['controller']}, {r['problem']}"
-    )
-  ax.set_xlabel("compute: offline s + one episode's online s (log scale)")
-  ax.set_ylabel("IQM return")
-  ax.grid(alpha=0.3)
-  ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
-  figure.suptitle("What each entry's score costs")
+  """Return against compute: offline seconds plus one episode's online seconds, log x.
+
+  A panel per problem (their returns are on different scales), a colour and marker per
+  entry, one legend of the entries under the panels (so no label is cut off), and log
+  ticks at 1, 2 and 5 of each decade, labelled as plain numbers.
+  """
+  from matplotlib import ticker  # noqa: PLC0415  # With the figure, like Figure itself.
+
+  problems = list(dict.fromkeys(r["problem"] for r in rows))
+  entries = list(dict.fromkeys(r["controller"] for r in rows))
+  columns = min(3, len(problems))
+  lines = -(-len(problems) // columns)
+  figure = Figure(figsize=(3.6 * columns, 2.9 * lines + 0.9))
+  figure.subplots_adjust(
+    left=0.1, right=0.98, top=1 - 0.7 / figure.get_figheight(), hspace=0.6, wspace=0.3,
+    bottom=0.9 / figure.get_figheight(),
+  )  # fmt: skip
+  axes = np.atleast_1d(figure.subplots(lines, columns, squeeze=False)).ravel()
+  style = {e: (f"C{i % 10}", "osD^v<>ph*"[i % 10]) for i, e in enumerate(entries)}
+  for ax, problem in zip(axes, problems):
+    for r in (r for r in rows if r["problem"] == problem):
+      episodes = max(1, len(r["returns"]))
+      seconds = r["offline_s"] + r["online_ms_median"] * r["control_steps"] / episodes / 1e3
+      colour, marker = style[r["controller"]]
+      ax.semilogx(seconds, r["iqm"], marker, color=colour, label=r["controller"])
+    ax.xaxis.set_major_locator(ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.xaxis.set_minor_formatter(ticker.NullFormatter())
+    ax.tick_params(axis="x", labelsize=7, labelrotation=45)
+    ax.set_title(problem, fontsize=9)
+    ax.grid(alpha=0.3)
+  for ax in axes[len(problems) :]:
+    ax.set_visible(False)
+  for ax in axes[::columns]:
+    ax.set_ylabel("IQM return", fontsize=8)
+  handles = [axes[0].plot([], [], style[e][1], color=style[e][0], label=e)[0] for e in entries]
+  figure.legend(handles, entries, loc="lower center", ncol=min(6, len(entries)), fontsize=8)
+  figure.suptitle("What each entry's score costs: offline s + one episode's online s (log)")
   return save(figure, path)
 
 
@@ -186,7 +207,8 @@ def robustness_figure(
   """Success rate against the perturbation's value: a panel per criterion, a line per entry.
 
   A value's rate is over its starts (and, for `model`, every parameter at that factor);
-  the filtered measurement-noise runs are the dashed lines of that panel.
+  the filtered measurement-noise runs are that panel's dashed lines with open square
+  markers, drawn above the unfiltered ones so that neither hides the other.
   """
   figure = Figure(figsize=(3.3 * len(criteria), 3.4))
   figure.subplots_adjust(left=0.06, right=0.99, top=0.8, bottom=0.17, wspace=0.25)
@@ -194,16 +216,17 @@ def robustness_figure(
   entries = list(dict.fromkeys(r["controller"] for r in runs))
   colours = {e: f"C{i}" for i, e in enumerate(entries)}
   for ax, criterion in zip(axes, criteria):
-    variants = [(criterion, "-")]
+    variants = [(criterion, {"linestyle": "-", "marker": ".", "zorder": 2})]
     if criterion == "measurement_noise":
-      variants.append(("measurement_noise_filtered", "--"))
+      filtered = {"linestyle": "--", "marker": "s", "fillstyle": "none", "zorder": 3}
+      variants.append(("measurement_noise_filtered", filtered))
     for entry in entries:
       for name, style in variants:
         mine = [r for r in runs if r["controller"] == entry and r["criterion"] == name]
         xs = sorted({r["value"] for r in mine})
         ys = [100 * np.mean([r["success"] for r in mine if r["value"] == x]) for x in xs]
         label = entry if name == criterion else f"{entry}, filtered"
-        ax.plot(xs, ys, style, marker=".", color=colours[entry], label=label)
+        ax.plot(xs, ys, color=colours[entry], label=label, ms=4, **style)
     ax.set_xlabel(_ROBUSTNESS_AXES.get(criterion, criterion), fontsize=9)
     ax.set_title(criterion, fontsize=10)
     ax.set_ylim(-5, 105)

@@ -185,6 +185,7 @@ class ResultsDirectory:
     try:
       self._lock()
       self._recover_previous()
+      self._check_swappable()
       self._remove_leftovers()
       self._stage = self._open_stage()
     except OSError as e:
@@ -235,6 +236,26 @@ class ResultsDirectory:
       shutil.rmtree(previous)
     else:
       os.rename(previous, self.out)
+
+  def _check_swappable(self) -> None:
+    """Refuses, before any work, a directory that the final swap could not replace: a mount
+    point, or one that cannot be renamed (tried here, out and back, under the lock: a kill
+    between the two renames leaves it as `.NAME.previous`, which the next run puts back)."""
+    if not self.out.exists():
+      return
+    if os.path.ismount(self.out):
+      raise ValidationError(
+        f"{self._option} {str(self.out)!r} is a mount point, which a run cannot replace; "
+        f"name a directory inside it"
+      )
+    try:
+      os.rename(self.out, self._previous())
+    except OSError as e:
+      raise ValidationError(
+        f"{self._option} {str(self.out)!r} cannot be renamed, so a run could not replace it: "
+        f"{e.strerror or e}"
+      ) from None
+    os.rename(self._previous(), self.out)
 
   def _remove_leftovers(self) -> None:
     """Staging folders of killed runs into the same directory (we hold the lock)."""

@@ -49,3 +49,26 @@ def one_line_error(result, *needles):
   for needle in needles:
     assert needle in lines[0], lines[0]
   return lines[0]
+
+
+def main_in_process(monkeypatch, argv):
+  """`fqi-mujoco ARGV` in this process: its exit status. What the command line changes for
+  its process (the GL backend's variables, the module path, PYTHONPATH, SIGTERM's handler)
+  is put back after the test, so that later tests' child processes do not inherit it."""
+  import signal
+
+  from fqi_mujoco.app import cli
+
+  for name in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "PYTHONPATH"):
+    if name in os.environ:
+      monkeypatch.setenv(name, os.environ[name])
+    else:
+      monkeypatch.delenv(name, raising=False)
+  monkeypatch.setattr(sys, "path", list(sys.path))
+  previous = signal.getsignal(signal.SIGTERM)
+  try:
+    return cli.main(list(argv))
+  except SystemExit as e:  # argparse's own usage errors exit from inside.
+    return int(e.code or 0)
+  finally:
+    signal.signal(signal.SIGTERM, previous)

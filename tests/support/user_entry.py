@@ -1,32 +1,32 @@
-"""A complete user entry of the benchmark, as the README shows it: a PD controller.
-
-Entered with `fqi-mujoco benchmark --controllers support.user_entry:make` (with `tests` on
-PYTHONPATH); nothing in the project changes for it.
-"""
+"""A PD controller as a benchmark entry: `--controllers user_entry:make` beside this file."""
 
 import numpy as np
 
-from fqi_mujoco.experiments.controllers.interface import Preparation
+import fqi_mujoco as fqi
 
 
 class PD:
-  """u = -kp * angle error - kd * velocity, clipped to the actuators (fully actuated arms)."""
+  """u = -kp * angle error - kd * velocity, one joint per actuator (the arm, the acrobot)."""
 
   def __init__(self, kp: float = 3.0, kd: float = 1.0):
     self.kp, self.kd = kp, kd
 
   def prepare(self, env):
-    spec = env.action_spec()
-    self.low, self.high, self.nq = spec.minimum, spec.maximum, env.physics.model.nq
-    return Preparation(offline_transitions=0, settings={"kp": self.kp, "kd": self.kd})
+    self.nq = env.physics.model.nq  # No offline work: the settings, for the report.
+    return fqi.Preparation(settings={"kp": self.kp, "kd": self.kd})
 
   def reset(self):
     pass
 
   def __call__(self, state):
     angles = (state[: self.nq] + np.pi) % (2 * np.pi) - np.pi
-    return np.clip(-self.kp * angles - self.kd * state[self.nq :], self.low, self.high)
+    return -self.kp * angles - self.kd * state[self.nq :]  # Clipped to the motors, counted.
 
 
 def make():
   return PD()
+
+
+if __name__ == "__main__":
+  row, _ = fqi.score(make, fqi.problem("two_link_arm/stabilize"), starts=2)
+  print(row["mean"], row["successes"], row["clipped_steps"], row["online_ms_median"])

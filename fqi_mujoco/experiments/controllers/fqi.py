@@ -14,10 +14,10 @@ import numpy as np
 
 from fqi_mujoco.algorithm.policy import GreedyPolicy, InterpolatedPolicy, PolicyKind
 from fqi_mujoco.experiments import solving
-from fqi_mujoco.experiments.controllers.interface import Preparation
+from fqi_mujoco.experiments.controllers.interface import EntryOptions, Preparation
 from fqi_mujoco.experiments.problems import Problem
 
-__all__ = ["FuzzyQIteration"]
+__all__ = ["FuzzyQIteration", "make", "make_greedy"]
 
 
 class FuzzyQIteration:
@@ -52,3 +52,15 @@ class FuzzyQIteration:
     if self._policy is None:
       raise RuntimeError("prepare(env) must run before the controller acts")
     return np.asarray(self._policy(np.asarray(state, dtype=float)))
+
+
+def make(problem: Problem, options: EntryOptions) -> FuzzyQIteration:
+  """The entry `fqi`: the interpolated policy."""
+  del options  # Nothing is trained from environment steps.
+  return FuzzyQIteration(problem, PolicyKind.INTERPOLATED)
+
+
+def make_greedy(problem: Problem, options: EntryOptions) -> FuzzyQIteration:
+  """The entry `fqi-greedy`: the greedy action of the interpolated Q-function."""
+  del options
+  return FuzzyQIteration(problem, PolicyKind.GREEDY)

@@ -12,19 +12,30 @@ import numpy as np
 
 from fqi_mujoco.algorithm import durations, lqr
 from fqi_mujoco.experiments.controllers import goals
-from fqi_mujoco.experiments.controllers.interface import Preparation, model_name, own_model
+from fqi_mujoco.experiments.controllers.interface import (
+  EntryOptions,
+  Preparation,
+  model_name,
+  own_model,
+)
+from fqi_mujoco.experiments.problems import Problem
 
-__all__ = ["LQR"]
+__all__ = ["LQR", "make"]
 
 
 class LQR:
   """u = clip(-K wrapped(x - x_goal)), K from the DARE of the linearised control period.
 
+  The defaults are the tuned entry, chosen by its sweep on the tuning seeds
+  (`experiments/tuning.py`): the gain depends only on the ratio of Q to R, and 100 times
+  the goal's own weights' ratio was best on the arm and as good as any on cartpole balance
+  and point_mass easy.
+
   Args:
     q_scale, r_scale: multiply the goal's Q and R (the tuning sweep's knobs).
   """
 
-  def __init__(self, *, q_scale: float = 1.0, r_scale: float = 1.0):
+  def __init__(self, *, q_scale: float = 10.0, r_scale: float = 0.1):
     self.q_scale, self.r_scale = float(q_scale), float(r_scale)
     self._gain: np.ndarray | None = None
 
@@ -54,3 +65,9 @@ class LQR:
       raise RuntimeError("prepare(env) must run before the controller acts")
     error = goals.wrapped_error(np.asarray(state, dtype=float), self._goal)
     return np.clip(-self._gain @ error, self._low, self._high)
+
+
+def make(problem: Problem, options: EntryOptions) -> LQR:
+  """The entry `lqr`: the tuned LQR, the same on every problem."""
+  del problem, options
+  return LQR()

@@ -14,13 +14,23 @@ import numpy as np
 from fqi_mujoco.algorithm import durations
 from fqi_mujoco.algorithm.predictive_sampling import PredictiveSampler
 from fqi_mujoco.experiments.controllers import goals
-from fqi_mujoco.experiments.controllers.interface import Preparation, model_name, own_model
+from fqi_mujoco.experiments.controllers.interface import (
+  EntryOptions,
+  Preparation,
+  model_name,
+  own_model,
+)
+from fqi_mujoco.experiments.problems import Problem
 
-__all__ = ["SamplingMPC"]
+__all__ = ["SamplingMPC", "make"]
 
 
 class SamplingMPC:
   """Predictive sampling: K candidates over H control steps, noise a fraction of the range.
+
+  The defaults are the tuned entry, chosen by its sweep on the tuning seeds
+  (`experiments/tuning.py`): a 1 s horizon over 4 knots with noise 0.05 of the range was
+  best on cartpole balance and the arm, and level on cartpole swingup.
 
   Args:
     samples: K. horizon_s: the horizon, s (H = horizon_s / the control timestep).
@@ -34,7 +44,7 @@ class SamplingMPC:
     *,
     samples: int = 32,
     horizon_s: float = 1.0,
-    noise: float = 0.2,
+    noise: float = 0.05,
     knots: int = 4,
     seed: int = 0,
   ):
@@ -83,3 +93,9 @@ class SamplingMPC:
     if self._planner is None:
       raise RuntimeError("prepare(env) must run before the controller acts")
     return self._planner.plan(state)
+
+
+def make(problem: Problem, options: EntryOptions) -> SamplingMPC:
+  """The entry `mpc`: the tuned sampler, the same on every problem."""
+  del problem, options
+  return SamplingMPC()

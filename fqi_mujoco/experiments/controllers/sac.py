@@ -32,7 +32,11 @@ from dm_control.rl import control
 import numpy as np
 
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments.controllers.interface import Preparation
+from fqi_mujoco.experiments.controllers.interface import (
+  DEFAULT_TRAIN_STEPS,
+  EntryOptions,
+  Preparation,
+)
 from fqi_mujoco.experiments.problems import Problem
 from fqi_mujoco.storage import json_file
 from fqi_mujoco.storage.atomic import atomic_path
@@ -44,10 +48,10 @@ __all__ = [
   "DEFAULT_TRAIN_STEPS",
   "HYPERPARAMETERS",
   "GSDE",
+  "PRESETS",
   "WARM_UP",
+  "make",
 ]
-
-DEFAULT_TRAIN_STEPS = 100_000
 
 # The constructor arguments of Stable-Baselines3's SAC a setting may override, with the
 # types they take here (what a JSON record holds): the rest keep the library's defaults.
@@ -67,13 +71,24 @@ HYPERPARAMETERS: dict[str, tuple[type, ...]] = {
 
 
 # The named settings its tuning sweep tries (`experiments/tuning.py`) and the benchmark
-# picks from (`controllers.SAC_HYPERPARAMETERS`). gSDE: state-dependent exploration noise
+# picks from (`PRESETS`). gSDE: state-dependent exploration noise
 # held for the 64 steps between updates (Raffin, Kober, Stulp, CoRL 2021; RL Baselines3
 # Zoo tunes SAC so on MountainCarContinuous, the sparse-reward task of its set), with as
 # many gradient steps as environment steps, like the defaults. WARM_UP: 10,000 uniformly
 # random steps before learning (the Zoo's SAC setting of the MuJoCo locomotion tasks).
 GSDE: dict[str, Any] = {"use_sde": True, "train_freq": 64, "gradient_steps": 64}
 WARM_UP: dict[str, Any] = {"learning_starts": 10_000}
+
+# The entry's overrides of Stable-Baselines3's defaults, per problem: the setting of its
+# sweep with the best mean return on the tuning seeds (no one setting was best everywhere).
+# gSDE swung pendulum up (931.7 against the defaults' 64.3) and cartpole (835.4 against
+# 736.3); 10,000 random steps before learning was the only setting that reached the arm's
+# box (-26.7 against -49.1). A problem not listed keeps the library's defaults.
+PRESETS: dict[str, dict[str, Any]] = {
+  "two_link_arm/stabilize": WARM_UP,
+  "pendulum/swingup": GSDE,
+  "cartpole/swingup": GSDE,
+}
 
 
 def check_hyperparameters(hyperparameters: Any) -> dict[str, Any]:
@@ -396,3 +411,25 @@ class SoftActorCritic:
     spec = self._observer.action_spec()
     # The policy's squashed float32 action may pass a bound by an ulp of float32.
     return np.clip(np.asarray(action, dtype=np.float64), spec.minimum, spec.maximum)
+
+
+def make(problem: Problem, options: EntryOptions) -> SoftActorCritic:
+  """The entry `sac`: trained with the problem's preset (`PRESETS`) and the options' budget.
+
+  Raises:
+    ValidationError: the optional extra is missing, or bad options.
+  """
+  check_available()
+  return SoftActorCritic(
+    problem,
+    train_steps=options.train_steps,
+    seed=options.train_seed,
+    hyperparameters=dict(PRESETS.get(problem.name, {})),
+    model_path=options.model_path("sac", problem),
+    train=options.train,
+    log=options.log,
+    reuse_from=options.reuse,
+  )
+
+
+make.learned = True  # type: ignore[attr-defined]  # Its cells depend on the training options.

@@ -1,0 +1,76 @@
+"""The benchmark's offline page (`index.html`): its table, plots and videos, relative paths.
+
+The page says which episodes, seeds and starts produced it, shows the learning curves only
+when a learned entry ran, and the videos' section only when there are videos. A script
+marks each video `data-state="loaded"` (or "error") once the browser has decoded it, so
+that a headless browser can check it plays.
+"""
+
+from collections.abc import Mapping, Sequence
+import html
+from typing import Any
+
+__all__ = ["page", "protocol_line"]
+
+_STYLE = (
+  "body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
+  "td,th{border:1px solid #999;padding:4px 8px}figure{display:inline-block;margin:8px}"
+  "video{width:320px}"
+)
+
+_MARK_LOADED = """<script>
+for (const v of document.querySelectorAll("video")) {
+  const mark = (s) => { v.dataset.state = s; };
+  v.addEventListener("loadeddata", () => mark("loaded"));
+  v.addEventListener("error", () => mark("error"));
+  if (v.readyState >= 2) mark("loaded");
+}
+</script>"""
+
+
+def protocol_line(
+  *, episodes: int, seed: int, starts: int, rows: Sequence[Mapping[str, Any]]
+) -> str:
+  """What produced the table: the suite's episodes and seeds, the arm's starts."""
+  parts = []
+  if any("starts" not in r for r in rows):
+    parts.append(f"suite tasks: {episodes} episodes, seeds {seed} to {seed + episodes - 1}")
+  if any("starts" in r for r in rows):
+    rest = f" and the first {starts - 1} of the study's rest starts" if starts > 1 else ""
+    parts.append(f"the arm: {starts} starts, the paper's x0{rest}, 10 s each")
+  return "; ".join(parts)
+
+
+def page(
+  header: Sequence[str],
+  cells: Sequence[Sequence[str]],
+  videos: Mapping[str, str],
+  learned: bool,
+  protocol: str,
+) -> str:
+  """index.html: the table under its header, the plots, and the videos (name -> path)."""
+  head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+  body = "".join(
+    "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in cells
+  )
+  parts = [
+    '<!doctype html>\n<html lang="en"><head><meta charset="utf-8">',
+    f"<title>fqi-mujoco controllers benchmark</title><style>{_STYLE}</style></head><body>",
+    "<h1>Controllers benchmark</h1>",
+    f'<p id="protocol">{html.escape(protocol)}</p>',
+    f'<table id="results"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>',
+    '<h2>Returns</h2><img src="returns.png" alt="interquartile mean and interval per problem">',
+    '<h2>Return against compute</h2><img src="compute.png" alt="return against compute">',
+  ]
+  if learned:
+    parts.append(
+      '<h2>Learning curves</h2><img src="learning.png" alt="return against environment steps">'
+    )
+  if videos:
+    clips = "".join(
+      f'<figure><video controls muted preload="auto" src="{html.escape(src)}"></video>'
+      f"<figcaption>{html.escape(name)}</figcaption></figure>"
+      for name, src in videos.items()
+    )
+    parts += [f"<h2>Videos</h2>{clips}", _MARK_LOADED]
+  return "\n".join([*parts, "</body></html>", ""])

@@ -303,6 +303,7 @@ def run(
       if scored[(e, p.name)]
       for c in (_NOMINAL, *criteria)
     ]
+    runner.log(_estimate(grid))
     outcome = runner.run(grid, store=root / "cells", root=root)
     all_runs = [r for result in outcome for r in result["runs"]]
     for cell, result in zip(grid, outcome):
@@ -345,6 +346,24 @@ def run(
     }
     results.commit(payload)
   return {**payload, "files": results.files}
+
+
+def _estimate(grid: Sequence[RobustnessCell]) -> str:
+  """What the grid will run, said before it starts: its cells, runs and control steps."""
+  runs = steps = 0
+  lengths: dict[str, tuple[int, Any]] = {}
+  for cell in grid:
+    if cell.problem.name not in lengths:
+      env = cell.problem.environment()
+      n = closed_loop.control_steps(env, cell.problem.episode_seconds(env))
+      lengths[cell.problem.name] = (n, env)
+    n, env = lengths[cell.problem.name]
+    count = len(cell.perturbations(env)) * cell.starts
+    runs, steps = runs + count, steps + count * n
+  return (
+    f"robustness: {len(grid)} cells, {runs:,} runs, {steps:,} control steps in all (each "
+    f"cell's time so far is logged as it finishes)"
+  )
 
 
 def _extremes(

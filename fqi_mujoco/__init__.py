@@ -15,7 +15,7 @@ and what a user needs to write and score a benchmark entry of their own:
 
 Each name is imported on first use (PEP 562), so `import fqi_mujoco` stays cheap for the
 command line, which needs only a few of them. It also makes `gymnasium.make` know the
-package's ids ("fqi_mujoco/TwoLinkArm-v0", ...; `fqi_mujoco.gymnasium_ids`).
+package's ids ("fqi_mujoco/TwoLinkArm-v0", ...; `fqi_mujoco.gymnasium_envs.ids`).
 """
 
 import importlib
@@ -41,18 +41,18 @@ if TYPE_CHECKING:  # What the lazy names below are, for type checkers and editor
   from fqi_mujoco.algorithm.physics_partition import Spacing, partition_from_physics
   from fqi_mujoco.algorithm.policy import GreedyPolicy, InterpolatedPolicy
   from fqi_mujoco.algorithm.q_iteration import parallel_q_iteration, serial_q_iteration
-  from fqi_mujoco.errors import EntryError, ValidationError
-  from fqi_mujoco.experiments.controllers.interface import (
+  from fqi_mujoco.controllers.interface import (
     Controller,
     EntryOptions,
     Preparation,
   )
-  from fqi_mujoco.experiments.evaluation import evaluate
-  from fqi_mujoco.experiments.problems import Problem
-  from fqi_mujoco.experiments.problems import named as problem
-  from fqi_mujoco.experiments.problems import names as problem_names
-  from fqi_mujoco.experiments.scoring import score
+  from fqi_mujoco.errors import EntryError, ValidationError
+  from fqi_mujoco.problems import Problem
+  from fqi_mujoco.problems import named as problem
+  from fqi_mujoco.problems import names as problem_names
   from fqi_mujoco.storage.saved_model import load, save, save_result
+  from fqi_mujoco.studies.evaluation import evaluate
+  from fqi_mujoco.studies.scoring import score
   from fqi_mujoco.tasks import load as load_task
 
 try:
@@ -78,16 +78,16 @@ _FACE = {
   "save": "fqi_mujoco.storage.saved_model",
   "save_result": "fqi_mujoco.storage.saved_model",
   "load": "fqi_mujoco.storage.saved_model",
-  "evaluate": "fqi_mujoco.experiments.evaluation",
+  "evaluate": "fqi_mujoco.studies.evaluation",
   "ValidationError": "fqi_mujoco.errors",
   "EntryError": "fqi_mujoco.errors",
-  "Controller": "fqi_mujoco.experiments.controllers.interface",
-  "Preparation": "fqi_mujoco.experiments.controllers.interface",
-  "EntryOptions": "fqi_mujoco.experiments.controllers.interface",
-  "score": "fqi_mujoco.experiments.scoring",
-  "Problem": "fqi_mujoco.experiments.problems",
-  "problem": "fqi_mujoco.experiments.problems",
-  "problem_names": "fqi_mujoco.experiments.problems",
+  "Controller": "fqi_mujoco.controllers.interface",
+  "Preparation": "fqi_mujoco.controllers.interface",
+  "EntryOptions": "fqi_mujoco.controllers.interface",
+  "score": "fqi_mujoco.studies.scoring",
+  "Problem": "fqi_mujoco.problems",
+  "problem": "fqi_mujoco.problems",
+  "problem_names": "fqi_mujoco.problems",
 }
 # Names the face gives another name: tasks.load, named apart from saved_model.load; a
 # problem by its name.
@@ -136,9 +136,9 @@ def __dir__() -> list[str]:
 
 
 def _install_gymnasium_ids() -> None:
-  from fqi_mujoco import gymnasium_ids  # noqa: PLC0415  # Light: it imports no Gymnasium.
+  from fqi_mujoco.gymnasium_envs import ids  # noqa: PLC0415  # Light: imports no Gymnasium.
 
-  gymnasium_ids.install()
+  ids.install()
 
 
 _install_gymnasium_ids()

@@ -2,6 +2,6 @@
 
 import sys
 
-from fqi_mujoco.app.cli import main
+from fqi_mujoco.cli.main import main
 
 sys.exit(main())

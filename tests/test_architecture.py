@@ -1,7 +1,9 @@
-"""The package's layers: every import points down, and the solver never imports a domain.
+"""The package's layers: every import points down, no module imports itself back, and no
+module grows past a few hundred lines; the solver never imports a domain.
 
-The README's Layout section shows the same ranks. Read from the source with `ast`, so an
-import inside a function counts as much as one at the top.
+The README's Layout section shows the same ranks. Read from the source with `ast`,
+recursing into every folder, so an import inside a function, or under TYPE_CHECKING,
+counts as much as one at the top.
 """
 
 import ast
@@ -12,6 +14,7 @@ import sys
 import pytest
 
 _ROOT = pathlib.Path(__file__).resolve().parents[1]
+_PACKAGE = _ROOT / "fqi_mujoco"
 # Rank of each part; a module may import its own part or a part of strictly lower rank.
 _RANKS = {
   "errors": 0,
@@ -20,18 +23,36 @@ _RANKS = {
   "tasks": 1,  # The domains: ordinary dm_control code, apart from the solver.
   "storage": 2,
   "rendering": 3,
-  "experiments": 4,
-  "app": 5,
+  "problems": 4,  # The one home of a task.
+  "runner": 4,  # Grids of cells, local or on Ray: knows no task.
+  "gymnasium_envs": 5,  # The tasks as Gymnasium environments.
+  "controllers": 6,  # The learned entry trains through the Gymnasium environments.
+  "studies": 7,
+  "cli": 8,
 }
 _SOURCES = {
-  "algorithm": _ROOT / "fqi_mujoco" / "algorithm",
-  "storage": _ROOT / "fqi_mujoco" / "storage",
-  "rendering": _ROOT / "fqi_mujoco" / "rendering",
-  "experiments": _ROOT / "fqi_mujoco" / "experiments",
-  "app": _ROOT / "fqi_mujoco" / "app",
+  **{part: _PACKAGE / part for part in _RANKS if (_PACKAGE / part).is_dir()},
   "tasks": _ROOT / "tasks",
   "models": _ROOT / "models",
 }
+_MAX_LINES = 400
+# The package's face (fqi_mujoco/__init__.py) imports its names lazily, on first use: the
+# one arrow allowed to point up.
+_FACE = _PACKAGE / "__init__.py"
+
+
+def _module_of(path: pathlib.Path) -> str:
+  """The dotted module name of a source file (tasks/ and models/ install under ours)."""
+  for part in ("tasks", "models"):
+    if path.is_relative_to(_ROOT / part):
+      rest = path.relative_to(_ROOT / part).with_suffix("").parts
+      return ".".join(["fqi_mujoco", part, *rest]).removesuffix(".__init__")
+  for part, folder in _SOURCES.items():  # A folder of the test's own, standing for a part.
+    if path.is_relative_to(folder) and not folder.is_relative_to(_PACKAGE):
+      rest = path.relative_to(folder).with_suffix("").parts
+      return ".".join(["fqi_mujoco", part, *rest]).removesuffix(".__init__")
+  rest = path.relative_to(_ROOT).with_suffix("").parts
+  return ".".join(rest).removesuffix(".__init__")
 
 
 def _part_of(module: str) -> str | None:
@@ -39,39 +60,49 @@ def _part_of(module: str) -> str | None:
   names = module.split(".")
   if names[0] != "fqi_mujoco":
     return None
-  if len(names) == 1:
-    return "errors"  # The package's __init__ only holds the version.
+  if len(names) == 1 or names[1] == "errors":
+    return "errors"
   return names[1] if names[1] in _RANKS else None
 
 
-def _imports(path: pathlib.Path) -> list[str]:
+def _known_modules() -> set[str]:
+  return {_module_of(p) for folder in _SOURCES.values() for p in folder.rglob("*.py")}
+
+
+def _imports(path: pathlib.Path, known: set[str]) -> list[str]:
+  """The modules of ours the file imports: `from a import b` is a.b where b is a module."""
   tree = ast.parse(path.read_text())
   found = []
   for node in ast.walk(tree):
     if isinstance(node, ast.Import):
       found += [alias.name for alias in node.names]
     elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-      found += [f"{node.module}.{alias.name}" for alias in node.names]
+      for alias in node.names:
+        dotted = f"{node.module}.{alias.name}"
+        found.append(dotted if dotted in known else node.module)
   return found
 
 
+def _sources() -> list[tuple[str, pathlib.Path]]:
+  return [(part, p) for part, folder in _SOURCES.items() for p in sorted(folder.rglob("*.py"))]
+
+
 def _edges() -> list[tuple[str, str, str]]:
+  known = _known_modules()
   edges = []
-  for part, folder in _SOURCES.items():
-    for path in sorted(folder.glob("*.py")):
-      for module in _imports(path):
-        target = _part_of(module)
-        if target is not None and target != part:
-          shown = path.relative_to(_ROOT) if path.is_relative_to(_ROOT) else path
-          edges.append((part, target, f"{shown} imports {module}"))
+  for part, path in _sources():
+    for module in _imports(path, known):
+      target = _part_of(module)
+      if target is not None and target != part:
+        shown = path.relative_to(_ROOT) if path.is_relative_to(_ROOT) else path
+        edges.append((part, target, f"{shown} imports {module}"))
   return edges
 
 
 def test_every_source_folder_is_ranked():
-  parts = {
-    p.name for p in (_ROOT / "fqi_mujoco").iterdir() if p.is_dir() and p.name != "__pycache__"
-  }
+  parts = {p.name for p in _PACKAGE.iterdir() if p.is_dir() and p.name != "__pycache__"}
   assert parts == set(_SOURCES) - {"tasks", "models"}
+  assert parts <= set(_RANKS)
 
 
 def test_imports_point_down_only():
@@ -80,13 +111,83 @@ def test_imports_point_down_only():
 
 
 def test_the_check_catches_an_upward_import(tmp_path, monkeypatch):
-  # The rule can fail: a storage module that imported the application would be reported.
+  # The rule can fail: a storage module that imported the command line would be reported.
   bad = tmp_path / "storage"
   bad.mkdir()
-  (bad / "oops.py").write_text("from fqi_mujoco.app import cli\n")
+  (bad / "oops.py").write_text("from fqi_mujoco.cli import main\n")
   monkeypatch.setitem(_SOURCES, "storage", bad)
   upward = [why for part, target, why in _edges() if _RANKS[target] >= _RANKS[part]]
-  assert upward and "oops.py imports fqi_mujoco.app.cli" in upward[0]
+  assert upward and "oops.py imports fqi_mujoco.cli.main" in upward[0]
+
+
+def _graph() -> dict[str, set[str]]:
+  known = _known_modules()
+  graph: dict[str, set[str]] = {}
+  for _, path in _sources():
+    if path == _FACE:
+      continue
+    mine = _module_of(path)
+    graph[mine] = {m for m in _imports(path, known) if m in known and m != mine}
+  return graph
+
+
+def _circles(graph: dict[str, set[str]]) -> list[list[str]]:
+  """Every strongly connected set of two or more modules (Tarjan's algorithm)."""
+  index: dict[str, int] = {}
+  low: dict[str, int] = {}
+  stack: list[str] = []
+  on: set[str] = set()
+  found: list[list[str]] = []
+
+  def visit(v: str) -> None:
+    index[v] = low[v] = len(index)
+    stack.append(v)
+    on.add(v)
+    for w in graph.get(v, ()):
+      if w not in index:
+        visit(w)
+        low[v] = min(low[v], low[w])
+      elif w in on:
+        low[v] = min(low[v], index[w])
+    if low[v] == index[v]:
+      component = []
+      while True:
+        w = stack.pop()
+        on.discard(w)
+        component.append(w)
+        if w == v:
+          break
+      if len(component) > 1:
+        found.append(sorted(component))
+
+  for v in sorted(graph):
+    if v not in index:
+      visit(v)
+  return found
+
+
+def test_no_module_imports_itself_back():
+  # A package's __init__ that re-exports its modules is an arrow into the package; a module
+  # importing its own package's face from inside would close a circle, and is reported.
+  graph = _graph()
+  for package in [m for m in graph if (_PACKAGE / pathlib.Path(*m.split(".")[1:])).is_dir()]:
+    for module, targets in graph.items():
+      if module.startswith(f"{package}.") and package in targets:
+        graph[module] = targets - {package} | {t for t in graph[package] if t != module}
+  assert _circles(graph) == []
+
+
+def test_the_circle_check_can_fail():
+  assert _circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_no_module_is_longer_than_a_few_hundred_lines():
+  long = {
+    str(p.relative_to(_ROOT)): n
+    for _, p in _sources()
+    if (n := len(p.read_text().splitlines())) > _MAX_LINES
+  }
+  assert long == {}
 
 
 @pytest.mark.parametrize("module", ["algorithm", "storage"])
@@ -100,7 +201,8 @@ def test_lazy_imports_are_lazy():
   # The command line's start-up imports no renderer, plotting, scipy or suite domain: each
   # is imported where it is used (filming, figures, the bench, a suite task).
   code = (
-    "import sys, fqi_mujoco.app.commands, fqi_mujoco.tasks\n"
+    "import sys, fqi_mujoco.cli.subcommands as m, fqi_mujoco.tasks\n"
+    "[m.subcommand(c) for c in m.SUBCOMMANDS]\n"
     "heavy = ['mediapy', 'matplotlib', 'scipy', 'dm_control.suite', 'ray']\n"
     "print(sorted(m for m in heavy if m in sys.modules))\n"
   )

@@ -61,7 +61,7 @@ def test_index_page_shows_every_row_and_loads_every_video(tmp_path):
   assert "support.user_entry:make" in rows[2] and "two_link_arm/stabilize" in rows[1]
   states = re.findall(r'<video[^>]*data-state="(\w+)"', dom)
   assert states == ["loaded", "loaded"], re.findall(r"<video[^>]*>", dom)
-  assert "the arm: 1 starts, the paper's x0, 10 s each" in dom
+  assert "two_link_arm/stabilize: 1 fixed starts, the first [-3.14" in dom
   # The arm's videos run its whole 10 s episode, its final second (the success) included.
   from support.cli import decode_mp4
 

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from fqi_mujoco.app import cli
+from fqi_mujoco.cli import main as cli
 from fqi_mujoco.storage import saved_model
 from support.cli import one_line_error, run
 

@@ -3,17 +3,16 @@
 import os
 import pathlib
 import shutil
-import signal
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from fqi_mujoco.app import cli, commands
+from fqi_mujoco.cli import specs as specs_command
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.rendering import gl_backend
-from support.cli import one_line_error, require_gl, run
+from support.cli import main_in_process, one_line_error, require_gl, run
 
 _COARSE = ["--angle-cores=-180,-90,0,5,90", "--velocity-cores=-360,0,360"]
 
@@ -137,26 +136,20 @@ def test_unwritable_kernel_cache_falls_back_then_errors(tmp_path):
 
 
 def test_a_bug_keeps_its_traceback_and_a_user_error_does_not(monkeypatch, capsys):
-  monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))  # Restored after.
-  previous = signal.getsignal(signal.SIGTERM)
-
   def bug(args, reporter):
     raise ValueError("an internal ValueError, not a ValidationError")
 
   def mistake(args, reporter):
     raise ValidationError("--foo must be positive, got -1")
 
-  try:
-    monkeypatch.setattr(commands, "specs", bug)
-    with pytest.raises(ValueError, match="internal"):
-      cli.main(["specs"])
-    monkeypatch.setattr(commands, "specs", mistake)
-    assert cli.main(["specs"]) == 2
-    assert capsys.readouterr().err.strip() == (
-      "fqi-mujoco specs: error: --foo must be positive, got -1"
-    )
-  finally:
-    signal.signal(signal.SIGTERM, previous)
+  monkeypatch.setattr(specs_command, "run", bug)
+  with pytest.raises(ValueError, match="internal"):
+    main_in_process(monkeypatch, ["specs"])
+  monkeypatch.setattr(specs_command, "run", mistake)
+  assert main_in_process(monkeypatch, ["specs"]) == 2
+  assert capsys.readouterr().err.strip() == (
+    "fqi-mujoco specs: error: --foo must be positive, got -1"
+  )
 
 
 def test_gl_error_through_the_command_line_when_nothing_renders(tmp_path, monkeypatch):

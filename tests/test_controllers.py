@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from fqi_mujoco import tasks
+from fqi_mujoco import controllers, problems, tasks
 from fqi_mujoco.algorithm import durations, lqr
 from fqi_mujoco.algorithm.predictive_sampling import PredictiveSampler
+from fqi_mujoco.controllers.interface import Controller, model_name, own_model
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import benchmark, controllers, problems, scoring
-from fqi_mujoco.experiments.controllers import goals
-from fqi_mujoco.experiments.controllers.interface import Controller, model_name, own_model
+from fqi_mujoco.problems import goals
 from fqi_mujoco.storage.results_dir import check_listed_files
+from fqi_mujoco.studies import benchmark, scoring
 
 
 def _riccati_by_iteration(a, b, q, r, sweeps=20_000):

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import fqi_mujoco as fqi
+from fqi_mujoco import controllers, problems
 from fqi_mujoco.errors import EntryError, ValidationError
-from fqi_mujoco.experiments import controllers, problems
 from support.cli import main_in_process
 
 # The arm from one start, cartpole balance for one episode: the same mistakes on both.
@@ -215,7 +215,7 @@ def test_a_third_party_entry_point_runs_by_name(tmp_path):
   (info / "METADATA").write_text("Metadata-Version: 2.1\nName: third-pd\nVersion: 0.1\n")
   (info / "entry_points.txt").write_text("[fqi_mujoco.controllers]\nthird-pd = third_pd:make_for\n")
   env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
-  code = "from fqi_mujoco.experiments import controllers; print(controllers.registered())"
+  code = "from fqi_mujoco import controllers; print(controllers.registered())"
   listed = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
   assert "third-pd" in listed.stdout, listed.stderr
   result = subprocess.run(

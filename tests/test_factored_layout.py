@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from fqi_mujoco.algorithm import builder, fixed_point, memory, model_rewards, q_iteration, sweeps
+from fqi_mujoco import problems
+from fqi_mujoco.algorithm import builder, fixed_point, memory, q_iteration, relabel, sweeps
 from fqi_mujoco.algorithm.fuzzy_model import factored
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import problems
 from support import reference
 from support.problems import arm_env, small_model, small_partition
 
@@ -89,7 +89,7 @@ def test_the_paper_model_keeps_56_bytes_a_transition_factored():
 def test_a_factored_model_refuses_relabelling_and_unknown_layouts_are_refused():
   compact = factored(small_model())
   with pytest.raises(ValidationError, match="keeps no next states"):
-    model_rewards.relabel_rewards(compact, arm_env())
+    relabel.relabel_rewards(compact, arm_env())
   with pytest.raises(ValidationError, match="already factored"):
     factored(compact)
   with pytest.raises(ValidationError, match="layout must be one of csr, factored, got 'coo'"):

@@ -5,7 +5,7 @@ import pytest
 
 from fqi_mujoco.algorithm import fixed_point, q_iteration
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import convergence, reproduce
+from fqi_mujoco.studies import convergence, reproduce
 from support.problems import paper_model, small_model
 
 _GAMMA = 0.98

@@ -9,7 +9,7 @@ import pytest
 from fqi_mujoco.algorithm import actions, builder
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
-from fqi_mujoco.experiments import paper_setup
+from fqi_mujoco.problems import paper_setup
 from support import reference
 from support.problems import arm_env, paper_model, small_partition
 

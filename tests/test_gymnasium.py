@@ -7,8 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from fqi_mujoco import gymnasium_ids
-from fqi_mujoco.experiments import environments
+from fqi_mujoco.gymnasium_envs import ids as gymnasium_ids
+from fqi_mujoco.problems import environments
 from support.cli import require_gl
 
 
@@ -34,11 +34,11 @@ def test_import_fqi_mujoco_registers_the_ids_without_importing_gymnasium():
   result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
   lines = result.stdout.strip().splitlines()
   assert lines[0] == "False"  # The command line never pays for Gymnasium.
-  assert lines[1] == str(sorted(gymnasium_ids.IDS))
+  assert lines[1] == str(sorted(gymnasium_ids.ids()))
   assert "_RegisteringLoader" not in lines[2]  # Gymnasium keeps its own loader.
 
 
-@pytest.mark.parametrize("env_id", sorted(gymnasium_ids.IDS))
+@pytest.mark.parametrize("env_id", sorted(gymnasium_ids.ids()))
 def test_every_id_passes_gymnasiums_checker(env_id):
   gymnasium = _gymnasium()
   from gymnasium.utils.env_checker import check_env
@@ -48,7 +48,7 @@ def test_every_id_passes_gymnasiums_checker(env_id):
   env = gymnasium.make(env_id)
   check_env(env.unwrapped, skip_render_check=True)
   # reset(seed=s) starts where the evaluation protocol's episode seeded s starts.
-  domain, task = gymnasium_ids.IDS[env_id]
+  domain, task = gymnasium_ids.ids()[env_id]
   observation, _ = env.reset(seed=7)
   expected = environments.load(domain, task, task_kwargs={"random": 7}).reset().observation
   np.testing.assert_array_equal(

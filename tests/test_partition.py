@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
-from fqi_mujoco.experiments import paper_setup
+from fqi_mujoco.problems import paper_setup
 from support import reference
 
 

@@ -7,7 +7,7 @@ import json
 import numpy as np
 
 import fqi_mujoco as fqi
-from fqi_mujoco.experiments import reproduce
+from fqi_mujoco.studies import reproduce
 
 
 def _digest(array: np.ndarray) -> str:
@@ -39,8 +39,10 @@ def test_the_benchmarks_arm_rows_reproduce_bit_for_bit():
   # The README's benchmark rows on the arm: LQR 31/31 at -22.9, fqi 29/31 at -26.2.
   arm = fqi.problem("two_link_arm/stabilize")
   for entry, mean, successes, returns in (
-    ("lqr", -22.88909760076022, 31, "3b0289096dad9a352c19e06371f8132860d02fc57ae00f5f81e9e5d3c62075c3"),
-    ("fqi", -26.218160139017805, 29, "84ed5f2a936a153ab0d5b745d20f1d37a2cbef1e795ddb606fa694d5a0986be9"),
+    ("lqr", -22.88909760076022, 31, "3b0289096dad9a352c19e06371f8132860d02fc57ae00f5f81e9e5d3c"
+     "62075c3"),
+    ("fqi", -26.218160139017805, 29, "84ed5f2a936a153ab0d5b745d20f1d37a2cbef1e795ddb606fa694d5a"
+     "0986be9"),
   ):  # fmt: skip
     row, _ = fqi.score(entry, arm)
     assert (row["mean"], row["successes"]) == (mean, successes), entry

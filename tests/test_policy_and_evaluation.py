@@ -6,7 +6,7 @@ import pytest
 from fqi_mujoco.algorithm import closed_loop, q_iteration
 from fqi_mujoco.algorithm.policy import GreedyPolicy, InterpolatedPolicy
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import paper_setup
+from fqi_mujoco.problems import paper_setup
 from support import reference
 from support.problems import arm_env, paper_model, small_model
 

@@ -2,7 +2,7 @@
 
 import io
 
-from fqi_mujoco.app.reporter import Reporter
+from fqi_mujoco.cli.reporter import Reporter
 
 
 class _Terminal(io.StringIO):

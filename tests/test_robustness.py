@@ -7,20 +7,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from fqi_mujoco import tasks
+from fqi_mujoco import controllers, problems, tasks
 from fqi_mujoco.algorithm import closed_loop, state
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import (
-  cells,
-  controllers,
-  model_parameters,
-  perturbations,
-  problems,
-  robustness,
-  robustness_criteria,
-)
-from fqi_mujoco.experiments.robustness_criteria import Perturbation, run_one
+from fqi_mujoco.problems import model_parameters
+from fqi_mujoco.problems.protocol import Run
+from fqi_mujoco.runner import cells
 from fqi_mujoco.storage.results_dir import check_listed_files
+from fqi_mujoco.studies import perturbations, robustness, robustness_criteria
+from fqi_mujoco.studies.robustness_criteria import Perturbation, run_one
 from fqi_mujoco.tasks import two_link_arm
 from support.cli import decode_mp4, require_gl, run
 
@@ -191,9 +186,13 @@ def _prepared(name, problem):
   return controller
 
 
+def _run(random, x0):
+  return Run(0, random, None if x0 is None else tuple(x0))
+
+
 def _unperturbed(controller, problem, random, x0):
   """The run with no wrapper at all: the controller reads the plant directly."""
-  plant = Perturbation("nominal", 1.0).plant(problem, random)
+  plant = Perturbation("nominal", 1.0).plant(problem, _run(random, x0))
   controller.reset()
   time_step = plant.reset()
   steps, gamma = None, 1.0
@@ -218,7 +217,7 @@ def test_a_perturbation_of_zero_is_bit_identical_to_none(problem):
   names = [p.name for p in model_parameters.parameters_of(problem.environment().physics.model)]
   zero += [Perturbation("model", 1.0, name) for name in names]
   for p in zero:
-    trajectory, _ = run_one(controller, problem, p, random=7, x0=x0, noise_seed=(7, 1, 0))
+    trajectory, _ = run_one(controller, problem, p, _run(7, x0), noise_seed=(7, 1, 0))
     np.testing.assert_array_equal(trajectory.states, reference.states, err_msg=str(p))
     np.testing.assert_array_equal(trajectory.actions, reference.actions, err_msg=str(p))
     np.testing.assert_array_equal(trajectory.rewards, reference.rewards, err_msg=str(p))
@@ -229,7 +228,7 @@ def test_the_same_seed_gives_the_same_run_and_another_seed_another():
   x0 = np.array([0.4, -0.3, 0.0, 0.0])
   for p in (Perturbation("measurement_noise", 0.2), Perturbation("torque_noise", 0.05)):
     runs = [
-      run_one(controller, _ARM, p, random=3, x0=x0, noise_seed=s)[0]
+      run_one(controller, _ARM, p, _run(3, x0), noise_seed=s)[0]
       for s in ((3, 2, 4), (3, 2, 4), (3, 2, 5))
     ]
     np.testing.assert_array_equal(runs[0].states, runs[1].states)
@@ -244,7 +243,7 @@ def test_a_perturbed_plant_never_reaches_the_controllers_model():
   x0 = np.array([0.4, -0.3, 0.0, 0.0])
   for controller in (lqr, mpc):
     _, plant = run_one(
-      controller, _ARM, Perturbation("model", 1.5, "upper_arm.mass"), random=0, x0=x0,
+      controller, _ARM, Perturbation("model", 1.5, "upper_arm.mass"), _run(0, x0),
       noise_seed=(0, 1, 20),
     )  # fmt: skip
     assert state.raw_model(plant.physics.model).body_mass[1] == 1.25 * 1.5

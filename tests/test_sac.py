@@ -10,10 +10,11 @@ import json
 import numpy as np
 import pytest
 
+from fqi_mujoco import controllers, problems
+from fqi_mujoco.controllers import sac
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import benchmark, controllers, problems, scoring
-from fqi_mujoco.experiments.controllers import sac
 from fqi_mujoco.storage.results_dir import check_listed_files
+from fqi_mujoco.studies import benchmark, scoring
 
 _ARM = problems.get("two_link_arm", "stabilize")
 
@@ -91,7 +92,8 @@ def test_nothing_imports_the_extra_until_sac_is_asked_for():
   import sys
 
   code = (
-    "import sys; from fqi_mujoco.experiments import benchmark, controllers, robustness; "
+    "import sys; from fqi_mujoco import controllers; from fqi_mujoco.studies import benchmark, "
+    "robustness; "
     "controllers.entry('lqr'); print(sorted(m for m in ('torch', 'stable_baselines3') "
     "if m in sys.modules))"
   )
@@ -137,7 +139,7 @@ def test_a_benchmark_reuses_a_model_trained_elsewhere_and_reports_its_training_t
   # A tuning sweep's folder: models named by their setting. The benchmark's entry finds the
   # one whose record has its settings, copies it into OUT/models and does not train.
   sweep = tmp_path / "sweep"
-  hyperparameters = sac.PRESETS[_ARM.name]
+  hyperparameters = _ARM.preset("sac")["hyperparameters"]
   other = sac.SoftActorCritic(
     _ARM, train_steps=200, model_path=sweep / "sac-x--two_link_arm-stabilize.zip"
   )

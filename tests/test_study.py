@@ -13,44 +13,46 @@ from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import actions, builder, closed_loop, q_iteration
 from fqi_mujoco.algorithm.fuzzy_model import factored
 from fqi_mujoco.algorithm.policy import InterpolatedPolicy
-from fqi_mujoco.experiments import cells, paper_setup, study
+from fqi_mujoco.problems import paper_setup
+from fqi_mujoco.runner import cells
 from fqi_mujoco.storage import saved_model
 from fqi_mujoco.storage.results_dir import check_listed_files
+from fqi_mujoco.studies import consistency
 from fqi_mujoco.tasks import two_link_arm
 
 
 def test_levels_insert_midpoints_on_the_circle_too():
-  assert [study.partition_sizes(level) for level in (0, 1, 2)] == [7056, 97344, 1440000]
-  angles, velocities = study.level_cores(1)
+  assert [consistency.partition_sizes(level) for level in (0, 1, 2)] == [7056, 97344, 1440000]
+  angles, velocities = consistency.level_cores(1)
   assert len(angles) == 24 and len(velocities) == 13
   np.testing.assert_allclose(np.rad2deg(angles)[-1], 155.0)  # Between 130 and 180 = -180.
   np.testing.assert_allclose(np.rad2deg(velocities)[:3], [-360, -270, -180])
   # Every level keeps the cores of the level before.
-  coarse, _ = study.level_cores(0)
+  coarse, _ = consistency.level_cores(0)
   assert np.isin(np.round(coarse, 12), np.round(angles, 12)).all()
 
 
 def test_starts_and_the_quadratic_reward():
-  x = study.starts()
+  x = consistency.starts()
   assert x.shape == (31, 4) and np.array_equal(x[0], [-np.pi, -np.pi, 0, 0])
   assert np.all(x[1:, 2:] == 0) and len({tuple(r) for r in x}) == 31
   nxt = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, -2.0, 3.0, 4.0], [np.pi + 0.5, 0.0, 0.0, 0.0]])
-  rho = study.quadratic_rewards(nxt, None, nxt)
+  rho = consistency.quadratic_rewards(nxt, None, nxt)
   np.testing.assert_allclose(rho, [0.0, -(1 + 4 + 0.05 * 9 + 0.05 * 16), -((0.5 - np.pi) ** 2)])
 
 
 def test_refined_time_step_keeps_the_horizon_and_the_integration():
-  cell = study.StudyCell(2, study.REWARDS, refined_ts=True)
+  cell = consistency.StudyCell(2, consistency.REWARDS, refined_ts=True)
   assert cell.ts == pytest.approx(0.0125) and cell.gamma == pytest.approx(0.98**0.25)
   env = tasks.load("two_link_arm", "stabilize", task_kwargs={"control_timestep": 0.025})
   assert env.control_timestep() == 0.025 and env.physics.timestep() == pytest.approx(0.005)
-  fixed = study.StudyCell(2, study.REWARDS)
+  fixed = consistency.StudyCell(2, consistency.REWARDS)
   assert fixed.ts == 0.05 and fixed.gamma == 0.98 and fixed.key != cell.key
 
 
 def _run_cli(*args):
   code = (
-    "import sys; from fqi_mujoco.app import cli; status = cli.main(sys.argv[1:]); "
+    "import sys; from fqi_mujoco.cli import main as cli; status = cli.main(sys.argv[1:]); "
     "print('RAY_IMPORTED', 'ray' in sys.modules); sys.exit(status)"
   )
   result = subprocess.run(
@@ -134,9 +136,9 @@ def test_ray_build_is_bit_identical_to_the_local_build():
   _require_ray()
   import ray
 
-  from fqi_mujoco.experiments import ray_engine
+  from fqi_mujoco.runner import ray_engine
 
-  part = study.partition(0)
+  part = consistency.partition(0)
   make = lambda: tasks.load("two_link_arm", "stabilize")  # noqa: E731
   env = make()
   acts = actions.bound_levels(env.action_spec())
@@ -185,8 +187,8 @@ def test_arm_control_timestep_must_be_positive():
 
 def test_a_refined_ts_cell_runs_at_its_ts_and_scores_on_the_base_grid(monkeypatch):
   coarse = paper_setup.arm_partition((-180, -90, 0, 5, 90), (-360, 0, 360))
-  monkeypatch.setattr(study, "partition", lambda level: coarse)
-  (row,) = study.StudyCell(1, ("box",), refined_ts=True).run()["cells"]
+  monkeypatch.setattr(consistency, "partition", lambda level: coarse)
+  (row,) = consistency.StudyCell(1, ("box",), refined_ts=True).run()["cells"]
   assert (row["ts"], row["ts_mode"]) == (0.025, "refined")
   assert row["gamma"] == pytest.approx(0.98**0.5)
   # The same cell written out: the model at Ts = 0.025 s, its solve, and the paper's x0

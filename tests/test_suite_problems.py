@@ -9,11 +9,13 @@ from dm_control.suite import base
 import numpy as np
 import pytest
 
-from fqi_mujoco.algorithm import builder, fuzzy_model, model_rewards, physics_partition
+from fqi_mujoco import problems
+from fqi_mujoco.algorithm import builder, fuzzy_model, physics_partition, relabel
 from fqi_mujoco.algorithm.physics_partition import Spacing
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import evaluation, leaderboard, problems, solving, suite_rewards
+from fqi_mujoco.problems import solving, suite_rewards
 from fqi_mujoco.storage import saved_model
+from fqi_mujoco.studies import evaluation, leaderboard
 from support import reference
 
 
@@ -85,7 +87,7 @@ def test_shared_physics_reuses_the_model_with_the_other_reward():
   # which relabelling computes as a fresh build would.
   sparse = suite.load("cartpole", "balance_sparse")
   rewards = suite_rewards.batch_rewards("cartpole", "balance_sparse", sparse)
-  relabelled = model_rewards.relabel_rewards(first.model, sparse, rewards=rewards)
+  relabelled = relabel.relabel_rewards(first.model, sparse, rewards=rewards)
   with warnings.catch_warnings():
     warnings.simplefilter("ignore", fuzzy_model.ClippedStatesWarning)
     built = builder.build_model(

@@ -3,16 +3,18 @@
 import numpy as np
 import pytest
 
+from fqi_mujoco import problems
 from fqi_mujoco.algorithm import closed_loop
+from fqi_mujoco.controllers.lqr import LQR
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.experiments import paper_setup, problems, scoring, study, tuning
-from fqi_mujoco.experiments.controllers.lqr import LQR
+from fqi_mujoco.problems import paper_setup
+from fqi_mujoco.studies import tuning
 from support.cli import main_in_process
 
 
 def test_the_arms_tuning_starts_are_not_among_its_scored_starts():
-  scored = {tuple(np.round(x, 9)) for x in study.starts()}
-  tuned = {tuple(np.round(x, 9)) for x in tuning.ARM_TUNING_STARTS}
+  scored = {tuple(np.round(x, 9)) for x in np.array(paper_setup.STARTS)}
+  tuned = {tuple(np.round(x, 9)) for x in paper_setup.TUNING_STARTS}
   assert len(tuned) == 5 and not scored & tuned
 
 
@@ -24,10 +26,10 @@ def test_an_lqr_row_is_the_settings_mean_return_on_the_tuning_starts():
   arm = problems.get("two_link_arm", "stabilize")
   lqr = LQR(q_scale=10.0, r_scale=10.0)
   lqr.prepare(arm.environment())
-  env, seconds = arm.environment(), scoring.ARM_SECONDS
+  env, seconds = arm.environment(), paper_setup.SECONDS
   runs = [
     closed_loop.closed_loop(env, lqr, x0, seconds=seconds, gamma=paper_setup.GAMMA)
-    for x0 in tuning.ARM_TUNING_STARTS
+    for x0 in paper_setup.TUNING_STARTS
   ]
   returns = [run.discounted_return for run in runs]
   assert row.startswith("| q_scale 10, r_scale 10 | two_link_arm/stabilize | ")

@@ -2,7 +2,7 @@
 
 `check_build` is the one place that refuses what the builder cannot represent or this
 machine cannot hold; the local build (`build_model`) and the distributed one
-(`fqi_mujoco.experiments.ray_engine`) both call it before any rollout.
+(`fqi_mujoco.runner.ray_engine`) both call it before any rollout.
 """
 
 from collections.abc import Callable
@@ -99,7 +99,7 @@ def build_model(
       holds its action this many of env's periods, and its reward is the task's at the end.
     rewards: rewards(states, actions, next_states) -> (n,), the task's reward for a batch
       of transitions, used instead of the task's own (it must equal get_reward; see
-      `fqi_mujoco.experiments.suite_rewards`).
+      `fqi_mujoco.problems.suite_rewards`).
     layout: how the model keeps its memberships (`FuzzyModel`): "csr" (the default, with
       the next states) or "factored" (56 bytes a transition at D = 4 instead of about 227;
       its sweeps give the same bits; no next states, so no `relabel_rewards`).

@@ -1,20 +1,15 @@
 """The rewards rho(x_i, u_j) of a batch of transitions, from a function or from the task."""
 
 from collections.abc import Callable
-import dataclasses
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from dm_control.rl import control
 import numpy as np
 
 from fqi_mujoco.algorithm import state
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.errors import ValidationError
 
-if TYPE_CHECKING:
-  from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
-
-__all__ = ["RewardFunction", "relabel_rewards"]
+__all__ = ["RewardFunction", "batch_rewards"]
 
 # rewards(states, actions, next_states) -> (n,): a task's reward for a batch of transitions.
 RewardFunction = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
@@ -42,26 +37,6 @@ def batch_rewards(
   if out.shape != (len(states),):
     raise ValidationError(f"the batch rewards must have shape ({len(states)},), got {out.shape}")
   return out
-
-
-def relabel_rewards(
-  model: "FuzzyModel", env: control.Environment, *, rewards: RewardFunction | None = None
-) -> "FuzzyModel":
-  """The same transitions with the rewards of env's task, which must share the physics.
-
-  Two tasks of one domain that differ only in the reward (cartpole balance and swingup)
-  share every next state and membership; only rho is recomputed.
-  """
-  if model.next_states is None:
-    raise ValidationError(
-      "model keeps no next states (layout 'factored'), so its rewards cannot be relabelled; "
-      "build it with this reward, or with layout='csr'"
-    )
-  n = model.n_transitions
-  states = model.partition.cores[np.arange(n) // model.n_actions]
-  controls = model.actions[np.arange(n) % model.n_actions]
-  values = batch_rewards(env.physics, env.task, rewards, states, controls, model.next_states)
-  return dataclasses.replace(model, rewards=values.reshape(model.n_sets, model.n_actions))
 
 
 def _rewards_one_by_one(

@@ -28,16 +28,15 @@ for (const v of document.querySelectorAll("video")) {
 </script>"""
 
 
-def protocol_line(
-  *, episodes: int, seed: int, starts: int, rows: Sequence[Mapping[str, Any]]
-) -> str:
-  """What produced the table: the suite's episodes and seeds, the arm's starts."""
+def protocol_line(*, episodes: int, seed: int, rows: Sequence[Mapping[str, Any]]) -> str:
+  """What produced the table: the episodes and seeds, and each fixed-start problem's
+  starts (the rows' own)."""
   parts = []
   if any("starts" not in r for r in rows):
-    parts.append(f"suite tasks: {episodes} episodes, seeds {seed} to {seed + episodes - 1}")
-  if any("starts" in r for r in rows):
-    rest = f" and the first {starts - 1} of the study's rest starts" if starts > 1 else ""
-    parts.append(f"the arm: {starts} starts, the paper's x0{rest}, 10 s each")
+    parts.append(f"episodes: {episodes}, seeds {seed} to {seed + episodes - 1}")
+  for problem in dict.fromkeys(r["problem"] for r in rows if "starts" in r):
+    starts = next(r["starts"] for r in rows if r["problem"] == problem)
+    parts.append(f"{problem}: {len(starts)} fixed starts, the first {starts[0]['x0']}")
   return "; ".join(parts)
 
 

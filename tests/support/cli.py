@@ -57,7 +57,7 @@ def main_in_process(monkeypatch, argv):
   is put back after the test, so that later tests' child processes do not inherit it."""
   import signal
 
-  from fqi_mujoco.app import cli
+  from fqi_mujoco.cli import main as cli
 
   for name in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "PYTHONPATH"):
     if name in os.environ:

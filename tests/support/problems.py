@@ -8,7 +8,7 @@ from dm_control.rl import control
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import actions, builder, fuzzy_model
 from fqi_mujoco.algorithm.partition import ProductPartition
-from fqi_mujoco.experiments import paper_setup
+from fqi_mujoco.problems import paper_setup
 
 
 def arm_env(**task_kwargs: Any) -> control.Environment:

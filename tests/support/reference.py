@@ -161,7 +161,7 @@ def protocol_returns(saved, kind: str, seeds) -> list[tuple[float, int]]:
   from the physics at every one of the environment's own control steps, and the
   undiscounted sum of its rewards to the episode's end (summed as numpy sums an array).
   """
-  from fqi_mujoco.experiments import environments
+  from fqi_mujoco.problems import environments
 
   policy = saved.policy(kind)
   out = []

@@ -1,1 +1,0 @@
-"""The application: start-up, the command line, its subcommands and the benchmark."""

@@ -1,0 +1,43 @@
+"""`fqi-mujoco bench`: its options, its run and what it writes."""
+
+import argparse
+import pathlib
+from typing import Any
+
+from fqi_mujoco.cli import options
+from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.storage import json_file
+
+MANIFEST = None
+RENDERS = "always"  # When it renders: "never", "always", unless "no-video", with "video".
+
+
+def add(sub: Any) -> None:
+  """The `bench` subcommand's options."""
+  p = sub.add_parser("bench", help="time every stage against baselines (see README)")
+  p.add_argument("--quick", action="store_true", help="a seconds-long smoke run at small sizes")
+  p.add_argument(
+    "--growth",
+    type=str,
+    default=None,
+    metavar="NA:NV,...",
+    help="growth points as angle:velocity cores per dimension, e.g. 12:7,24:13",
+  )
+  p.add_argument(
+    "--repeats", type=options.positive_int, default=None, help="repetitions per timing"
+  )
+  p.add_argument("--json", type=pathlib.Path, help="also write the figures as JSON")
+  options.quiet(p)
+
+
+def run(args: argparse.Namespace, reporter: Reporter) -> int:
+  from fqi_mujoco.studies import speed, speed_table  # noqa: PLC0415  # scipy: only here.
+
+  sizes = None if args.growth is None else args.growth.split(",")
+  report = speed.run(
+    quick=args.quick, sizes=sizes, repeats=args.repeats, log=reporter.log, option="--growth"
+  )
+  print(speed_table.format_table(report))
+  if args.json is not None:
+    json_file.write_json(args.json, report)
+  return 0

@@ -1,0 +1,94 @@
+"""`fqi-mujoco benchmark`: its options, its run and what it writes."""
+
+import argparse
+import pathlib
+from typing import Any
+
+from fqi_mujoco.cli import options
+from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.studies import evaluation
+
+MANIFEST = "benchmark.json"
+RENDERS = "no-video"  # When it renders: "never", "always", unless "no-video", with "video".
+
+
+def add(sub: Any) -> None:
+  """The `benchmark` subcommand's options."""
+  from fqi_mujoco import controllers  # noqa: PLC0415  # After start-up.
+  from fqi_mujoco.studies import benchmark  # noqa: PLC0415  # After start-up.
+
+  p = options.grid_parser(
+    sub, "benchmark", "score controllers (fqi, lqr, mpc, yours) by one protocol"
+  )
+  default = ",".join(benchmark.DEFAULT_CONTROLLERS)
+  p.add_argument(
+    "--controllers",
+    default=default,
+    metavar="NAME,...",
+    help=f"registered entries ({', '.join(controllers.registered())}; sac needs the rl "
+    f"extra) and package.module:factory, found from the current directory too "
+    f"(default {default})",
+  )
+  p.add_argument(
+    "--train-steps",
+    type=options.positive_int,
+    default=controllers.DEFAULT_TRAIN_STEPS,
+    help=f"a learned entry's (sac) training budget, environment steps "
+    f"(default {controllers.DEFAULT_TRAIN_STEPS})",
+  )
+  p.add_argument(
+    "--train-seed",
+    type=options.non_negative_int,
+    default=0,
+    help="a learned entry's training seed (default 0, the tuning sweep's)",
+  )
+  p.add_argument(
+    "--models",
+    type=str,
+    default=None,
+    metavar="DIR",
+    help="trained models to reuse (a tuning sweep's --models folder, a benchmark's models/): "
+    "a learned entry loads one trained with its settings instead of training",
+  )
+  p.add_argument(
+    "--episodes",
+    type=options.positive_int,
+    default=10,
+    help="suite tasks' episodes (default 10)",
+  )
+  p.add_argument(
+    "--starts",
+    type=options.positive_int,
+    default=None,
+    help="how many of the arm's starts, x0 first, then the study's rest states (default all)",
+  )
+  p.add_argument(
+    "--seed", type=options.non_negative_int, default=100, help="first episode's seed (default 100)"
+  )
+  p.add_argument("--no-video", action="store_true", help="skip the videos")
+  options.ray_option(p)
+  options.quiet(p)
+
+
+def run(args: argparse.Namespace, reporter: Reporter) -> int:
+  # scipy.stats and the controllers: only for this command.
+  from fqi_mujoco.studies import benchmark as benchmark_lib  # noqa: PLC0415
+
+  chosen = options.chosen(args)
+  evaluation.check_protocol(episodes=args.episodes, seed=args.seed, names=options.PROTOCOL_OPTIONS)
+  payload = benchmark_lib.run(
+    pathlib.Path(args.out),
+    entries=[name for name in args.controllers.split(",") if name],
+    chosen=chosen,
+    episodes=args.episodes,
+    seed=args.seed,
+    starts=args.starts,
+    videos=not args.no_video,
+    train_steps=args.train_steps,
+    train_seed=args.train_seed,
+    models=None if args.models is None else pathlib.Path(args.models),
+    **options.grid_options(args, reporter),
+  )
+  reporter.end_line()
+  print(benchmark_lib.markdown_table(payload["rows"]), end="")
+  return 0

@@ -1,0 +1,68 @@
+"""`fqi-mujoco consistency`: its options, its run and what it writes."""
+
+import argparse
+import pathlib
+from typing import Any
+
+from fqi_mujoco.cli import options
+from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.errors import ValidationError
+
+MANIFEST = "study.json"
+RENDERS = "never"  # When it renders: "never", "always", unless "no-video", with "video".
+
+
+def add(sub: Any) -> None:
+  """The `study` subcommand's options."""
+  p = sub.add_parser("study", help="studies of the paper's open questions")
+  studies = p.add_subparsers(
+    dest="study", required=True, metavar="STUDY", parser_class=options.Parser
+  )
+  p = studies.add_parser("consistency", help="denser cores: does the controller approach the best?")
+  p.add_argument("--out", type=str, required=True, help="directory for the study's files")
+  p.add_argument(
+    "--levels",
+    type=options.levels,
+    default=(0, 1, 2),
+    metavar="L,...",
+    help="refinement levels, 0 (the paper's 7,056 sets) to 3 (default 0,1,2)",
+  )
+  p.add_argument(
+    "--rewards",
+    default="box,quadratic",
+    metavar="R,...",
+    help="box (eq. 14) and/or quadratic (default both)",
+  )
+  p.add_argument(
+    "--refine-ts",
+    action="store_true",
+    help="also halve Ts at each level (gamma^(Ts/0.05)), as separate cells",
+  )
+  options.ray_option(p)
+  p.add_argument(
+    "--build-chunks",
+    type=options.positive_int,
+    default=None,
+    help="with --ray: split each model build into this many Ray tasks (if not given: 4, "
+    "study.DEFAULT_BUILD_CHUNKS)",
+  )
+  options.quiet(p)
+
+
+def run(args: argparse.Namespace, reporter: Reporter) -> int:
+  if args.build_chunks is not None and args.ray is None:
+    raise ValidationError("--build-chunks splits the model builds into Ray tasks: it needs --ray")
+  from fqi_mujoco.studies import consistency as study_lib  # noqa: PLC0415
+
+  chunks = 0 if args.ray is None else (args.build_chunks or study_lib.DEFAULT_BUILD_CHUNKS)
+  payload = study_lib.run(  # It checks the levels and rewards, naming them as options.
+    pathlib.Path(args.out),
+    levels=args.levels,
+    rewards=args.rewards.split(","),
+    refine_ts=args.refine_ts,
+    build_chunks=chunks,
+    **options.grid_options(args, reporter),
+  )
+  reporter.end_line()
+  print(study_lib.markdown_table(payload["cells"]), end="")
+  return 0

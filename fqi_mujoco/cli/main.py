@@ -1,0 +1,145 @@
+"""The command line: `fqi-mujoco reproduce | solve | rollout | evaluate | leaderboard | study |
+benchmark | robustness | tune | specs | bench`.
+
+Each subcommand is one module of this package (`SUBCOMMANDS`): its options (`add`), its run
+(`run`), when it renders (`RENDERS`) and the manifest of the folder it writes (`MANIFEST`).
+Their option defaults and choices come from the layers below (their settings dataclasses,
+enums and constants: their one home), and the library's errors name its own parameters,
+which `_as_options` turns into the options typed. No option can be abbreviated, in any
+subcommand. Exit status: 0 when the command did its work (a solver that did not converge
+is a warning on stderr and `converged: false` in what it wrote), 2 for a mistake you can
+fix (a `ValidationError`: a bad option, file, environment or entry, reported in one line,
+naming the option or the entry), 130 when interrupted, and 1 for a bug, which keeps its
+traceback. Heavy imports (mujoco, dm_control, numba) wait for the start-up step, which
+chooses the GL backend first: MuJoCo reads MUJOCO_GL once, when it is first imported.
+"""
+
+import argparse
+import os
+import pathlib
+import sys
+
+from fqi_mujoco import __version__
+from fqi_mujoco.cli import startup
+from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.cli.subcommands import SUBCOMMANDS, subcommand
+from fqi_mujoco.errors import ValidationError
+
+__all__ = ["main", "build_parser"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+  """The parser of every subcommand, each declared by its own module."""
+  from fqi_mujoco.cli import options  # noqa: PLC0415  # After the start-up step.
+
+  parser = options.Parser(
+    prog="fqi-mujoco",
+    description="Fuzzy Q-iteration (Busoniu et al., 2007) on MuJoCo.",
+  )
+  parser.add_argument("--version", action="version", version=f"fqi-mujoco {__version__}")
+  sub = parser.add_subparsers(
+    dest="command", required=True, metavar="COMMAND", parser_class=options.Parser
+  )
+  for command in SUBCOMMANDS:
+    subcommand(command).add(sub)
+  return parser
+
+
+def _renders(command: str, argv: list[str]) -> bool:
+  """Whether the command line asks for rendering, read before parsing: the GL backend must
+  be chosen before the modules that the parser's defaults come from import mujoco (the
+  parser allows no abbreviated options, so the names here are exact). Each subcommand's
+  RENDERS says when; it is read from its source, which imports nothing yet."""
+  if command not in SUBCOMMANDS:
+    return False
+  source = pathlib.Path(__file__).with_name(f"{SUBCOMMANDS[command]}.py").read_text()
+  kind = next(line for line in source.splitlines() if line.startswith("RENDERS = "))
+  kind = kind.split("=", 1)[1].split("#", 1)[0].strip().strip("'\"")
+  video = any(a == "--video" or a.startswith("--video=") for a in argv)
+  return {
+    "always": True,
+    "never": False,
+    "no-video": "--no-video" not in argv,
+    "video": video,
+  }[kind]
+
+
+def _current_directory_importable() -> None:
+  """Puts the current directory first on the module path, as `python -m` does, so that
+  `--controllers myctl:make` finds myctl.py here; and on PYTHONPATH, for Ray's workers."""
+  here = os.getcwd()
+  if here not in sys.path and "" not in sys.path:
+    sys.path.insert(0, here)
+  paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+  if here not in paths:
+    os.environ["PYTHONPATH"] = os.pathsep.join([here, *paths])
+
+
+def main(argv: list[str] | None = None) -> int:
+  """Runs one subcommand; returns the exit status."""
+  argv = list(sys.argv[1:] if argv is None else argv)
+  _current_directory_importable()
+  command = next((a for a in argv if not a.startswith("-")), "")
+  reporter = Reporter(quiet="--quiet" in argv)
+  try:
+    startup.prepare(command=command, rendering=_renders(command, argv), log=reporter.log)
+  except ValidationError as e:
+    print(f"fqi-mujoco {command}: error: {e}", file=sys.stderr)
+    return 2
+  args = build_parser().parse_args(argv)
+  from fqi_mujoco.cli import options  # noqa: PLC0415  # Imported by the start-up step.
+
+  try:
+    files = ("video", "json", *(("out",) if args.command == "solve" else ()))
+    for option in files:
+      target = getattr(args, option, None)
+      if target is not None:
+        options.output_file(target, f"--{option}")
+    return int(subcommand(args.command).run(args, reporter))
+  except ValidationError as e:
+    reporter.end_line()
+    print(f"fqi-mujoco {args.command}: error: {_as_options(str(e), args)}", file=sys.stderr)
+    details = getattr(e, "details", "")  # An entry's own traceback frames (`EntryError`).
+    if details:
+      print(details, end="" if details.endswith("\n") else "\n", file=sys.stderr)
+    return 2
+  except KeyboardInterrupt:
+    reporter.end_line()
+    print(f"fqi-mujoco {args.command}: interrupted; {_what_is_complete(args)}", file=sys.stderr)
+    return 130
+  except BaseException:
+    reporter.end_line()  # A bug's traceback starts on a line of its own, below any bar.
+    raise
+
+
+def _as_options(message: str, args: argparse.Namespace) -> str:
+  """The message with a leading Python parameter name (`velocity_bounds must ...`) written
+  as the option the user typed (`--velocity-bounds must ...`)."""
+  first = message.split(" ", 1)[0]
+  if first in vars(args) and first not in ("command", "study"):
+    return "--" + first.replace("_", "-") + message[len(first) :]
+  return message
+
+
+def _what_is_complete(args: argparse.Namespace) -> str:
+  """What an interrupted run left: the folder's state, by the subcommand's manifest."""
+  manifest = subcommand(args.command).MANIFEST
+  if manifest is None:
+    return "every file is written atomically, so each output is complete or was not written"
+  out = pathlib.Path(args.out)
+  kept = (
+    f"; the finished cells are kept in {str(out.parent / f'.{out.name}.partial')!r}, and a "
+    f"rerun resumes from them"
+    if args.command != "reproduce"
+    else ""
+  )
+  if (out / manifest).is_file():
+    return (
+      f"{args.out!r} holds a complete run, never a mix of two (its {manifest} lists every "
+      f"file with its SHA-256){kept}"
+    )
+  return f"{args.out!r} was not written{kept}"
+
+
+if __name__ == "__main__":
+  sys.exit(main())

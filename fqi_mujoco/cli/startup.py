@@ -1,0 +1,94 @@
+"""The process's start-up, in one named step: everything done once, before a command runs.
+
+The steps, in order, and why each is here rather than in the code that benefits:
+1. Garbage collection waits until the start-up imports are done, then they are frozen:
+   the imports allocate about a million long-lived objects, and collecting among them
+   is wasted work (the benchmark's end-to-end figure shows the start-up's share).
+2. The OpenGL backend is chosen, before mujoco is imported (it reads MUJOCO_GL once).
+3. The umask is read, once, before any thread writes a file (see `storage.atomic`).
+4. SIGTERM is made to act as Ctrl-C, so a terminated run cleans up the same way.
+5. The heavy modules are imported.
+6. A second thread loads numba's machine code for the sweeps and imports matplotlib, while
+   the main thread builds the model with the GIL released.
+7. Python warnings (a model whose next states leave the partition's bounds) print as one
+   line, "warning: ...", like the command line's own.
+"""
+
+from collections.abc import Callable
+import contextlib
+import gc
+import importlib
+import signal
+import sys
+import threading
+from types import FrameType
+from typing import TextIO
+import warnings
+
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
+
+
+def _one_line_warning(
+  message: Warning | str,
+  category: type[Warning],
+  filename: str,
+  lineno: int,
+  file: TextIO | None = None,
+  line: str | None = None,
+) -> None:
+  del category, filename, lineno, line
+  print(f"warning: {message}", file=file or sys.stderr, flush=True)
+
+
+def _terminate_as_interrupt(signum: int, frame: FrameType | None) -> None:
+  del signum, frame
+  raise KeyboardInterrupt
+
+
+def _warm_up_reproduce() -> None:
+  """What `reproduce` needs after the model build: the sweep kernels and matplotlib."""
+  from fqi_mujoco.algorithm import sweeps  # noqa: PLC0415
+  from fqi_mujoco.problems import paper_setup  # noqa: PLC0415
+
+  # A failure here (an unwritable kernel cache) is reported by the main thread's own call.
+  with contextlib.suppress(Exception):
+    sweeps.kernels(paper_setup.N_ACTIONS)
+  importlib.import_module("fqi_mujoco.rendering.figures")
+
+
+_WARM_UPS: dict[str, Callable[[], None]] = {"reproduce": _warm_up_reproduce}
+
+
+def prepare(*, command: str, rendering: bool, log: Callable[[str], object]) -> None:
+  """Runs the start-up steps for `command`.
+
+  Args:
+    command: the subcommand's name (decides what the second thread prepares).
+    rendering: whether the command renders (decides the GL backend).
+    log: where notes go (a GL fallback).
+
+  Raises:
+    NoGLBackendError: (a ValidationError) no usable GL backend for a rendering command, or
+      a MUJOCO_GL that names none.
+  """
+  gc.disable()
+  try:
+    from fqi_mujoco.rendering import gl_backend  # noqa: PLC0415  # Before mujoco loads.
+
+    gl_backend.select(rendering=rendering, log=log)
+    from fqi_mujoco.storage import atomic  # noqa: PLC0415
+
+    atomic.file_mode()
+    signal.signal(signal.SIGTERM, _terminate_as_interrupt)
+    warnings.showwarning = _one_line_warning
+    from fqi_mujoco.cli import subcommands  # noqa: PLC0415
+
+    for command in subcommands.SUBCOMMANDS:
+      subcommands.subcommand(command)
+    warm_up = _WARM_UPS.get(command)
+    if warm_up is not None:
+      # A daemon: a usage error then exits at once instead of waiting for it.
+      threading.Thread(target=warm_up, name="fqi-warm-up", daemon=True).start()
+    gc.freeze()
+  finally:
+    gc.enable()

@@ -1,0 +1,67 @@
+"""`fqi-mujoco tune`: its options, its run and what it writes."""
+
+import argparse
+import pathlib
+from typing import Any
+
+from fqi_mujoco.cli import options
+from fqi_mujoco.cli.reporter import Reporter
+
+MANIFEST = None
+RENDERS = "never"  # When it renders: "never", "always", unless "no-video", with "video".
+
+
+def add(sub: Any) -> None:
+  """The `tune` subcommand's options."""
+  from fqi_mujoco import controllers  # noqa: PLC0415  # After start-up.
+  from fqi_mujoco.studies import tuning  # noqa: PLC0415  # After start-up.
+
+  p = sub.add_parser(
+    "tune", help="a baseline's tuning sweep, scored on the tuning seeds and starts only"
+  )
+  p.add_argument("entry", choices=sorted(tuning.GRIDS), help="the entry whose grid is swept")
+  p.add_argument(
+    "--problems",
+    default=None,
+    metavar="DOMAIN/TASK,...",
+    help="a subset of the entry's tuning problems (default all of them)",
+  )
+  p.add_argument(
+    "--settings",
+    type=options.ints_where(lambda v: v >= 0, "indices >= 0"),
+    default=None,
+    metavar="I,...",
+    help="a subset of the grid's settings, by index (default all): splits a sweep across processes",
+  )
+  p.add_argument(
+    "--models",
+    type=options.directory,
+    default=None,
+    metavar="DIR",
+    help="sac: the folder its trained models are kept in, so a sweep resumes (default a "
+    "temporary one)",
+  )
+  p.add_argument(
+    "--train-steps",
+    type=options.positive_int,
+    default=None,
+    help=f"sac: the training budget, environment steps (default "
+    f"{controllers.DEFAULT_TRAIN_STEPS}, the benchmark's)",
+  )
+  options.quiet(p)
+
+
+def run(args: argparse.Namespace, reporter: Reporter) -> int:
+  from fqi_mujoco.studies import tuning  # noqa: PLC0415  # scipy: only for this command.
+
+  table = tuning.sweep(
+    args.entry,
+    problem_names=None if args.problems is None else args.problems.split(","),
+    setting_indices=args.settings,
+    models=None if args.models is None else pathlib.Path(args.models),
+    train_steps=args.train_steps,
+    log=reporter.log,
+  )
+  reporter.end_line()
+  print(table)
+  return 0

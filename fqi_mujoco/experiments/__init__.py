@@ -1,1 +1,0 @@
-"""Experiments built from the layers below: the paper's setup and its reproduction."""

@@ -1,0 +1,42 @@
+"""Problems: the one home of what the project knows about a task.
+
+A registered problem (`registry`) carries the task's environment and partition, its
+evaluation protocol, its planning goal for model-based entries, its per-entry presets and
+its Gymnasium id. Beside it: the environments' one loader (`environments`), the paper's
+settings (`paper_setup`), success rules (`success`), planning goals (`goals`), the suite's
+rewards as functions of a batch of states (`suite_rewards`), the model parameters the
+robustness criteria scale (`model_parameters`), and fuzzy Q-iteration applied to a
+problem (`solving`).
+"""
+
+from fqi_mujoco.problems.protocol import Protocol
+from fqi_mujoco.problems.registry import (
+  PROBLEMS,
+  Problem,
+  ad_hoc,
+  arm_problem,
+  get,
+  named,
+  names,
+  on_register,
+  register,
+  unregister,
+  with_arm_options,
+)
+from fqi_mujoco.problems.success import Success
+
+__all__ = [
+  "PROBLEMS",
+  "Problem",
+  "Protocol",
+  "Success",
+  "ad_hoc",
+  "arm_problem",
+  "get",
+  "named",
+  "names",
+  "on_register",
+  "register",
+  "unregister",
+  "with_arm_options",
+]

@@ -1,0 +1,155 @@
+"""What a model-based baseline needs to know of a task beyond its MuJoCo model.
+
+LQR needs the equilibrium to regulate to, which of the state's entries are angles (their
+error wraps around the circle), and its weights; a sampling planner needs a cost to rank
+rollouts by. Both are the baselines' own choices, documented here and chosen by the
+tuning sweep in the README, never the task's reward read from the plant: every entry is
+scored by the task's own reward. Keyed by the MJCF model's name, so an entry finds its
+task's spec from the model it copies in `prepare`.
+"""
+
+from collections.abc import Callable
+import dataclasses
+
+from dm_control.utils import rewards
+import numpy as np
+
+from fqi_mujoco.errors import ValidationError
+
+__all__ = ["Goal", "GOALS", "goal_of", "wrapped_error"]
+
+# cost(states (n, D) after each control step, controls (n, nu)) -> (n,), lower is better.
+PlanningCost = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclasses.dataclass(frozen=True)
+class Goal:
+  """A task's equilibrium and the baselines' weights about it.
+
+  Attributes:
+    state: (D,) the equilibrium (qpos then qvel); u = 0 holds it.
+    angles: indices of the state entries that are angles (their error is wrapped).
+    q, r: the LQR weights, the diagonals of Q (D,) and R (nu,).
+    planning_cost: the sampling planner's running cost.
+    description: what the planning cost is, for the README and the report.
+  """
+
+  state: tuple[float, ...]
+  angles: tuple[int, ...]
+  q: tuple[float, ...]
+  r: tuple[float, ...]
+  planning_cost: PlanningCost
+  description: str
+
+
+def wrapped_error(states: np.ndarray, goal: Goal) -> np.ndarray:
+  """(..., D) states - goal, with angle entries wrapped to [-pi, pi)."""
+  error = np.asarray(states, dtype=float) - np.asarray(goal.state)
+  for i in goal.angles:
+    error[..., i] = (error[..., i] + np.pi) % (2 * np.pi) - np.pi
+  return error
+
+
+def _quadratic(
+  weights: tuple[float, ...],
+  control_weight: float,
+  goal_state: tuple[float, ...],
+  angles: tuple[int, ...],
+) -> PlanningCost:
+  w = np.asarray(weights)
+
+  def cost(states: np.ndarray, controls: np.ndarray) -> np.ndarray:
+    error = np.asarray(states, dtype=float) - np.asarray(goal_state)
+    for i in angles:
+      error[:, i] = (error[:, i] + np.pi) % (2 * np.pi) - np.pi
+    return (error**2 * w).sum(axis=1) + control_weight * (controls**2).sum(axis=1)
+
+  return cost
+
+
+def _upright(velocity_weight: float, control_weight: float, n_angles: int) -> PlanningCost:
+  """sum over the chain of (1 - cos) of each link's absolute angle, plus small terms."""
+
+  def cost(states: np.ndarray, controls: np.ndarray) -> np.ndarray:
+    absolute = np.cumsum(states[:, :n_angles], axis=1)
+    velocities = states[:, n_angles:]
+    return (
+      (1 - np.cos(absolute)).sum(axis=1)
+      + velocity_weight * (velocities**2).sum(axis=1)
+      + control_weight * (controls**2).sum(axis=1)
+    )
+
+  return cost
+
+
+def _cartpole_cost(states: np.ndarray, controls: np.ndarray) -> np.ndarray:
+  """Minus the suite's smooth cartpole reward, written from the state (cos of the hinge)."""
+  x, theta, w = states[:, 0], states[:, 1], states[:, 3]
+  upright = (np.cos(theta) + 1) / 2
+  centered = (1 + rewards.tolerance(x, margin=2)) / 2
+  small_control = (
+    4 + rewards.tolerance(controls[:, 0], margin=1, value_at_margin=0, sigmoid="quadratic")
+  ) / 5
+  small_velocity = (1 + rewards.tolerance(w, margin=5)) / 2
+  return -(upright * centered * small_control * small_velocity)
+
+
+_ARM_Q = (1.0, 1.0, 0.05, 0.05)  # The study's quadratic reward: angles, then 0.05 velocities.
+
+GOALS: dict[str, Goal] = {
+  "two_link_arm": Goal(
+    state=(0.0, 0.0, 0.0, 0.0),
+    angles=(0, 1),
+    q=_ARM_Q,
+    r=(0.1, 0.1),
+    planning_cost=_quadratic(_ARM_Q, 0.0, (0.0, 0.0, 0.0, 0.0), (0, 1)),
+    description="a1^2 + a2^2 + 0.05 (a1'^2 + a2'^2), angles wrapped (the study's quadratic)",
+  ),
+  "cart-pole": Goal(
+    state=(0.0, 0.0, 0.0, 0.0),
+    angles=(1,),
+    q=(1.0, 10.0, 0.1, 0.1),
+    r=(0.1,),
+    planning_cost=_cartpole_cost,
+    description="minus the suite's smooth reward (upright x centred x small control x small "
+    "velocity), from the state",
+  ),
+  "planar point mass": Goal(
+    state=(0.0, 0.0, 0.0, 0.0),
+    angles=(),
+    q=(100.0, 100.0, 1.0, 1.0),
+    r=(0.1, 0.1),
+    planning_cost=_quadratic((100.0, 100.0, 1.0, 1.0), 0.1, (0.0, 0.0, 0.0, 0.0), ()),
+    description="100 |p|^2 + |p'|^2 + 0.1 |u|^2 (the target is at the origin)",
+  ),
+  "pendulum": Goal(
+    state=(0.0, 0.0),
+    angles=(0,),
+    q=(10.0, 0.1),
+    r=(0.1,),
+    planning_cost=_upright(0.01, 0.001, 1),
+    description="(1 - cos hinge) + 0.01 hinge'^2 + 0.001 u^2",
+  ),
+  "acrobot": Goal(
+    state=(0.0, 0.0, 0.0, 0.0),
+    angles=(0, 1),
+    q=(10.0, 10.0, 0.1, 0.1),
+    r=(0.1,),
+    planning_cost=_upright(0.001, 0.001, 2),
+    description="(1 - cos a1) + (1 - cos(a1 + a2)) + 0.001 (|a'|^2 + u^2): both links up",
+  ),
+}
+
+
+def goal_of(model_name: str) -> Goal:
+  """The Goal of a task's MJCF model.
+
+  Raises:
+    ValidationError: no goal is written for the model (the message lists those that are).
+  """
+  if model_name not in GOALS:
+    raise ValidationError(
+      f"no goal is written for the model {model_name!r} (known: {sorted(GOALS)}); add one to "
+      f"fqi_mujoco/problems/goals.py"
+    )
+  return GOALS[model_name]

@@ -1,0 +1,87 @@
+"""Solving a problem: its environment, the model built from it, and the problem's solver.
+
+The registry of problems (`problems`) says what to solve; this is the one pipeline that
+solves it, for the command line's `solve`, the leaderboard's cells and the benchmark's
+fuzzy Q-iteration entries.
+"""
+
+from collections.abc import Callable
+import dataclasses
+import os
+import pathlib
+import time
+
+from dm_control.rl import control
+
+from fqi_mujoco.algorithm import builder, fuzzy_model, q_iteration, relabel
+from fqi_mujoco.problems import Problem, suite_rewards
+from fqi_mujoco.storage import saved_model
+
+__all__ = ["Solved", "solve"]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Solved:
+  """A problem solved: its environment, partition, model and solver result, with timings."""
+
+  problem: Problem
+  env: control.Environment
+  model: fuzzy_model.FuzzyModel
+  result: q_iteration.QIterationResult
+  build_seconds: float
+  solve_seconds: float
+
+  def save(self, path: str | os.PathLike[str]) -> pathlib.Path:
+    """Writes the solution as a saved model (`storage.saved_model`) for its own task."""
+    return saved_model.save_result(
+      path,
+      self.result,
+      self.model,
+      domain=self.problem.domain,
+      task=self.problem.task,
+      task_kwargs=dict(self.problem.task_kwargs),
+      env=self.env,
+    )
+
+
+def solve(
+  problem: Problem,
+  *,
+  progress: Callable[[str, int, int | None], object] = lambda *_: None,
+  model: fuzzy_model.FuzzyModel | None = None,
+  env: control.Environment | None = None,
+) -> Solved:
+  """Builds the problem's model (unless given one) and solves it with its solver.
+
+  Args:
+    problem: what to solve.
+    progress: called as progress(stage, done, total or None).
+    model: a model built for the same physics, partition and action repeat (another task
+      of the same domain): its transitions are kept and only its rewards recomputed.
+    env: the problem's environment to build on (default a fresh `problem.environment()`),
+      e.g. the nominal environment a benchmark entry is prepared on.
+  """
+  env = problem.environment() if env is None else env
+  start = time.perf_counter()
+  rewards = suite_rewards.batch_rewards(problem.domain, problem.task, env)
+  if model is None:
+    model = builder.build_model(
+      env,
+      problem.partition(env),
+      problem.actions(env),
+      action_repeat=problem.action_repeat,
+      rewards=rewards,
+      progress=lambda d, n: progress("model", d, n),
+    )
+  else:
+    model = relabel.relabel_rewards(model, env, rewards=rewards)
+  build = time.perf_counter() - start
+  result = q_iteration.q_iteration(
+    model,
+    algorithm=problem.algorithm,
+    gamma=problem.gamma,
+    eps=problem.eps,
+    max_iterations=problem.max_iterations,
+    callback=lambda l, _: progress(problem.algorithm.value, l, None),
+  )
+  return Solved(problem, env, model, result, build, result.solve_seconds)

@@ -1,0 +1,245 @@
+"""The controllers benchmark: every entry scored on every problem by one protocol.
+
+A grid of cells, one per (entry, problem), run by the shared cell runner (`cells`), locally
+or on Ray, resumable: each cell prepares a fresh controller on the problem's nominal
+environment, scores it (`scoring`) and keeps its first episode's trajectory for the video.
+Then the table, two plots (each entry's interquartile mean with its interval per problem;
+return against compute), one video per cell and an offline page (`index.html`) are written,
+and the folder is committed whole (`storage.results_dir`: benchmark.json is the manifest).
+"""
+
+from collections.abc import Callable, Sequence
+import dataclasses
+import pathlib
+from typing import Any
+
+from fqi_mujoco import controllers
+from fqi_mujoco.controllers.contract import in_context
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.problems import Problem
+from fqi_mujoco.runner import cells
+from fqi_mujoco.storage import json_file, markdown, provenance, trajectory_files
+from fqi_mujoco.storage.results_dir import ResultsDirectory
+from fqi_mujoco.studies import evaluation, scoring
+
+__all__ = ["run", "markdown_table", "BENCHMARK_JSON"]
+
+BENCHMARK_JSON = "benchmark.json"
+# The entries run when none are named: every built-in that needs no optional extra.
+DEFAULT_CONTROLLERS = ("fqi", "fqi-greedy", "lqr", "mpc")
+# Each cell's first episode is kept and filmed up to here: the arm's whole 10 s episode,
+# its final second (the success window) included.
+_VIDEO_SECONDS = 10.0
+
+
+@dataclasses.dataclass(frozen=True)
+class EntryCell:
+  """One entry on one problem."""
+
+  controller: str
+  problem: Problem
+  episodes: int
+  seed: int
+  starts: int | None
+  root: str
+  train_steps: int = controllers.DEFAULT_TRAIN_STEPS
+  train_seed: int = 0
+  # Where trained models may be reused from: not a setting, since a reused model was
+  # trained with the same settings (its record is checked) and training is seeded.
+  reuse: str | None = None
+
+  @property
+  def key(self) -> str:
+    return f"{controllers.file_name(self.controller)}--{self.problem.domain}-{self.problem.task}"
+
+  def settings(self) -> dict[str, Any]:
+    entry = controllers.entry(self.controller)
+    return {
+      "controller": self.controller,
+      # What decides the entry's results: its code's version or source (`entries`).
+      "entry": entry.identity,
+      "problem": self.problem.settings(),
+      "episodes": self.episodes,
+      "seed": self.seed,
+      "starts": self.starts,
+      # Only a learned entry's result depends on the budget; the others' cells are kept.
+      **({"train_steps": self.train_steps, "train_seed": self.train_seed} if entry.learned else {}),
+    }
+
+  def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
+    log(f"preparing {self.controller} on {self.problem.name}")
+    root = pathlib.Path(self.root)
+    options = controllers.EntryOptions(
+      self.train_steps,
+      models=root / "models",
+      train_seed=self.train_seed,
+      log=log,
+      reuse=None if self.reuse is None else pathlib.Path(self.reuse),
+    )
+    entry = controllers.entry(self.controller)
+    with in_context(entry.name, self.problem.name):
+      made = entry.make(self.problem, options)
+    row, first = scoring.score_controller(
+      made, self.problem, episodes=self.episodes, seed=self.seed, starts=self.starts
+    )
+    trajectory_file = f"trajectories/{self.key}.npz"
+    path = root / trajectory_file
+    path.parent.mkdir(parents=True, exist_ok=True)
+    trajectory_files.save(path, first.head(_VIDEO_SECONDS))
+    # A learned entry's saved model and its record, and its learning curve for the plot.
+    files = [str(f.relative_to(root)) for f in getattr(made.controller, "files", list)()]
+    curve = getattr(made.controller, "curve", None)
+    if curve is not None:
+      row["learning_curve"] = dataclasses.asdict(curve.thinned())
+    return {
+      "row": {"controller": self.controller, **row},
+      cells.OUTPUTS: [trajectory_file, *files],
+    }
+
+
+_HEADER = (
+  "controller | problem | mean | min | IQM [95% CI] | success | offline s | offline transitions"
+  " | online ms (median / p99) | physics steps per control step"
+)
+
+
+def _table_cells(rows: Sequence[dict[str, Any]]) -> list[tuple[str, ...]]:
+  """Each row's formatted cells, under _HEADER: the markdown table's and the page's."""
+  return [
+    (
+      r["controller"],
+      r["problem"],
+      f"{r['mean']:.1f}",
+      f"{r['min']:.1f}",
+      f"{r['iqm']:.1f} [{r['ci95'][0]:.1f}, {r['ci95'][1]:.1f}]",
+      f"{r['successes']}/{len(r['starts'])}" if "starts" in r else "",
+      f"{r['offline_s']:.1f}",
+      f"{r['offline_transitions']:,}",
+      f"{r['online_ms_median']:.2f} / {r['online_ms_p99']:.2f}",
+      f"{r['online_steps_per_control_step']:,}",
+    )
+    for r in rows
+  ]
+
+
+def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
+  """The benchmark as a markdown table, one row per (entry, problem)."""
+  return markdown.table(_HEADER, _table_cells(rows))
+
+
+def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
+  from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
+
+  trajectory = trajectory_files.load(results.root / f"trajectories/{cell.key}.npz")
+  env = cell.problem.environment()
+  fps = 1.0 / env.control_timestep()
+  while fps > 30:  # A frame every few control steps, a whole number of physics steps.
+    fps /= 2
+  settings = video.VideoSettings(width=320, height=240, fps=fps)
+  return video.render_trajectory(env, trajectory, results.path(f"videos/{cell.key}.mp4"), settings)
+
+
+def run(
+  out: pathlib.Path,
+  *,
+  entries: Sequence[str] = DEFAULT_CONTROLLERS,
+  chosen: Sequence[Problem],
+  episodes: int = 10,
+  seed: int = 100,
+  starts: int | None = None,
+  videos: bool = True,
+  train_steps: int = controllers.DEFAULT_TRAIN_STEPS,
+  train_seed: int = 0,
+  models: pathlib.Path | None = None,
+  runner: cells.Runner = cells.Runner(),
+  option: str = "out",
+) -> dict[str, Any]:
+  """Scores every entry on every problem and writes the benchmark's folder.
+
+  `starts` is how many of a fixed-start problem's starts are run (None: all of them).
+  `models` is a folder of trained models to reuse (a tuning sweep's, another benchmark's
+  models/): a learned entry with a model there trained with its settings copies it into
+  OUT/models and loads it instead of training.
+
+  Raises:
+    ValidationError: an unknown entry, a problem or entry listed twice, bad counts, an
+      engine that cannot run, or a folder another run is writing into.
+  """
+  for what, names in (("controllers", list(entries)), ("problems", [p.name for p in chosen])):
+    if not names:
+      raise ValidationError(f"there must be at least one of the {what}")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+      raise ValidationError(f"{what} must be listed once each, got {', '.join(twice)} twice")
+  controllers.check_entries(entries, chosen)
+  if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
+    raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
+  if isinstance(train_seed, bool) or not isinstance(train_seed, int) or train_seed < 0:
+    raise ValidationError(f"train_seed must be a non-negative integer, got {train_seed!r}")
+  evaluation.check_protocol(episodes=episodes, seed=seed)
+  fixed = [len(p.protocol.starts) for p in chosen if p.protocol.fixed]
+  n_starts = min(fixed) if fixed else None
+  if (
+    starts is not None
+    and n_starts is not None
+    and (isinstance(starts, bool) or not isinstance(starts, int) or not 1 <= starts <= n_starts)
+  ):
+    raise ValidationError(f"starts must be an integer from 1 to {n_starts}, got {starts!r}")
+  if models is not None and not models.is_dir():
+    raise ValidationError(f"models must be a folder of trained models, got {str(models)!r}")
+  runner.check()
+  with ResultsDirectory(out, option=option, manifest=BENCHMARK_JSON, resumable=True) as results:
+    root = results.root
+    grid = [
+      EntryCell(
+        e,
+        p,
+        episodes,
+        seed,
+        starts,
+        str(root),
+        train_steps,
+        train_seed,
+        None if models is None else str(models.resolve()),
+      )
+      for p in chosen
+      for e in entries
+    ]
+    outcome = runner.run(grid, store=root / "cells", root=root)
+    rows = [result["row"] for result in outcome]
+    for cell, result in zip(grid, outcome):
+      results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
+      for name in result[cells.OUTPUTS]:
+        results.add(name.removesuffix(".npz"), root / name)
+    from fqi_mujoco.rendering import benchmark_page as page  # noqa: PLC0415
+    from fqi_mujoco.rendering import charts  # noqa: PLC0415
+
+    results.add("returns", charts.benchmark_returns_figure(rows, results.path("returns.png")))
+    results.add("compute", charts.compute_figure(rows, results.path("compute.png")))
+    learned = [r for r in rows if "learning_curve" in r]
+    if learned:
+      results.add(
+        "learning_curves", charts.learning_curves_figure(learned, results.path("learning.png"))
+      )
+    json_file.write_text(results.path("benchmark.md"), markdown_table(rows))
+    results.add("table", results.path("benchmark.md"))
+    clips: dict[str, str] = {}
+    if videos:
+      for cell in grid:
+        runner.log(f"video: {cell.key}")
+        results.add(f"videos/{cell.key}", _video(cell, results))
+        clips[f"{cell.controller} on {cell.problem.name}"] = f"videos/{cell.key}.mp4"
+    protocol = page.protocol_line(episodes=episodes, seed=seed, rows=rows)
+    text = page.page(_HEADER.split(" | "), _table_cells(rows), clips, bool(learned), protocol)
+    json_file.write_text(results.path("index.html"), text)
+    results.add("page", results.path("index.html"))
+    payload = {
+      "protocol": scoring.__doc__,
+      "episodes": episodes,
+      "seed": seed,
+      "starts": starts,
+      "rows": rows,
+      "versions": provenance.versions(),
+    }
+    results.commit(payload)
+  return {**payload, "files": results.files}

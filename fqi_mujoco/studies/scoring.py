@@ -1,0 +1,238 @@
+"""Scoring a controller: one protocol for every entry of the benchmark.
+
+- The runs are the problem's protocol's (`problems.protocol`): on a suite task episode k
+  in a fresh environment seeded `random = seed + k`, from the task's own start, at its own
+  control rate, scored by the undiscounted sum of its rewards; on the arm the paper's x0
+  and the study's 30 rest starts, 10 s each, scored by the discounted box return
+  sum_k 0.98^k r_{k+1} (eq. 14), success being in the goal box for the whole final
+  second, with Real AI Gym's criteria of each run beside it.
+- Every score reports the mean, the minimum and the interquartile mean with its 95%
+  bootstrap interval (rliable's statistic on one task, where the stratified bootstrap is
+  the plain one over episodes: `scipy.stats.bootstrap`, percentile method, 2,000
+  resamples, seed 0).
+- Compute: the preparation's wall seconds, its simulator transitions and the process's
+  peak memory after it, and each control step's wall time (median, 99th percentile).
+- Every action is checked by the control loop (`algorithm.action_check`): one that is not
+  a finite array of the actuators' shape stops the run with an error naming the entry,
+  the problem, the episode or start and the control step; one outside the actuators'
+  range is clipped to it, as the actuator would, and counted (`clipped_steps`).
+
+The controller sees the observed (qpos, qvel), read by this runner from the plant's
+physics after each step, as a sensor would report it; it never reads the plant itself.
+"""
+
+from collections.abc import Callable
+import dataclasses
+import resource
+import time
+from typing import Any
+
+import numpy as np
+import scipy.stats
+
+from fqi_mujoco.algorithm import closed_loop, state
+from fqi_mujoco.controllers.contract import Checked, in_context
+from fqi_mujoco.controllers.entries import Entry, as_entry
+from fqi_mujoco.controllers.interface import EntryOptions, Preparation
+from fqi_mujoco.problems import Problem
+from fqi_mujoco.problems.protocol import Run, begin
+
+__all__ = ["score", "score_controller", "iqm_interval", "torque_criteria"]
+
+_BOOTSTRAP_RESAMPLES = 2000
+
+
+def iqm_interval(returns: np.ndarray) -> tuple[float, tuple[float, float]]:
+  """The interquartile mean of the returns and its 95% percentile-bootstrap interval."""
+  returns = np.asarray(returns, dtype=float)
+  iqm = float(scipy.stats.trim_mean(returns, 0.25))
+  if np.ptp(returns) == 0.0 or len(returns) < 2:
+    return iqm, (iqm, iqm)  # No spread to resample.
+  result = scipy.stats.bootstrap(
+    (returns,),
+    lambda x, axis: scipy.stats.trim_mean(x, 0.25, axis=axis),
+    n_resamples=_BOOTSTRAP_RESAMPLES,
+    confidence_level=0.95,
+    method="percentile",
+    random_state=np.random.default_rng(0),
+  )
+  interval = result.confidence_interval
+  return iqm, (float(interval.low), float(interval.high))
+
+
+def torque_criteria(trajectory: closed_loop.Trajectory, n_qpos: int) -> dict[str, float]:
+  """Real AI Gym's per-run criteria of a trajectory (actuators on the joints, gear 1).
+
+  max |tau|; integrated torque sum_k |tau_k| dt; torque cost sum_k tau_k' tau_k; torque
+  smoothness, the standard deviation of tau_{k+1} - tau_k; velocity cost
+  sum_k qdot_k' qdot_k over the visited states; and energy, sum_k |tau_k . qdot_k| dt
+  with qdot_k the mean of the step's end velocities: the mechanical work the motors did,
+  whichever its sign.
+  """
+  tau = trajectory.actions
+  dt = float(trajectory.times[1] - trajectory.times[0])
+  qdot = trajectory.states[:, n_qpos:]
+  mid = (qdot[:-1] + qdot[1:]) / 2
+  return {
+    "max_torque": float(np.abs(tau).max()),
+    "integrated_torque": float(np.abs(tau).sum() * dt),
+    "torque_cost": float((tau**2).sum()),
+    "torque_smoothness": float(np.std(np.diff(tau, axis=0))) if len(tau) > 1 else 0.0,
+    "velocity_cost": float((qdot**2).sum()),
+    "energy": float(np.abs((tau * mid).sum(axis=1)).sum() * dt),
+  }
+
+
+class _Timed:
+  """The controller with the wall time of each call recorded, ms."""
+
+  def __init__(self, controller: Checked):
+    self.controller = controller
+    self.ms: list[float] = []
+
+  def __call__(self, x: np.ndarray) -> np.ndarray:
+    start = time.perf_counter()
+    action = self.controller(x)
+    self.ms.append((time.perf_counter() - start) * 1e3)
+    return action
+
+
+@dataclasses.dataclass(frozen=True)
+class _Sensor:
+  """What the runner hands the controller each step: the plant's (qpos, qvel), read."""
+
+  physics: Any
+  controller: Callable[[np.ndarray], np.ndarray]
+
+  def __call__(self, time_step: Any) -> np.ndarray:
+    del time_step  # The controller sees the state, not the task's observation.
+    return self.controller(state.physics_state(self.physics))
+
+
+@dataclasses.dataclass(frozen=True)
+class _Runs:
+  returns: list[float]
+  first: closed_loop.Trajectory
+  starts: list[dict[str, Any]]
+  clipped_steps: int
+
+
+def _runs(timed: _Timed, problem: Problem, runs: list[Run]) -> _Runs:
+  """The protocol's runs of the controller; with fixed starts, a record of each."""
+  protocol = problem.protocol
+  returns, records, first, clipped = [], [], None, 0
+  for run in runs:
+    with in_context(timed.controller.name, f"{problem.name}, {run.label()}"):
+      env = problem.run_environment(run)
+      timed.controller.reset()
+      time_step, steps = begin(env, protocol, run)
+      sensor = _Sensor(env.physics, timed)
+      trajectory = closed_loop.run_steps(
+        env, sensor, time_step=time_step, steps=steps, gamma=protocol.gamma
+      )
+    returns.append(protocol.score(trajectory))
+    clipped += trajectory.clipped_steps
+    first = trajectory if first is None else first
+    if run.start is not None:
+      records.append(_start_record(problem, env, run, trajectory))
+  assert first is not None
+  return _Runs(returns, first, records, clipped)
+
+
+def _start_record(
+  problem: Problem, env: Any, run: Run, trajectory: closed_loop.Trajectory
+) -> dict[str, Any]:
+  """A fixed start's record: its success, when it reached the goal for good, its return,
+  its clipped steps and Real AI Gym's criteria."""
+  assert run.start is not None
+  return {
+    "x0": list(run.start),
+    "success": None if problem.success is None else problem.success.holds(trajectory.states, env),
+    "time_to_goal_s": trajectory.time_to_goal_s,
+    "discounted_return": trajectory.discounted_return,
+    "clipped_steps": trajectory.clipped_steps,
+    **torque_criteria(trajectory, env.physics.model.nq),
+  }
+
+
+def score(
+  controller: "str | Callable[..., Any] | Entry",
+  problem: Problem,
+  *,
+  episodes: int = 10,
+  seed: int = 100,
+  starts: int | None = None,
+  tuning: bool = False,
+  options: EntryOptions = EntryOptions(),
+) -> tuple[dict[str, Any], closed_loop.Trajectory]:
+  """Makes a fresh controller, prepares it on the problem's nominal environment, scores it.
+
+  Args:
+    controller: the entry: a registered name ("lqr"), "package.module:factory", or the
+      factory itself (`make()` or `make(problem, options)`: `controllers.interface`).
+    problem: what it is scored on (`problems.get`).
+    episodes: suite tasks: the episodes.
+    seed: suite tasks: the first episode's seed.
+    starts: with fixed starts (the arm): how many, first first (None: all of them).
+    tuning: run the protocol's tuning starts instead (none is among those it is scored
+      on); on a suite task the seeds say what is tuned on.
+    options: what a learned entry is told (its budget, seed, models folder).
+
+  Returns:
+    (row, the first episode's trajectory): the row holds the scores and the compute.
+
+  Raises:
+    EntryError: the entry broke its contract (a bad action, a factory that returned no
+      controller, settings JSON cannot hold) or its own code raised: one line naming the
+      entry, the problem, the episode or start and the control step.
+  """
+  entry = as_entry(controller)
+  with in_context(entry.name, problem.name):
+    made = entry.make(problem, options)
+  return score_controller(made, problem, episodes=episodes, seed=seed, starts=starts, tuning=tuning)
+
+
+def score_controller(
+  controller: Checked,
+  problem: Problem,
+  *,
+  episodes: int,
+  seed: int,
+  starts: int | None = None,
+  tuning: bool = False,
+) -> tuple[dict[str, Any], closed_loop.Trajectory]:
+  """`score` of a controller already made (`Entry.make`), not yet prepared."""
+  protocol = problem.protocol
+  pool = protocol.tuning_starts if tuning else protocol.starts
+  count = (len(pool) if starts is None else starts) if protocol.fixed else episodes
+  runs = protocol.runs(count=count, seed=seed, tuning=tuning)
+  start = time.perf_counter()
+  with in_context(controller.name, problem.name):
+    prepared: Preparation = controller.prepare(problem.environment())
+  offline_s = time.perf_counter() - start + prepared.earlier_offline_s
+  peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+  timed = _Timed(controller)
+  done = _runs(timed, problem, runs)
+  iqm, interval = iqm_interval(np.array(done.returns))
+  row: dict[str, Any] = {
+    "problem": problem.name,
+    "seeds": [] if protocol.fixed else [run.random for run in runs],
+    "returns": done.returns,
+    "mean": float(np.mean(done.returns)),
+    "min": float(np.min(done.returns)),
+    "iqm": iqm,
+    "ci95": list(interval),
+    "offline_s": offline_s,
+    "offline_transitions": prepared.offline_transitions,
+    "online_ms_median": float(np.median(timed.ms)),
+    "online_ms_p99": float(np.percentile(timed.ms, 99)),
+    "online_steps_per_control_step": prepared.online_steps_per_control_step,
+    "control_steps": len(timed.ms),
+    "clipped_steps": done.clipped_steps,
+    "peak_mb": peak_mb,
+    "settings": prepared.settings,
+  }
+  if protocol.fixed:
+    row["starts"] = done.starts
+    row["successes"] = sum(bool(s["success"]) for s in done.starts)
+  return row, done.first

@@ -1,0 +1,80 @@
+"""The `bench` command's report as the plain-text table it prints."""
+
+from typing import Any
+
+from fqi_mujoco.storage import markdown
+from fqi_mujoco.studies.speed import TARGETS
+
+__all__ = ["format_table"]
+
+
+def format_table(report: dict[str, Any]) -> str:
+  """The report as the plain-text table the command prints."""
+  b, s, e = report["build"], report["sweep"], report["end_to_end"]
+  t = TARGETS
+  lines = [
+    f"machine: {report['machine']['cpu']}, {report['machine']['cores']} cores; "
+    f"mujoco {report['machine']['mujoco']}, numba {report['machine']['numba']}",
+    "",
+    f"model building ({b['transitions']} transitions x {b['substeps']} substeps, "
+    f"{b['threads']} threads)",
+    f"  ours {b['build_s']:.3f} s | MuJoCo floor {b['floor_s']:.3f} s "
+    f"({b['mj_step_us']:.2f} us/step) | Python loop {b['python_loop_s']:.3f} s",
+    f"  build / floor = {b['build_over_floor']:.2f} (target <= {t['build_over_floor_max']})"
+    f" | loop / build = {b['loop_over_build']:.1f} (target >= {t['loop_over_build_min']})",
+    "one sweep",
+    f"  serial {s['serial_ms']:.2f} ms | parallel {s['parallel_ms']:.2f} ms | "
+    f"scipy {s['scipy_ms']:.2f} ms",
+    f"  serial / scipy = {s['serial_over_scipy']:.2f}, parallel / scipy = "
+    f"{s['parallel_over_scipy']:.2f} (target <= {t['sweep_over_scipy_max']})",
+    f"end to end: {e['command'].strip()}",
+    f"  {e['wall_s']:.2f} s wall (median of {e['runs']}; target <= "
+    f"{t['reproduce_wall_s_max']}) | {e['peak_mb']:.0f} MB peak (target <= "
+    f"{t['reproduce_peak_mb_max']:.0f})",
+    "growth",
+    markdown.table(
+      "sets | transitions | build s | us / transition | serial sweep ms | parallel sweep ms"
+      " | serial iterations | wall s | peak MB",
+      [
+        (
+          f"{g['sets']:,}",
+          f"{g['transitions']:,}",
+          f"{g['build_s']:.2f}",
+          f"{g['us_per_transition']:.1f}",
+          f"{g['serial_sweep_ms']:.2f}",
+          f"{g['parallel_sweep_ms']:.2f}",
+          g["iterations_to_eps"],
+          f"{g['wall_s']:.1f}",
+          f"{g['peak_mb']:,.0f}",
+        )
+        for g in report["growth"]
+      ],
+    ).rstrip(),
+    "growth, the two model layouts side by side (sweeps: median of 3 from zero)",
+    markdown.table(
+      "sets | bytes / transition csr | factored | serial sweep ms csr | factored"
+      " | parallel sweep ms csr | factored",
+      [
+        (
+          f"{g['sets']:,}",
+          f"{g['csr_bytes_per_transition']:.1f}",
+          f"{g['factored_bytes_per_transition']:.1f}",
+          f"{g['csr_serial_sweep_ms']:.2f}",
+          f"{g['factored_serial_sweep_ms']:.2f}",
+          f"{g['parallel_sweep_ms']:.2f}",
+          f"{g['factored_parallel_sweep_ms']:.2f}",
+        )
+        for g in report["growth"]
+      ],
+    ).rstrip(),
+  ]
+  u = report["suite_build"]
+  lines += [
+    f"suite model build: {u['problem']}, {u['transitions']} transitions",
+    f"  rollout alone {u['rollout_s']:.2f} s | with batch rewards {u['batch_build_s']:.2f} s "
+    f"({u['batch_over_rollout']:.2f}x; target <= {t['suite_build_over_rollout_max']}) | "
+    f"with get_reward {u['generic_build_s']:.2f} s ({u['generic_over_rollout']:.1f}x)",
+  ]
+  r = report["render"]
+  lines.append(f"rendering ({r['backend']}): {r['fps']:.1f} frames/s at {r['width']}x{r['height']}")
+  return "\n".join(lines)

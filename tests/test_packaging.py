@@ -12,6 +12,9 @@ import zipfile
 
 import pytest
 
+# End-to-end runs of many seconds each: outside the fast loop, in CI.
+pytestmark = pytest.mark.slow
+
 _REPO = pathlib.Path(__file__).resolve().parents[1]
 
 

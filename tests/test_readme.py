@@ -19,6 +19,7 @@ def test_own_model_example_needs_only_the_public_face():
   assert imports == ["from dm_control import suite", "import fqi_mujoco as fqi"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("index", range(len(_EXAMPLES)))
 def test_example_runs(index, tmp_path):
   # Each in its own interpreter, from another folder: nothing leaks between examples.

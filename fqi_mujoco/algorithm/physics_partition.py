@@ -102,6 +102,35 @@ def _per_dimension(value: Any, n: int, what: str) -> list[Any]:
   return list(value)
 
 
+def _range(
+  dim: Any, bound: float | None, position_bounds: Mapping[str, tuple[float, float]]
+) -> tuple[float, float, bool]:
+  """(low, high, cyclic) of a dimension's spaced cores: +-its velocity bound, the given
+  position bounds, the circle for a hinge, or the joint's range.
+
+  Raises:
+    ValidationError: a bad bound, or a slide without a range or given bounds.
+  """
+  if bound is not None:
+    if not (np.isfinite(bound) and bound > 0):
+      raise ValidationError(f"velocity_bounds: {dim.name} needs a positive bound, got {bound}")
+    low, high, cyclic = -bound, bound, False
+  elif dim.joint in position_bounds:
+    low, high = (float(v) for v in position_bounds[dim.joint])
+    cyclic = False
+  elif dim.period is not None:
+    low, high, cyclic = -np.pi, np.pi, True
+  elif dim.bounds is not None:
+    (low, high), cyclic = dim.bounds, False
+  else:
+    raise ValidationError(
+      f"joint {dim.joint!r} is a slide without a range: give its bounds in position_bounds"
+    )
+  if not (np.isfinite(low) and np.isfinite(high) and low < high):
+    raise ValidationError(f"{dim.name}: bounds must be finite with low < high, got ({low}, {high})")
+  return low, high, cyclic
+
+
 def partition_from_physics(
   physics: Any,
   *,
@@ -158,27 +187,9 @@ def partition_from_physics(
       continue
     if not (isinstance(size, (int, np.integer)) and size >= 2):
       raise ValidationError(f"sizes: {dim.name} needs at least 2 cores, got {size!r}")
-    if dim.velocity:
-      bound = float(v_bounds[k])
-      k += 1
-      if not (np.isfinite(bound) and bound > 0):
-        raise ValidationError(f"velocity_bounds: {dim.name} needs a positive bound, got {bound}")
-      low, high, cyclic = -bound, bound, False
-    elif dim.joint in position_bounds:
-      low, high = (float(v) for v in position_bounds[dim.joint])
-      cyclic = False
-    elif dim.period is not None:
-      low, high, cyclic = -np.pi, np.pi, True
-    elif dim.bounds is not None:
-      (low, high), cyclic = dim.bounds, False
-    else:
-      raise ValidationError(
-        f"joint {dim.joint!r} is a slide without a range: give its bounds in position_bounds"
-      )
-    if not (np.isfinite(low) and np.isfinite(high) and low < high):
-      raise ValidationError(
-        f"{dim.name}: bounds must be finite with low < high, got ({low}, {high})"
-      )
+    bound = float(v_bounds[k]) if dim.velocity else None
+    k += dim.velocity
+    low, high, cyclic = _range(dim, bound, position_bounds)
     period = dim.period if cyclic else None
     out.append(
       TriangularPartition(

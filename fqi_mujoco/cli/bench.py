@@ -9,6 +9,7 @@ from fqi_mujoco.cli.reporter import Reporter
 from fqi_mujoco.storage import json_file
 
 MANIFEST = None
+OPTION_NAMES = {"sizes": "--growth"}  # The library's parameters this command names otherwise.
 RENDERS = "always"  # When it renders: "never", "always", unless "no-video", with "video".
 
 
@@ -34,9 +35,7 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
   from fqi_mujoco.studies import speed, speed_table  # noqa: PLC0415  # scipy: only here.
 
   sizes = None if args.growth is None else args.growth.split(",")
-  report = speed.run(
-    quick=args.quick, sizes=sizes, repeats=args.repeats, log=reporter.log, option="--growth"
-  )
+  report = speed.run(quick=args.quick, sizes=sizes, repeats=args.repeats, log=reporter.log)
   print(speed_table.format_table(report))
   if args.json is not None:
     json_file.write_json(args.json, report)

@@ -75,11 +75,11 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
   from fqi_mujoco.studies import benchmark as benchmark_lib  # noqa: PLC0415
 
   chosen = options.chosen(args)
-  evaluation.check_protocol(episodes=args.episodes, seed=args.seed, names=options.PROTOCOL_OPTIONS)
+  evaluation.check_protocol(episodes=args.episodes, seed=args.seed)
   payload = benchmark_lib.run(
     pathlib.Path(args.out),
-    entries=[name for name in args.controllers.split(",") if name],
-    chosen=chosen,
+    controllers=[name for name in args.controllers.split(",") if name],
+    problems=chosen,
     episodes=args.episodes,
     seed=args.seed,
     starts=args.starts,

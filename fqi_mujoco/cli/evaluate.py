@@ -37,7 +37,7 @@ def add(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace, reporter: Reporter) -> int:
-  evaluation.check_protocol(episodes=args.episodes, seed=args.seed, names=options.PROTOCOL_OPTIONS)
+  evaluation.check_protocol(episodes=args.episodes, seed=args.seed)
   saved = saved_model.load(args.model)
   settings = options.video_settings(args)
   env = environments.load(

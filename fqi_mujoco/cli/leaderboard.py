@@ -36,12 +36,12 @@ def add(sub: Any) -> None:
 def run(args: argparse.Namespace, reporter: Reporter) -> int:
   chosen = options.chosen(args)
   episodes = args.episodes if args.episodes is not None else (1 if args.quick else 10)
-  evaluation.check_protocol(episodes=episodes, seed=args.seed, names=options.PROTOCOL_OPTIONS)
+  evaluation.check_protocol(episodes=episodes, seed=args.seed)
   if args.quick:
     chosen = [leaderboard_lib.quick_problem(p) for p in chosen]
   payload = leaderboard_lib.run(
     pathlib.Path(args.out),
-    chosen=chosen,
+    problems=chosen,
     episodes=episodes,
     seed=args.seed,
     videos=not args.no_video,

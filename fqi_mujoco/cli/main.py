@@ -17,6 +17,7 @@ chooses the GL backend first: MuJoCo reads MUJOCO_GL once, when it is first impo
 import argparse
 import os
 import pathlib
+import re
 import sys
 
 from fqi_mujoco import __version__
@@ -112,10 +113,33 @@ def main(argv: list[str] | None = None) -> int:
     raise
 
 
+# The library's parameters every grid command names otherwise.
+_COMMON_NAMES = {"ray_address": "--ray"}
+
+
 def _as_options(message: str, args: argparse.Namespace) -> str:
-  """The message with a leading Python parameter name (`velocity_bounds must ...`) written
-  as the option the user typed (`--velocity-bounds must ...`)."""
-  first = message.split(" ", 1)[0]
+  """The library's message, its parameter names written as the options the user typed.
+
+  A leading parameter of the command's (`episodes must ...`) becomes its option
+  (`--episodes must ...`); one with an underscore (`velocity_bounds`), or one the
+  subcommand names otherwise (its OPTION_NAMES: `angle_cores_deg` is `--angle-cores`),
+  becomes its option wherever it stands, and so does one in backticks (`episodes`), so
+  that no option name need appear below the command line.
+  """
+  aliases = {
+    **{k: "--" + k.replace("_", "-") for k in vars(args) if "_" in k},  # Unambiguous words.
+    **_COMMON_NAMES,
+    **getattr(subcommand(args.command), "OPTION_NAMES", {}),
+  }
+  for name, option in aliases.items():
+    message = re.sub(rf"(?<![\w-]){re.escape(name)}\b", option, message)
+  # A parameter named mid-message in backticks (`episodes`) is the command's option too.
+  message = re.sub(
+    r"`(\w+)`",
+    lambda m: "--" + m[1].replace("_", "-") if m[1] in vars(args) else m[0],
+    message,
+  )
+  first = message.split(" ", 1)[0].rstrip(":,")
   if first in vars(args) and first not in ("command", "study"):
     return "--" + first.replace("_", "-") + message[len(first) :]
   return message

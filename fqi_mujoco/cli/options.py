@@ -203,9 +203,6 @@ def grid_parser(sub: Any, name: str, text: str) -> argparse.ArgumentParser:
   return p
 
 
-PROTOCOL_OPTIONS = ("--episodes", "--seed")
-
-
 def table(rows: list[tuple[str, str]]) -> str:
   width = max(len(k) for k, _ in rows)
   return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)
@@ -221,7 +218,7 @@ def grid_options(args: argparse.Namespace, reporter: Reporter) -> dict[str, Any]
   runner = cells.Runner(
     engine=engine, ray_address=args.ray or None, log=reporter.log, progress=reporter.progress
   )
-  return {"runner": runner, "option": "--out"}
+  return {"runner": runner}
 
 
 def chosen(args: argparse.Namespace) -> list[problems.Problem]:

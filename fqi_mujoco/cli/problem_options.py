@@ -9,12 +9,6 @@ from fqi_mujoco.errors import ValidationError
 # The arm's own options, as its registration's `with_arm_options` calls them in messages.
 ARM_OPTIONS = ("--angle-cores", "--velocity-cores", "--goal-faces")
 
-OPTION_NAMES = {
-  "out": "--out",
-  "angle_cores_deg": "--angle-cores",
-  "velocity_cores_deg": "--velocity-cores",
-}
-
 
 def _base_problem(args: argparse.Namespace) -> problems.Problem:
   """The registered problem of --domain/--task (with the arm's own options, where given),
@@ -30,7 +24,6 @@ def _base_problem(args: argparse.Namespace) -> problems.Problem:
       angle_cores_deg=args.angle_cores,
       velocity_cores_deg=args.velocity_cores,
       goal_faces=args.goal_faces,
-      names=ARM_OPTIONS,
     )
   arm_options = (args.angle_cores, args.velocity_cores, args.goal_faces)
   given = [n for n, v in zip(ARM_OPTIONS, arm_options) if v is not None]

@@ -5,13 +5,14 @@ import pathlib
 import time
 from typing import Any
 
-from fqi_mujoco.cli import options, problem_options
+from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.studies import reproduce as repro
 from fqi_mujoco.tasks import two_link_arm
 
 MANIFEST = "results.json"
+OPTION_NAMES = {"angle_cores_deg": "--angle-cores", "velocity_cores_deg": "--velocity-cores"}
 RENDERS = "no-video"  # When it renders: "never", "always", unless "no-video", with "video".
 
 
@@ -60,7 +61,6 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
     log=reporter.log,
     warn=reporter.warn,
     progress=reporter.progress,
-    option_names=problem_options.OPTION_NAMES,
   )
   loop = results["closed_loop"]
   rows = [

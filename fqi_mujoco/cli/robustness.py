@@ -69,8 +69,8 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
   criteria = [name for name in args.criteria.split(",") if name]
   payload = robustness_lib.run(
     pathlib.Path(args.out),
-    entries=[name for name in args.controllers.split(",") if name],
-    chosen=chosen,
+    controllers=[name for name in args.controllers.split(",") if name],
+    problems=chosen,
     criteria=criteria,
     steps=args.steps,
     starts=args.starts,

@@ -8,12 +8,13 @@ from typing import Any
 from dm_control.rl import control
 import numpy as np
 
+from fqi_mujoco import problems, tasks
 from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.algorithm.policy import PolicyKind
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.problems import environments, paper_setup
+from fqi_mujoco.problems import environments
 from fqi_mujoco.storage import json_file, saved_model
 from fqi_mujoco.studies.reproduce import Settings
 
@@ -46,10 +47,12 @@ def add(sub: Any) -> None:
 def _start_state(args: argparse.Namespace, saved: saved_model.SavedModel) -> tuple[float, ...]:
   size = saved.partition.ndim
   if args.x0 is None:
-    if saved.domain != paper_setup.DOMAIN:
+    # A problem with fixed starts runs from its first (the arm's: Fig. 3's x0) by default.
+    registered = problems.PROBLEMS.get((saved.domain, saved.task))
+    if registered is None or not registered.protocol.fixed:
       names = ", ".join(d.name for d in saved.partition.dimensions)
       raise ValidationError(f"--x0 is needed for {saved.domain}: {size} numbers ({names})")
-    return tuple(paper_setup.X0)
+    return tuple(registered.protocol.starts[0])
   if len(args.x0) != size:
     names = ", ".join(d.name for d in saved.partition.dimensions)
     raise ValidationError(f"--x0 must have {size} numbers ({names}), got {len(args.x0)}")
@@ -60,8 +63,8 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
   saved = saved_model.load(args.model)
   x0 = _start_state(args, saved)
   task_kwargs: dict[str, object] = {**saved.task_kwargs, "time_limit": args.seconds}
-  if saved.domain == paper_setup.DOMAIN:
-    task_kwargs["initial_state"] = x0  # The arm's task checks x0 itself (|velocity| <= 2 pi).
+  if saved.domain in tasks.DOMAINS:
+    task_kwargs["initial_state"] = x0  # Our tasks check x0 themselves (the arm: |v| <= 2 pi).
   try:
     env = environments.load(saved.domain, saved.task, task_kwargs=task_kwargs)
   except ValidationError as e:

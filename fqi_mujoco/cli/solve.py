@@ -12,6 +12,7 @@ from fqi_mujoco.problems import solving
 from fqi_mujoco.tasks import two_link_arm
 
 MANIFEST = None
+OPTION_NAMES = {"angle_cores_deg": "--angle-cores", "velocity_cores_deg": "--velocity-cores"}
 RENDERS = "never"  # When it renders: "never", "always", unless "no-video", with "video".
 
 

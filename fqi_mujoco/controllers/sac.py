@@ -95,9 +95,7 @@ def check_available() -> None:
     ValidationError: Stable-Baselines3 or torch is not installed.
   """
   if not available():
-    raise ValidationError(
-      "--controllers sac needs Stable-Baselines3 and torch: pip install -e '.[rl]'"
-    )
+    raise ValidationError("sac needs Stable-Baselines3 and torch: pip install -e '.[rl]'")
 
 
 class _Progress:
@@ -259,7 +257,7 @@ class SoftActorCritic:
     if not loaded and not self.train:
       raise ValidationError(
         f"sac has no trained model of {self.problem.name} at {self.model_path}: train one with "
-        f"`fqi-mujoco benchmark --controllers sac` and give its models/ folder"
+        f"the benchmark's sac entry and give its models/ folder"
       )
     if not loaded:
       self._train()

@@ -44,9 +44,6 @@ FIG4_TOLERANCE = 1e-5  # Fig. 4's plotted tolerance on ||theta_l - theta*||_inf.
 def arm_cores(
   angle_cores_deg: Sequence[float] | np.ndarray = ANGLE_CORES_DEG,
   velocity_cores_deg: Sequence[float] | np.ndarray = VELOCITY_CORES_DEG,
-  *,
-  angle_option: str = "angle_cores_deg",
-  velocity_option: str = "velocity_cores_deg",
 ) -> tuple[tuple[str, tuple[float, ...]], ...]:
   """The arm's cores, checked and in radians, per joint dimension (qpos then qvel).
 
@@ -57,8 +54,6 @@ def arm_cores(
     angle_cores_deg: strictly increasing angle cores, deg, within one turn.
     velocity_cores_deg: strictly increasing velocity cores, deg/s, within the arm's
       velocity bound +-360 deg/s (the saturation), which the outer cores may reach.
-    angle_option, velocity_option: the names errors report (the command line passes its
-      option names), in the units the cores were given in.
 
   Returns:
     ((joint, cores), ...) for shoulder, elbow, shoulder', elbow' (rad, rad/s).
@@ -68,8 +63,8 @@ def arm_cores(
   """
   angles = np.asarray(angle_cores_deg, dtype=float)
   velocities = np.asarray(velocity_cores_deg, dtype=float)
-  _check_cores(angles, angle_option, "deg", period=360.0)
-  _check_cores(velocities, velocity_option, "deg/s", bound=_MAX_VELOCITY_DEG_S)
+  _check_cores(angles, "angle_cores_deg", "deg", period=360.0)
+  _check_cores(velocities, "velocity_cores_deg", "deg/s", bound=_MAX_VELOCITY_DEG_S)
   a = tuple(float(v) for v in np.deg2rad(angles))
   w = tuple(float(v) for v in np.deg2rad(velocities))
   return (("shoulder", a), ("elbow", a), ("shoulder'", w), ("elbow'", w))
@@ -78,17 +73,12 @@ def arm_cores(
 def arm_partition(
   angle_cores_deg: Sequence[float] | np.ndarray = ANGLE_CORES_DEG,
   velocity_cores_deg: Sequence[float] | np.ndarray = VELOCITY_CORES_DEG,
-  *,
-  angle_option: str = "angle_cores_deg",
-  velocity_option: str = "velocity_cores_deg",
 ) -> ProductPartition:
   """The 4-D partition over [a1, a2, a1', a2']: cyclic angles, bounded velocities.
 
   Args and raises: as `arm_cores`.
   """
-  cores = arm_cores(
-    angle_cores_deg, velocity_cores_deg, angle_option=angle_option, velocity_option=velocity_option
-  )
+  cores = arm_cores(angle_cores_deg, velocity_cores_deg)
   names = ("a1", "a2", "a1'", "a2'")
   return ProductPartition(
     [

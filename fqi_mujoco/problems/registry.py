@@ -42,14 +42,9 @@ ARM_PROTOCOL = Protocol(
 def arm_problem(
   angle_cores_deg: Sequence[float] = paper_setup.ANGLE_CORES_DEG,
   velocity_cores_deg: Sequence[float] = paper_setup.VELOCITY_CORES_DEG,
-  *,
-  angle_option: str = "angle_cores_deg",
-  velocity_option: str = "velocity_cores_deg",
 ) -> Problem:
   """The arm's problem with these cores (default: the paper's, Section VI)."""
-  cores = paper_setup.arm_cores(
-    angle_cores_deg, velocity_cores_deg, angle_option=angle_option, velocity_option=velocity_option
-  )
+  cores = paper_setup.arm_cores(angle_cores_deg, velocity_cores_deg)
   return Problem(
     paper_setup.DOMAIN,
     paper_setup.TASK,
@@ -72,17 +67,14 @@ def with_arm_options(
   angle_cores_deg: Sequence[float] | None = None,
   velocity_cores_deg: Sequence[float] | None = None,
   goal_faces: str | None = None,
-  names: Sequence[str] = ("angle_cores_deg", "velocity_cores_deg", "goal_faces"),
 ) -> Problem:
   """The problem with the arm's own options applied: its cores in degrees (the paper's
   where one is not given) and which of its goal box's faces are inside.
 
-  Args:
-    names: how messages call the three options (the command line's names).
-
   Raises:
     ValidationError: an option given for a problem that is not the arm, or bad cores.
   """
+  names = ("angle_cores_deg", "velocity_cores_deg", "goal_faces")
   given = [n for n, v in zip(names, (angle_cores_deg, velocity_cores_deg, goal_faces)) if v]
   if not given:
     return problem
@@ -92,8 +84,6 @@ def with_arm_options(
     cores = arm_problem(
       angle_cores_deg or paper_setup.ANGLE_CORES_DEG,
       velocity_cores_deg or paper_setup.VELOCITY_CORES_DEG,
-      angle_option=names[0],
-      velocity_option=names[1],
     )
     problem = dataclasses.replace(problem, sizes=cores.sizes, cores=cores.cores)
   if goal_faces is not None:

@@ -79,7 +79,7 @@ def check_engine(engine: str, ray_address: str | None = None) -> None:
   if engine not in ("local", "ray"):
     raise ValidationError(f"engine must be 'local' or 'ray', got {engine!r}")
   if engine == "ray" and not ray_available():
-    raise ValidationError("Ray is not installed: pip install -e '.[ray]', or run without --ray")
+    raise ValidationError("engine 'ray' needs Ray, which is not installed: pip install -e '.[ray]'")
   if engine == "ray" and ray_address not in (None, "auto"):
     _check_reachable(ray_address)
 
@@ -221,12 +221,14 @@ def _check_reachable(address: str) -> None:
   except ValueError:
     host, port = None, None
   if not host or port is None:
-    raise ValidationError(f"--ray must be HOST:PORT, ray://HOST:PORT or auto, got {address!r}")
+    raise ValidationError(
+      f"ray_address must be HOST:PORT, ray://HOST:PORT or auto, got {address!r}"
+    )
   try:
     socket.create_connection((host, port), timeout=_CONNECT_TIMEOUT_S).close()
   except OSError as e:
     raise ValidationError(
-      f"--ray {address}: no Ray cluster answers there within {_CONNECT_TIMEOUT_S:g} s "
+      f"ray_address {address}: no Ray cluster answers there within {_CONNECT_TIMEOUT_S:g} s "
       f"({e.strerror or e})"
     ) from None
 
@@ -251,7 +253,9 @@ def _run_on_ray(
       )
     except (ConnectionError, RuntimeError, ValueError) as e:
       first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-      raise ValidationError(f"--ray {address or ''}: cannot start or join Ray: {first}") from None
+      raise ValidationError(
+        f"ray_address {address or ''}: cannot start or join Ray: {first}"
+      ) from None
   try:
     remote = ray.remote(_run_one)
     pending = {remote.remote(cell): cell for cell in todo}

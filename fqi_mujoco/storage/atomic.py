@@ -52,3 +52,10 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[pathlib.Path]:
     os.replace(tmp, path)
   finally:
     tmp.unlink(missing_ok=True)
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> pathlib.Path:
+  """Writes text atomically (temporary file, then rename): a table, a page."""
+  with atomic_path(path) as tmp:
+    tmp.write_text(text)
+  return pathlib.Path(path)

@@ -1,11 +1,11 @@
-"""JSON and text files, written atomically."""
+"""JSON files, written atomically."""
 
 import json
 import os
 import pathlib
 from typing import Any
 
-from fqi_mujoco.storage.atomic import atomic_path
+from fqi_mujoco.storage.atomic import write_text
 
 __all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
@@ -17,10 +17,3 @@ def write_json(path: str | os.PathLike[str], payload: Any) -> pathlib.Path:
     ValueError: payload holds a NaN or an infinity, which JSON cannot represent.
   """
   return write_text(path, json.dumps(payload, indent=1, allow_nan=False) + "\n")
-
-
-def write_text(path: str | os.PathLike[str], text: str) -> pathlib.Path:
-  """Writes text atomically (temporary file, then rename)."""
-  with atomic_path(path) as tmp:
-    tmp.write_text(text)
-  return pathlib.Path(path)

@@ -105,7 +105,7 @@ class ResultsDirectory:
   """The staging area of one run into `out`; use as a context manager.
 
   Usage:
-    with ResultsDirectory(out, option="--out") as results:
+    with ResultsDirectory(out) as results:
       path = results.path("figure.png")   # write the file there ("models/a.npz" works too)
       results.add("figure", path)
       results.commit(payload)             # writes the manifest and swaps it all in
@@ -114,7 +114,6 @@ class ResultsDirectory:
 
   Args:
     out: the directory.
-    option: the command-line option that named it, for error messages.
     manifest: the file name of the manifest (JSON with `files`).
     resumable: stage in `.NAME.partial`, kept across failures and seeded from the
       previous complete run; unlisted staged files are deleted at commit.
@@ -124,28 +123,27 @@ class ResultsDirectory:
     self,
     out: str | os.PathLike[str],
     *,
-    option: str = "out",
     manifest: str = RESULTS_JSON,
     resumable: bool = False,
   ):
     text = os.fspath(out)
     if not text.strip():
-      raise ValidationError(f"{option} must name a directory, got {text!r}")
+      raise ValidationError(f"out must name a directory, got {text!r}")
     self.out = pathlib.Path(text).absolute()
-    self._option = option
+    self._option = "out"  # How messages name the directory: the parameter's name.
     self.manifest = manifest
     self.resumable = resumable
     cwd = pathlib.Path.cwd().resolve()
     resolved = self.out.resolve()
     if resolved == cwd or resolved in cwd.parents or resolved == pathlib.Path(resolved.anchor):
       raise ValidationError(
-        f"{option} {text!r} is the current directory or one of its "
+        f"out {text!r} is the current directory or one of its "
         f"parents; name a directory of its own, e.g. results/"
       )
     for path in (self.out, *self.out.parents):
       if path.exists() and not path.is_dir():
         what = "exists" if path == self.out else f"is under {str(path)!r}, which exists"
-        raise ValidationError(f"{option} {text!r} {what} and is not a directory")
+        raise ValidationError(f"out {text!r} {what} and is not a directory")
     self._check_only_earlier_results()
     self._files: dict[str, dict[str, str]] = {}
     self._lock_fd: int | None = None

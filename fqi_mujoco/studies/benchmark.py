@@ -13,12 +13,18 @@ import dataclasses
 import pathlib
 from typing import Any
 
-from fqi_mujoco import controllers
+from fqi_mujoco.controllers import (
+  DEFAULT_TRAIN_STEPS,
+  EntryOptions,
+  check_entries,
+  file_name,
+)
+from fqi_mujoco.controllers import entry as find_entry
 from fqi_mujoco.controllers.contract import in_context
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem
 from fqi_mujoco.runner import cells
-from fqi_mujoco.storage import json_file, markdown, provenance, trajectory_files
+from fqi_mujoco.storage import atomic, markdown, provenance, trajectory_files
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.studies import evaluation, scoring
 
@@ -42,7 +48,7 @@ class EntryCell:
   seed: int
   starts: int | None
   root: str
-  train_steps: int = controllers.DEFAULT_TRAIN_STEPS
+  train_steps: int = DEFAULT_TRAIN_STEPS
   train_seed: int = 0
   # Where trained models may be reused from: not a setting, since a reused model was
   # trained with the same settings (its record is checked) and training is seeded.
@@ -50,10 +56,10 @@ class EntryCell:
 
   @property
   def key(self) -> str:
-    return f"{controllers.file_name(self.controller)}--{self.problem.domain}-{self.problem.task}"
+    return f"{file_name(self.controller)}--{self.problem.domain}-{self.problem.task}"
 
   def settings(self) -> dict[str, Any]:
-    entry = controllers.entry(self.controller)
+    entry = find_entry(self.controller)
     return {
       "controller": self.controller,
       # What decides the entry's results: its code's version or source (`entries`).
@@ -69,14 +75,14 @@ class EntryCell:
   def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
     log(f"preparing {self.controller} on {self.problem.name}")
     root = pathlib.Path(self.root)
-    options = controllers.EntryOptions(
+    options = EntryOptions(
       self.train_steps,
       models=root / "models",
       train_seed=self.train_seed,
       log=log,
       reuse=None if self.reuse is None else pathlib.Path(self.reuse),
     )
-    entry = controllers.entry(self.controller)
+    entry = find_entry(self.controller)
     with in_context(entry.name, self.problem.name):
       made = entry.make(self.problem, options)
     row, first = scoring.score_controller(
@@ -139,20 +145,88 @@ def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
   return video.render_trajectory(env, trajectory, results.path(f"videos/{cell.key}.mp4"), settings)
 
 
+def _check(
+  controllers: Sequence[str],
+  problems: Sequence[Problem],
+  episodes: int,
+  seed: int,
+  starts: int | None,
+  train_steps: int,
+  train_seed: int,
+  models: pathlib.Path | None,
+) -> None:
+  """`run`'s refusals, before any work."""
+  for what, names in (("controllers", list(controllers)), ("problems", [p.name for p in problems])):
+    if not names:
+      raise ValidationError(f"there must be at least one of the {what}")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+      raise ValidationError(f"{what} must be listed once each, got {', '.join(twice)} twice")
+  check_entries(controllers, problems)
+  if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
+    raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
+  if isinstance(train_seed, bool) or not isinstance(train_seed, int) or train_seed < 0:
+    raise ValidationError(f"train_seed must be a non-negative integer, got {train_seed!r}")
+  evaluation.check_protocol(episodes=episodes, seed=seed)
+  fixed = [len(p.protocol.starts) for p in problems if p.protocol.fixed]
+  n_starts = min(fixed) if fixed else None
+  if (
+    starts is not None
+    and n_starts is not None
+    and (isinstance(starts, bool) or not isinstance(starts, int) or not 1 <= starts <= n_starts)
+  ):
+    raise ValidationError(f"starts must be an integer from 1 to {n_starts}, got {starts!r}")
+  if models is not None and not models.is_dir():
+    raise ValidationError(f"models must be a folder of trained models, got {str(models)!r}")
+
+
+def _write_figures_and_page(
+  results: ResultsDirectory,
+  grid: Sequence[EntryCell],
+  rows: list[dict[str, Any]],
+  episodes: int,
+  seed: int,
+  videos: bool,
+  log: Callable[[str], object],
+) -> None:
+  """The plots, the table, the videos and the page, added to the run's folder."""
+  from fqi_mujoco.rendering import benchmark_page as page  # noqa: PLC0415
+  from fqi_mujoco.rendering import charts  # noqa: PLC0415
+
+  results.add("returns", charts.benchmark_returns_figure(rows, results.path("returns.png")))
+  results.add("compute", charts.compute_figure(rows, results.path("compute.png")))
+  learned = [r for r in rows if "learning_curve" in r]
+  if learned:
+    results.add(
+      "learning_curves", charts.learning_curves_figure(learned, results.path("learning.png"))
+    )
+  atomic.write_text(results.path("benchmark.md"), markdown_table(rows))
+  results.add("table", results.path("benchmark.md"))
+  clips: dict[str, str] = {}
+  if videos:
+    for cell in grid:
+      log(f"video: {cell.key}")
+      results.add(f"videos/{cell.key}", _video(cell, results))
+      clips[f"{cell.controller} on {cell.problem.name}"] = f"videos/{cell.key}.mp4"
+  protocol = page.protocol_line(episodes=episodes, seed=seed, rows=rows)
+  text = page.page(_HEADER.split(" | "), _table_cells(rows), clips, bool(learned), protocol)
+  atomic.write_text(results.path("index.html"), text)
+  results.add("page", results.path("index.html"))
+
+
 def run(
   out: pathlib.Path,
   *,
-  entries: Sequence[str] = DEFAULT_CONTROLLERS,
-  chosen: Sequence[Problem],
+  controllers: Sequence[str] = DEFAULT_CONTROLLERS,
+  problems: Sequence[Problem],
   episodes: int = 10,
   seed: int = 100,
   starts: int | None = None,
   videos: bool = True,
-  train_steps: int = controllers.DEFAULT_TRAIN_STEPS,
+  train_steps: int = DEFAULT_TRAIN_STEPS,
   train_seed: int = 0,
   models: pathlib.Path | None = None,
   runner: cells.Runner = cells.Runner(),
-  option: str = "out",
 ) -> dict[str, Any]:
   """Scores every entry on every problem and writes the benchmark's folder.
 
@@ -165,30 +239,9 @@ def run(
     ValidationError: an unknown entry, a problem or entry listed twice, bad counts, an
       engine that cannot run, or a folder another run is writing into.
   """
-  for what, names in (("controllers", list(entries)), ("problems", [p.name for p in chosen])):
-    if not names:
-      raise ValidationError(f"there must be at least one of the {what}")
-    twice = sorted({n for n in names if names.count(n) > 1})
-    if twice:
-      raise ValidationError(f"{what} must be listed once each, got {', '.join(twice)} twice")
-  controllers.check_entries(entries, chosen)
-  if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
-    raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
-  if isinstance(train_seed, bool) or not isinstance(train_seed, int) or train_seed < 0:
-    raise ValidationError(f"train_seed must be a non-negative integer, got {train_seed!r}")
-  evaluation.check_protocol(episodes=episodes, seed=seed)
-  fixed = [len(p.protocol.starts) for p in chosen if p.protocol.fixed]
-  n_starts = min(fixed) if fixed else None
-  if (
-    starts is not None
-    and n_starts is not None
-    and (isinstance(starts, bool) or not isinstance(starts, int) or not 1 <= starts <= n_starts)
-  ):
-    raise ValidationError(f"starts must be an integer from 1 to {n_starts}, got {starts!r}")
-  if models is not None and not models.is_dir():
-    raise ValidationError(f"models must be a folder of trained models, got {str(models)!r}")
+  _check(controllers, problems, episodes, seed, starts, train_steps, train_seed, models)
   runner.check()
-  with ResultsDirectory(out, option=option, manifest=BENCHMARK_JSON, resumable=True) as results:
+  with ResultsDirectory(out, manifest=BENCHMARK_JSON, resumable=True) as results:
     root = results.root
     grid = [
       EntryCell(
@@ -202,8 +255,8 @@ def run(
         train_seed,
         None if models is None else str(models.resolve()),
       )
-      for p in chosen
-      for e in entries
+      for p in problems
+      for e in controllers
     ]
     outcome = runner.run(grid, store=root / "cells", root=root)
     rows = [result["row"] for result in outcome]
@@ -211,28 +264,7 @@ def run(
       results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
       for name in result[cells.OUTPUTS]:
         results.add(name.removesuffix(".npz"), root / name)
-    from fqi_mujoco.rendering import benchmark_page as page  # noqa: PLC0415
-    from fqi_mujoco.rendering import charts  # noqa: PLC0415
-
-    results.add("returns", charts.benchmark_returns_figure(rows, results.path("returns.png")))
-    results.add("compute", charts.compute_figure(rows, results.path("compute.png")))
-    learned = [r for r in rows if "learning_curve" in r]
-    if learned:
-      results.add(
-        "learning_curves", charts.learning_curves_figure(learned, results.path("learning.png"))
-      )
-    json_file.write_text(results.path("benchmark.md"), markdown_table(rows))
-    results.add("table", results.path("benchmark.md"))
-    clips: dict[str, str] = {}
-    if videos:
-      for cell in grid:
-        runner.log(f"video: {cell.key}")
-        results.add(f"videos/{cell.key}", _video(cell, results))
-        clips[f"{cell.controller} on {cell.problem.name}"] = f"videos/{cell.key}.mp4"
-    protocol = page.protocol_line(episodes=episodes, seed=seed, rows=rows)
-    text = page.page(_HEADER.split(" | "), _table_cells(rows), clips, bool(learned), protocol)
-    json_file.write_text(results.path("index.html"), text)
-    results.add("page", results.path("index.html"))
+    _write_figures_and_page(results, grid, rows, episodes, seed, videos, runner.log)
     payload = {
       "protocol": scoring.__doc__,
       "episodes": episodes,

@@ -38,7 +38,7 @@ from fqi_mujoco.algorithm.policy import InterpolatedPolicy
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import paper_setup
 from fqi_mujoco.runner import cells
-from fqi_mujoco.storage import json_file, markdown, provenance
+from fqi_mujoco.storage import atomic, markdown, provenance
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.tasks import two_link_arm
 
@@ -255,7 +255,6 @@ def run(
   refine_ts: bool = False,
   runner: cells.Runner = cells.Runner(),
   build_chunks: int = 0,
-  option: str = "out",
 ) -> dict[str, Any]:
   """Runs the study's cells (resuming those a killed or earlier run kept) and writes its files.
 
@@ -265,7 +264,7 @@ def run(
 
   Raises:
     ValidationError: unknown levels or rewards, Ray asked for without the extra, or a
-      folder another run is writing into (`option` names it in messages).
+      folder another run is writing into.
   """
   levels = sorted(set(int(level) for level in levels))
   for level in levels:
@@ -287,7 +286,7 @@ def run(
       what=f"level {cell.level}'s model of {n_sets:,} sets",
       advice="run fewer levels",
     )
-  with ResultsDirectory(out, option=option, manifest=STUDY_JSON, resumable=True) as results:
+  with ResultsDirectory(out, manifest=STUDY_JSON, resumable=True) as results:
     root = results.root
     outcome = runner.run(grid, store=root / "cells", root=root)
     for cell in grid:
@@ -302,7 +301,7 @@ def run(
 
     charts.consistency_figure(rows, results.path("consistency.png"))
     results.add("figure", results.path("consistency.png"))
-    json_file.write_text(results.path("consistency.md"), markdown_table(rows))
+    atomic.write_text(results.path("consistency.md"), markdown_table(rows))
     results.add("table", results.path("consistency.md"))
     results.commit(payload)
   return {**payload, "files": results.files}

@@ -32,15 +32,3 @@ class StepRecorder:
       out[l] = np.abs(remaining).max()
       remaining += self._steps[l]  # Now theta* - theta_{l-1}, in 0-based step numbering.
     return out
-
-
-class DistanceRecorder:
-  """A q_iteration callback that records ||theta_l - theta*||_inf for a known theta*."""
-
-  def __init__(self, theta_star: np.ndarray):
-    self._theta_star = np.asarray(theta_star, dtype=np.float64)
-    self.distances: list[float] = []
-
-  def __call__(self, iteration: int, theta: np.ndarray) -> None:
-    del iteration
-    self.distances.append(float(np.abs(theta - self._theta_star).max()))

@@ -83,25 +83,22 @@ class Evaluation:
     }
 
 
-def check_protocol(
-  *, episodes: int, seed: int, names: tuple[str, str] = ("episodes", "seed")
-) -> None:
+def check_protocol(*, episodes: int, seed: int) -> None:
   """Refuses counts the protocol cannot run: seeds seed .. seed + episodes - 1 must be valid.
 
   Args:
-    names: how to call the two in messages (the command line's "--episodes", "--seed").
 
   Raises:
     ValidationError: episodes < 1, seed < 0, or a last seed past MAX_SEED.
   """
   if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
-    raise ValidationError(f"{names[0]} must be a positive integer, got {episodes!r}")
+    raise ValidationError(f"episodes must be a positive integer, got {episodes!r}")
   if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-    raise ValidationError(f"{names[1]} must be a non-negative integer, got {seed!r}")
+    raise ValidationError(f"seed must be a non-negative integer, got {seed!r}")
   if seed + episodes - 1 > MAX_SEED:
     raise ValidationError(
-      f"{names[1]} + {names[0]} - 1 must be at most {MAX_SEED} (episode k is seeded with "
-      f"{names[1]} + k), got {seed} + {episodes} - 1 = {seed + episodes - 1}"
+      f"seed + `episodes` - 1 must be at most {MAX_SEED} (episode k is seeded with "
+      f"seed + k), got {seed} + {episodes} - 1 = {seed + episodes - 1}"
     )
 
 

@@ -15,13 +15,12 @@ import pathlib
 import time
 from typing import Any
 
-from fqi_mujoco import problems
 from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.algorithm.policy import PolicyKind
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.problems import Problem, environments, solving
+from fqi_mujoco.problems import PROBLEMS, Problem, environments, solving
 from fqi_mujoco.runner import cells
-from fqi_mujoco.storage import json_file, markdown, provenance, saved_model
+from fqi_mujoco.storage import atomic, markdown, provenance, saved_model
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.studies import evaluation
 
@@ -128,10 +127,10 @@ class ProblemCell:
 
 
 def _cells(
-  chosen: Sequence[Problem], episodes: int, seed: int, root: pathlib.Path
+  problems: Sequence[Problem], episodes: int, seed: int, root: pathlib.Path
 ) -> list[ProblemCell]:
   groups: dict[tuple[Any, ...], list[Problem]] = {}
-  for problem in chosen:
+  for problem in problems:
     groups.setdefault(_share_key(problem), []).append(problem)
   return [ProblemCell(tuple(group), episodes, seed, str(root)) for group in groups.values()]
 
@@ -181,12 +180,11 @@ def _video(row: dict[str, Any], results: ResultsDirectory, seed: int) -> pathlib
 def run(
   out: pathlib.Path,
   *,
-  chosen: Sequence[Problem] | None = None,
+  problems: Sequence[Problem] | None = None,
   episodes: int = 10,
   seed: int = 0,
   videos: bool = True,
   runner: cells.Runner = cells.Runner(),
-  option: str = "out",
 ) -> dict[str, Any]:
   """Solves and scores each problem (default: all registered) and writes the leaderboard.
 
@@ -195,21 +193,21 @@ def run(
   cell's kept result).
 
   Raises:
-    ValidationError: bad arguments (`option` names the folder's), a problem listed twice,
+    ValidationError: bad arguments, a problem listed twice,
       a problem too large for this machine, or a folder another run is writing into.
   """
-  chosen = list(problems.PROBLEMS.values()) if chosen is None else list(chosen)
-  if not chosen:
+  problems = list(PROBLEMS.values()) if problems is None else list(problems)
+  if not problems:
     raise ValidationError("there must be at least one problem")
-  names = [p.name for p in chosen]
+  names = [p.name for p in problems]
   twice = sorted({n for n in names if names.count(n) > 1})
   if twice:
     raise ValidationError(f"problems must be listed once each, got {', '.join(twice)} twice")
   evaluation.check_protocol(episodes=episodes, seed=seed)
   runner.check()
-  with ResultsDirectory(out, option=option, manifest=LEADERBOARD_JSON, resumable=True) as results:
+  with ResultsDirectory(out, manifest=LEADERBOARD_JSON, resumable=True) as results:
     root = results.root
-    grid = _cells(chosen, episodes, seed, root)
+    grid = _cells(problems, episodes, seed, root)
     outcome = runner.run(grid, store=root / "cells", root=root)
     for result, cell in zip(outcome, grid, strict=True):
       results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
@@ -223,7 +221,7 @@ def run(
       "rows": rows,
       "versions": provenance.versions(),
     }
-    json_file.write_text(results.path("leaderboard.md"), markdown_table(rows))
+    atomic.write_text(results.path("leaderboard.md"), markdown_table(rows))
     results.add("table", results.path("leaderboard.md"))
     from fqi_mujoco.rendering import charts  # noqa: PLC0415
 

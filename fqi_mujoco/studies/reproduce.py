@@ -87,7 +87,6 @@ def run(
   log: Callable[[str], object] = lambda _: None,
   warn: Callable[[str], object] = lambda _: None,
   progress: Callable[[str, int, int | None], object] = lambda *_: None,
-  option_names: dict[str, str] | None = None,
 ) -> dict[str, Any]:
   """Runs the experiment into settings.out, staged and swapped in whole. Returns results.json.
 
@@ -95,19 +94,12 @@ def run(
     settings: what to run.
     log: progress notes; warn: warnings (an unconverged solver).
     progress: called as progress(stage, done, total or None).
-    option_names: how errors name the settings (the command line passes its options).
 
   Raises:
     ValidationError: a bad setting, before any slow work.
   """
-  names = {
-    "out": "out",
-    "angle_cores_deg": "angle_cores_deg",
-    "velocity_cores_deg": "velocity_cores_deg",
-    **(option_names or {}),
-  }
-  env, partition, acts = _checked_setup(settings, names)
-  with ResultsDirectory(settings.out, option=names["out"]) as results:
+  env, partition, acts = _checked_setup(settings)
+  with ResultsDirectory(settings.out) as results:
     start = time.perf_counter()
     model = builder.build_model(env, partition, acts, progress=lambda d, n: progress("model", d, n))
     build_seconds = time.perf_counter() - start
@@ -141,7 +133,7 @@ def run(
   return {**payload, "files": results.files}
 
 
-def _checked_setup(settings: Settings, names: dict[str, str]) -> tuple[Any, Any, np.ndarray]:
+def _checked_setup(settings: Settings) -> tuple[Any, Any, np.ndarray]:
   """The environment, partition and actions; every setting that could fail late, checked now."""
   goal_faces = GoalFaces(settings.goal_faces)
   env = tasks.load(
@@ -163,8 +155,6 @@ def _checked_setup(settings: Settings, names: dict[str, str]) -> tuple[Any, Any,
   partition = paper_setup.arm_partition(
     settings.angle_cores_deg,
     settings.velocity_cores_deg,
-    angle_option=names["angle_cores_deg"],
-    velocity_option=names["velocity_cores_deg"],
   )
   acts = actions_lib.bound_levels(env.action_spec())
   closed_loop.check_trajectory_fits(env, settings.seconds)

@@ -29,19 +29,20 @@ import dataclasses
 import pathlib
 from typing import Any
 
-import numpy as np
-
-from fqi_mujoco import controllers, problems
+from fqi_mujoco import problems as problem_registry
 from fqi_mujoco.algorithm import closed_loop
+from fqi_mujoco.controllers import EntryOptions, check_entries, file_name
+from fqi_mujoco.controllers import entry as find_entry
 from fqi_mujoco.controllers.contract import in_context
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, model_parameters
 from fqi_mujoco.problems.protocol import Run
 from fqi_mujoco.runner import cells
-from fqi_mujoco.storage import json_file, markdown, provenance, trajectory_files
+from fqi_mujoco.storage import atomic, provenance, trajectory_files
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.studies import evaluation
 from fqi_mujoco.studies.robustness_criteria import CRITERIA, Perturbation, run_one, values
+from fqi_mujoco.studies.robustness_scores import FILTERED, NOMINAL, markdown_tables, scores
 
 __all__ = ["run", "markdown_tables", "scores", "RobustnessCell", "ROBUSTNESS_JSON"]
 
@@ -52,8 +53,6 @@ DEFAULT_STEPS = 21
 # starts, three problems) in minutes. mpc replans at every step and takes hours there
 # (4.7 h measured on 0.4.1), so it is run when named, on a coarser grid.
 DEFAULT_CONTROLLERS = ("fqi", "fqi-greedy", "lqr")
-_NOMINAL = "nominal"
-_FILTERED = "measurement_noise_filtered"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,26 +70,26 @@ class RobustnessCell:
 
   @property
   def key(self) -> str:
-    name = controllers.file_name(self.controller)
+    name = file_name(self.controller)
     return f"{name}--{self.problem.domain}-{self.problem.task}--{self.criterion}"
 
   def settings(self) -> dict[str, Any]:
     return {
       "controller": self.controller,
       # What decides the entry's results: its code's version or source (`entries`).
-      "entry": controllers.entry(self.controller).identity,
+      "entry": find_entry(self.controller).identity,
       "problem": self.problem.settings(),
       "criterion": self.criterion,
       "steps": self.steps,
-      "values": [] if self.criterion == _NOMINAL else values(self.criterion, self.steps),
+      "values": [] if self.criterion == NOMINAL else values(self.criterion, self.steps),
       "starts": self.starts,
       "seed": self.seed,
     }
 
   def perturbations(self, env: Any) -> list[Perturbation]:
     """The cell's perturbations: its criterion's values (per parameter, for `model`)."""
-    if self.criterion == _NOMINAL:
-      return [Perturbation(_NOMINAL, 1.0)]
+    if self.criterion == NOMINAL:
+      return [Perturbation(NOMINAL, 1.0)]
     steps = values(self.criterion, self.steps)
     if self.criterion == "model":
       names = [p.name for p in model_parameters.parameters_of(env.physics.model)]
@@ -102,10 +101,10 @@ class RobustnessCell:
 
   def _prepared(self, log: Callable[[str], object]) -> tuple[Any, Any]:
     """(the entry's controller prepared on the nominal environment, that environment)."""
-    options = controllers.EntryOptions(
+    options = EntryOptions(
       models=None if self.models is None else pathlib.Path(self.models), train=False, log=log
     )
-    entry = controllers.entry(self.controller)
+    entry = find_entry(self.controller)
     nominal = self.problem.environment()
     log(f"preparing {self.controller} on {self.problem.name}")
     with in_context(entry.name, self.problem.name):
@@ -123,27 +122,27 @@ class RobustnessCell:
         record, trajectory = self._one(controller, p, run)
         runs.append(record)
         # The best and worst perturbed runs from fixed starts (the arm's), for videos.
-        if run.start is not None and p.criterion != _NOMINAL:
+        if run.start is not None and p.criterion != NOMINAL:
           for which, sign in (("best", 1.0), ("worst", -1.0)):
             if which not in extremes or sign * record["return"] > sign * extremes[which][0]:
               extremes[which] = (record["return"], record, trajectory)
       if (number + 1) % max(1, len(grid) // 5) == 0:
         log(f"{number + 1}/{len(grid)} perturbations run")
     outputs = []
-    chosen = {}
+    problems = {}
     for which, (_, record, trajectory) in extremes.items():
       name = f"trajectories/{self.key}--{which}.npz"
       trajectory_files.save(pathlib.Path(self.root) / name, trajectory)
       outputs.append(name)
-      chosen[which] = {**record, "trajectory": name}
-    return {"runs": runs, "extremes": chosen, cells.OUTPUTS: outputs}
+      problems[which] = {**record, "trajectory": name}
+    return {"runs": runs, "extremes": problems, cells.OUTPUTS: outputs}
 
   def _one(
     self, controller: Any, p: Perturbation, run: Run
   ) -> tuple[dict[str, Any], closed_loop.Trajectory]:
     """One perturbed run and its record."""
     # Seeded by the value, not its place in the grid: a run is the same in any grid.
-    criterion_index = ((_NOMINAL, *CRITERIA)).index(self.criterion)
+    criterion_index = ((NOMINAL, *CRITERIA)).index(self.criterion)
     noise_seed = (run.random, criterion_index, int(round(p.value * 1e6)))
     with in_context(controller.name, f"{self.problem.name}, {p.label()}, {run.label()}"):
       trajectory, plant = run_one(controller, self.problem, p, run, noise_seed=noise_seed)
@@ -152,7 +151,7 @@ class RobustnessCell:
     record: dict[str, Any] = {
       "controller": self.controller,
       "problem": self.problem.name,
-      "criterion": _FILTERED if p.filtered else p.criterion,
+      "criterion": FILTERED if p.filtered else p.criterion,
       "parameter": p.parameter,
       "value": p.value,
       "start": run.index,
@@ -163,55 +162,16 @@ class RobustnessCell:
     return record, trajectory
 
 
-def _score(runs: Sequence[dict[str, Any]], criterion: str) -> float | None:
-  chosen = [r["success"] for r in runs if r["criterion"] == criterion]
-  return 100.0 * float(np.mean(chosen)) if chosen else None
-
-
-def scores(runs: Sequence[dict[str, Any]], criteria: Sequence[str]) -> list[dict[str, Any]]:
-  """Per (controller, problem): each criterion's score (%), overall, nominal_success."""
-  out = []
-  pairs = list(dict.fromkeys((r["controller"], r["problem"]) for r in runs))
-  for controller, problem in pairs:
-    mine = [r for r in runs if r["controller"] == controller and r["problem"] == problem]
-    row: dict[str, Any] = {"controller": controller, "problem": problem}
-    for criterion in criteria:
-      row[criterion] = _score(mine, criterion)
-    if "measurement_noise" in criteria:
-      row[_FILTERED] = _score(mine, _FILTERED)
-    row["overall"] = float(np.mean([row[c] for c in criteria]))
-    row["nominal_success"] = _score(mine, _NOMINAL)
-    out.append(row)
-  return out
-
-
-def markdown_tables(rows: Sequence[dict[str, Any]], criteria: Sequence[str]) -> str:
-  """Per problem, a controller x criterion table of scores (% successful runs)."""
-  columns = ["nominal_success", *criteria]
-  if "measurement_noise" in criteria:
-    columns.insert(columns.index("measurement_noise") + 1, _FILTERED)
-  header = " | ".join(["controller", *columns, "overall"])
-  parts = []
-  for problem in dict.fromkeys(r["problem"] for r in rows):
-    cells_ = [
-      (r["controller"], *(f"{r[c]:.1f}" for c in columns), f"{r['overall']:.1f}")
-      for r in rows
-      if r["problem"] == problem
-    ]
-    parts.append(f"{problem}\n\n{markdown.table(header, cells_)}")
-  return "\n".join(parts)
-
-
 def _check(
-  entries: Sequence[str],
-  chosen: Sequence[Problem],
+  controllers: Sequence[str],
+  problems: Sequence[Problem],
   criteria: Sequence[str],
   steps: int,
   starts: int,
 ) -> None:
   for what, names in (
-    ("controllers", list(entries)),
-    ("problems", [p.name for p in chosen]),
+    ("controllers", list(controllers)),
+    ("problems", [p.name for p in problems]),
     ("criteria", list(criteria)),
   ):
     if not names:
@@ -221,8 +181,8 @@ def _check(
       raise ValidationError(f"{what} must be listed once each, got {', '.join(twice)} twice")
   for criterion in criteria:
     values(criterion, 3)  # Refuses an unknown one.
-  controllers.check_entries(entries, chosen, controllers.EntryOptions(train=False))
-  for problem in chosen:
+  check_entries(controllers, problems, EntryOptions(train=False))
+  for problem in problems:
     if problem.success is None:
       raise ValidationError(
         f"problems: {problem.name} has no success rule in its registry entry, so it has no "
@@ -232,17 +192,17 @@ def _check(
     raise ValidationError(
       f"steps must be an odd integer >= 3 (the nominal value among them), got {steps!r}"
     )
-  fixed = [len(p.protocol.starts) for p in chosen if p.protocol.fixed]
+  fixed = [len(p.protocol.starts) for p in problems if p.protocol.fixed]
   limit = min(fixed) if fixed else 10**6
   if isinstance(starts, bool) or not isinstance(starts, int) or not MIN_STARTS <= starts <= limit:
     raise ValidationError(f"starts must be an integer from {MIN_STARTS} to {limit}, got {starts!r}")
 
 
 def _trained(name: str, problem: Problem, models: pathlib.Path | None) -> bool:
-  entry = controllers.entry(name)
+  entry = find_entry(name)
   if not entry.learned:
     return True
-  options = controllers.EntryOptions(models=models, train=False)
+  options = EntryOptions(models=models, train=False)
   made = entry.make(problem, options).controller
   return bool(getattr(made, "has_saved_model", lambda: True)())
 
@@ -250,8 +210,8 @@ def _trained(name: str, problem: Problem, models: pathlib.Path | None) -> bool:
 def run(
   out: pathlib.Path,
   *,
-  entries: Sequence[str] = DEFAULT_CONTROLLERS,
-  chosen: Sequence[Problem],
+  controllers: Sequence[str] = DEFAULT_CONTROLLERS,
+  problems: Sequence[Problem],
   criteria: Sequence[str] = CRITERIA,
   steps: int = DEFAULT_STEPS,
   starts: int = MIN_STARTS,
@@ -259,20 +219,19 @@ def run(
   videos: bool = True,
   models: pathlib.Path | None = None,
   runner: cells.Runner = cells.Runner(),
-  option: str = "out",
 ) -> dict[str, Any]:
   """Runs every controller on every problem under every criterion; writes the folder.
 
   Args:
-    models: a folder of trained models of the learned entries (a benchmark's `models/`);
+    models: a folder of trained models of the learned controllers (a benchmark's `models/`);
       a learned entry is scored on the problems it has a trained model of, and only there.
 
   Raises:
     ValidationError: an unknown entry, criterion or problem, one listed twice, bad counts,
       an engine that cannot run, or a folder another run is writing into.
   """
-  _check(entries, chosen, criteria, steps, starts)
-  learned = sorted(name for name in entries if controllers.entry(name).learned)
+  _check(controllers, problems, criteria, steps, starts)
+  learned = sorted(name for name in controllers if find_entry(name).learned)
   if learned and models is None:
     raise ValidationError(
       f"models must name a benchmark's models/ folder: {', '.join(learned)} is scored only "
@@ -280,23 +239,17 @@ def run(
     )
   evaluation.check_protocol(episodes=starts, seed=seed)
   runner.check()
-  # Which (entry, problem) pairs can be scored: asked once, since it reads the model records.
-  scored = {(e, p.name): _trained(e, p, models) for p in chosen for e in entries}
-  skipped = [f"{e} on {p.name}" for p in chosen for e in entries if not scored[(e, p.name)]]
-  for what in skipped:
-    runner.log(f"skipped (no trained model in --models): {what}")
-  if len(skipped) == len(entries) * len(chosen):
-    raise ValidationError(f"models: no trained model there for any of {', '.join(skipped)}")
-  with ResultsDirectory(out, option=option, manifest=ROBUSTNESS_JSON, resumable=True) as results:
+  scored, skipped = _scored(controllers, problems, models, runner.log)
+  with ResultsDirectory(out, manifest=ROBUSTNESS_JSON, resumable=True) as results:
     root = results.root
     grid = [
       RobustnessCell(
         e, p, c, steps, starts, seed, str(root), None if models is None else str(models)
       )
-      for p in chosen
-      for e in entries
+      for p in problems
+      for e in controllers
       if scored[(e, p.name)]
-      for c in (_NOMINAL, *criteria)
+      for c in (NOMINAL, *criteria)
     ]
     runner.log(_estimate(grid))
     outcome = runner.run(grid, store=root / "cells", root=root)
@@ -306,25 +259,10 @@ def run(
       for name in result[cells.OUTPUTS]:
         results.add(name.removesuffix(".npz"), root / name)
     rows = scores(all_runs, criteria)
-    json_file.write_text(results.path("robustness.md"), markdown_tables(rows, criteria))
+    atomic.write_text(results.path("robustness.md"), markdown_tables(rows, criteria))
     results.add("table", results.path("robustness.md"))
-    from fqi_mujoco.rendering import charts  # noqa: PLC0415
-
-    for problem in chosen:
-      mine = [r for r in all_runs if r["problem"] == problem.name]
-      if mine:
-        name = f"robustness-{problem.domain}-{problem.task}.png"
-        results.add(
-          f"plot/{problem.name}",
-          charts.robustness_figure(mine, criteria, results.path(name), title=problem.name),
-        )
     extremes = _extremes(grid, outcome)
-    if videos:
-      for controller, chosen_runs in extremes.items():
-        for which, record in chosen_runs.items():
-          runner.log(f"video: {controller}, {which} perturbed run on the arm")
-          name = f"videos/{controllers.file_name(controller)}--{which}.mp4"
-          results.add(name.removesuffix(".mp4"), _video(record, results, name))
+    _write_plots_and_videos(results, problems, criteria, all_runs, extremes, videos, runner.log)
     payload = {
       "protocol": __doc__,
       "criteria": list(criteria),
@@ -341,6 +279,56 @@ def run(
     }
     results.commit(payload)
   return {**payload, "files": results.files}
+
+
+def _scored(
+  controllers: Sequence[str],
+  problems: Sequence[Problem],
+  models: pathlib.Path | None,
+  log: Callable[[str], object],
+) -> tuple[dict[tuple[str, str], bool], list[str]]:
+  """Which (entry, problem) pairs can be scored (a learned entry only where a trained model
+  is), and the skipped ones in words.
+
+  Raises:
+    ValidationError: none of them can be.
+  """
+  # Which (entry, problem) pairs can be scored: asked once, since it reads the model records.
+  scored = {(e, p.name): _trained(e, p, models) for p in problems for e in controllers}
+  skipped = [f"{e} on {p.name}" for p in problems for e in controllers if not scored[(e, p.name)]]
+  for what in skipped:
+    log(f"skipped (no trained model in --models): {what}")
+  if len(skipped) == len(controllers) * len(problems):
+    raise ValidationError(f"models: no trained model there for any of {', '.join(skipped)}")
+  return scored, skipped
+
+
+def _write_plots_and_videos(
+  results: ResultsDirectory,
+  problems: Sequence[Problem],
+  criteria: Sequence[str],
+  all_runs: list[dict[str, Any]],
+  extremes: dict[str, dict[str, dict[str, Any]]],
+  videos: bool,
+  log: Callable[[str], object],
+) -> None:
+  """One plot per problem, and the best and worst perturbed runs' videos."""
+  from fqi_mujoco.rendering import charts  # noqa: PLC0415
+
+  for problem in problems:
+    mine = [r for r in all_runs if r["problem"] == problem.name]
+    if mine:
+      name = f"robustness-{problem.domain}-{problem.task}.png"
+      results.add(
+        f"plot/{problem.name}",
+        charts.robustness_figure(mine, criteria, results.path(name), title=problem.name),
+      )
+  if videos:
+    for controller, chosen_runs in extremes.items():
+      for which, record in chosen_runs.items():
+        log(f"video: {controller}, {which} perturbed run on the arm")
+        name = f"videos/{file_name(controller)}--{which}.mp4"
+        results.add(name.removesuffix(".mp4"), _video(record, results, name))
 
 
 def _estimate(grid: Sequence[RobustnessCell]) -> str:
@@ -381,7 +369,7 @@ def _video(record: dict[str, Any], results: ResultsDirectory, name: str) -> path
   trajectory = trajectory_files.load(results.root / record["trajectory"])
   criterion = record["criterion"].removesuffix("_filtered")
   perturbation = Perturbation(criterion, record["value"], record["parameter"])
-  problem = problems.named(record["problem"])
+  problem = problem_registry.named(record["problem"])
   run = problem.protocol.runs(count=record["start"] + 1, seed=record["seed"] - record["start"])
   plant = perturbation.plant(problem, run[-1])  # The perturbed plant, as it was run.
   settings = video.VideoSettings(width=320, height=240, fps=20.0)

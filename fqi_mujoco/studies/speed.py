@@ -74,13 +74,13 @@ def _child(args: list[str]) -> tuple[float, float, str]:
     return wall, usage.ru_maxrss / 1024.0, out.read()
 
 
-def _partition(size: str, option: str = "sizes") -> ProductPartition:
+def _partition(size: str) -> ProductPartition:
   if size == "paper":
     return paper_setup.arm_partition()
   try:
     n_angle, n_velocity = (int(v) for v in size.split(":"))
   except ValueError:
-    raise ValidationError(f"{option} entries must be 'paper' or NA:NV, got {size!r}") from None
+    raise ValidationError(f"sizes entries must be 'paper' or NA:NV, got {size!r}") from None
   return paper_setup.scaled_arm_partition(n_angle, n_velocity)
 
 
@@ -321,7 +321,6 @@ def run(
   sizes: list[str] | None = None,
   repeats: int | None = None,
   log: Log = lambda _: None,
-  option: str = "sizes",
 ) -> dict[str, Any]:
   """Runs every section of the benchmark; returns the report (the keys of `--json`).
 
@@ -330,7 +329,6 @@ def run(
     sizes: growth points, "paper" or "NA:NV" (angle and velocity cores per dimension).
     repeats: repetitions per timing (default 5, 1 when quick).
     log: where progress notes go.
-    option: how errors name `sizes`.
 
   Raises:
     ValidationError: a bad size, before anything is timed.
@@ -338,7 +336,7 @@ def run(
   repeats = repeats or (1 if quick else 5)
   sizes = sizes or (_QUICK_SIZES if quick else _DEFAULT_SIZES).split(",")
   for size in sizes:
-    _partition(size, option)
+    _partition(size)
   env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK)
   acts = actions_lib.bound_levels(env.action_spec())
   partition = (

@@ -10,10 +10,23 @@ import pytest
 
 from fqi_mujoco.rendering import gl_backend
 
+_TESTS = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def child_env() -> dict[str, str]:
+  """The environment of a child command line: this one's, with the tests' folder on the
+  module path, so that `--controllers support.user_entry:make` finds the test entries."""
+  paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+  return {**os.environ, "PYTHONPATH": os.pathsep.join([_TESTS, *paths])}
+
 
 def run(*args, check=True):
   result = subprocess.run(
-    [sys.executable, "-m", "fqi_mujoco", *args], capture_output=True, text=True, timeout=300
+    [sys.executable, "-m", "fqi_mujoco", *args],
+    capture_output=True,
+    text=True,
+    timeout=300,
+    env=child_env(),
   )
   if check and result.returncode != 0:
     raise AssertionError(f"exit {result.returncode}:\n{result.stderr}")
@@ -72,3 +85,12 @@ def main_in_process(monkeypatch, argv):
     return int(e.code or 0)
   finally:
     signal.signal(signal.SIGTERM, previous)
+
+
+def run_here(monkeypatch, capsys, *args):
+  """`run(*args, check=False)` in this process (no interpreter to start: a fraction of the
+  time): a CompletedProcess with the exit status and what was printed."""
+  capsys.readouterr()  # Only this command's output.
+  code = main_in_process(monkeypatch, [str(a) for a in args])
+  out = capsys.readouterr()
+  return subprocess.CompletedProcess(list(args), code, out.out, out.err)

@@ -177,3 +177,16 @@ def protocol_returns(saved, kind: str, seeds) -> list[tuple[float, int]]:
     # Summed as numpy sums an array (pairwise), as the library's Trajectory does.
     out.append((float(np.sum(rewards)), len(rewards)))
   return out
+
+
+class DistanceRecorder:
+  """The slow twin of `convergence.StepRecorder`: a q_iteration callback that records
+  ||theta_l - theta*||_inf in float64 for a known theta*."""
+
+  def __init__(self, theta_star: np.ndarray):
+    self._theta_star = np.asarray(theta_star, dtype=np.float64)
+    self.distances: list[float] = []
+
+  def __call__(self, iteration: int, theta: np.ndarray) -> None:
+    del iteration
+    self.distances.append(float(np.abs(theta - self._theta_star).max()))

@@ -132,8 +132,8 @@ def test_a_user_entry_from_a_module_path_is_scored_like_a_built_in(tmp_path):
   arm = problems.get("two_link_arm", "stabilize")
   payload = benchmark.run(
     tmp_path / "b",
-    entries=["lqr", "support.user_entry:make"],
-    chosen=[arm],
+    controllers=["lqr", "support.user_entry:make"],
+    problems=[arm],
     starts=2,
     videos=False,
   )
@@ -152,7 +152,7 @@ def test_unknown_entries_are_refused_before_any_work(tmp_path):
   arm = [problems.get("two_link_arm", "stabilize")]
   for name, match in (("sac2", "must be one of"), ("no.such.module:make", "cannot import")):
     with pytest.raises(ValidationError, match=match):
-      benchmark.run(tmp_path / "b", entries=[name], chosen=arm, videos=False)
+      benchmark.run(tmp_path / "b", controllers=[name], problems=arm, videos=False)
   assert not (tmp_path / "b").exists()
 
 

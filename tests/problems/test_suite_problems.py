@@ -202,6 +202,7 @@ def test_clipped_next_states_are_reported_and_warned_about():
   assert model.clipped[1] == pytest.approx(outside.mean())
 
 
+@pytest.mark.slow
 def test_evaluation_protocol_is_seeded_and_at_the_suites_rate(tmp_path):
   # A model whose period is 4 of the suite's control steps, scored at the suite's own
   # rate: 1000 steps of 0.02 s, each with its own action, as the twin runs it.

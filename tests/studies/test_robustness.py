@@ -268,11 +268,12 @@ def test_success_rules_read_the_registered_joints():
   assert rule.mask(x, cartpole).tolist() == [True, False, True, False]  # 12 deg, 1.8 m rails.
 
 
+@pytest.mark.slow
 def test_the_command_writes_scores_runs_and_plots(tmp_path):
   payload = robustness.run(
     tmp_path / "r",
-    entries=["lqr", "support.user_entry:make"],
-    chosen=[_ARM],
+    controllers=["lqr", "support.user_entry:make"],
+    problems=[_ARM],
     criteria=["torque_response", "delay"],
     steps=3,
     starts=5,
@@ -301,8 +302,9 @@ def test_the_command_writes_scores_runs_and_plots(tmp_path):
   assert check_listed_files(tmp_path / "r", manifest="robustness.json") == []
 
 
+@pytest.mark.slow
 def test_local_and_ray_cells_agree(tmp_path):
-  common = dict(entries=["lqr"], chosen=[_ARM], criteria=["torque_noise"], steps=3, starts=5)
+  common = dict(controllers=["lqr"], problems=[_ARM], criteria=["torque_noise"], steps=3, starts=5)
   local = robustness.run(tmp_path / "local", videos=False, **common)
   remote = robustness.run(
     tmp_path / "ray", videos=False, runner=cells.Runner(engine="ray"), **common
@@ -318,11 +320,11 @@ def test_local_and_ray_cells_agree(tmp_path):
     ({"starts": 4}, "starts must be an integer from 5 to 31"),
     ({"criteria": ["delay", "wind"]}, "criteria must be among model, measurement_noise"),
     ({"criteria": ["delay", "delay"]}, "criteria must be listed once each"),
-    ({"entries": ["nope"]}, "must be one of"),
+    ({"controllers": ["nope"]}, "must be one of"),
   ],
 )
 def test_bad_input_is_refused_before_any_work(tmp_path, kwargs, match):
-  arguments = {"entries": ["lqr"], "chosen": [_ARM], "videos": False, **kwargs}
+  arguments = {"controllers": ["lqr"], "problems": [_ARM], "videos": False, **kwargs}
   with pytest.raises(ValidationError, match=match):
     robustness.run(tmp_path / "r", **arguments)
   assert not (tmp_path / "r").exists()
@@ -339,6 +341,7 @@ def test_a_values_runs_are_the_same_in_a_coarser_grid(tmp_path):
   assert len({fine[(v, 0)]["return"] for v in (0.05, 0.1, 0.15, 0.2)}) == 4
 
 
+@pytest.mark.slow
 def test_the_command_line_films_each_controllers_best_and_worst_perturbed_run(tmp_path):
   require_gl()
   out = tmp_path / "r"

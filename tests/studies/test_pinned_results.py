@@ -5,6 +5,7 @@ import hashlib
 import json
 
 import numpy as np
+import pytest
 
 import fqi_mujoco as fqi
 from fqi_mujoco.studies import reproduce
@@ -14,6 +15,7 @@ def _digest(array: np.ndarray) -> str:
   return hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()
 
 
+@pytest.mark.slow
 def test_the_papers_experiment_reproduces_bit_for_bit(tmp_path):
   # The README's Reproduction table: theta*'s residual, Fig. 4's iterations, Fig. 3's run.
   out = tmp_path / "results"
@@ -35,6 +37,7 @@ def test_the_papers_experiment_reproduces_bit_for_bit(tmp_path):
   assert _digest(parallel) == "4dc2268f24c158e8fb553b46592ca0e1c72606d6befb12bbc17952fe6baf3426"
 
 
+@pytest.mark.slow
 def test_the_benchmarks_arm_rows_reproduce_bit_for_bit():
   # The README's benchmark rows on the arm: LQR 31/31 at -22.9, fqi 29/31 at -26.2.
   arm = fqi.problem("two_link_arm/stabilize")

@@ -116,3 +116,13 @@ def test_making_an_env_headless_prints_no_glfw_warning():
   result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
   assert result.returncode == 0, result.stderr
   assert "GLFW" not in result.stderr, result.stderr
+
+
+def test_the_readme_lists_every_id():
+  import pathlib
+  import re
+
+  readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text()
+  section = readme.split("### As a Gymnasium environment", 1)[1].split("\n## ", 1)[0]
+  listed = re.findall(r"^\| `(fqi_mujoco/[\w-]+)` \|", section, flags=re.M)
+  assert listed == list(gymnasium_ids.ids())

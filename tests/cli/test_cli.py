@@ -37,6 +37,7 @@ def reproduced(tmp_path_factory):
   return out, result
 
 
+@pytest.mark.slow
 def test_reproduce_writes_the_contract(reproduced):
   out, result = reproduced
   assert "sets x actions" in result.stdout and "1600 x 9" in result.stdout
@@ -73,6 +74,7 @@ def test_reproduce_writes_the_contract(reproduced):
   assert not list(out.glob(".*"))  # No temporary files left behind.
 
 
+@pytest.mark.slow
 def test_reproduce_npz_files_load_into_policies(reproduced):
   out, _ = reproduced
   for name in ("parallel", "serial"):
@@ -82,6 +84,7 @@ def test_reproduce_npz_files_load_into_policies(reproduced):
     assert action.shape == (2,) and np.all(np.abs(action) <= [1.5, 1.0])
 
 
+@pytest.mark.slow
 def test_reproduce_figures_are_pngs_of_the_expected_size(reproduced):
   out, _ = reproduced
   for name, size in (
@@ -93,6 +96,7 @@ def test_reproduce_figures_are_pngs_of_the_expected_size(reproduced):
       assert image.size == (int(size[0] * DPI), int(size[1] * DPI))
 
 
+@pytest.mark.slow
 def test_reproduce_video_decodes(reproduced):
   out, _ = reproduced
   video, fps = decode_mp4(out / "trajectory.mp4")
@@ -102,6 +106,7 @@ def test_reproduce_video_decodes(reproduced):
   assert not np.array_equal(video[0], video[-1])  # The arm moved.
 
 
+@pytest.mark.slow
 def test_rollout_and_solve_and_specs(reproduced, tmp_path):
   out, _ = reproduced
   trajectory = tmp_path / "rollout.json"

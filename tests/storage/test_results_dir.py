@@ -96,6 +96,7 @@ def test_a_concurrent_run_is_refused(tmp_path):
   assert len(result.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_no_video_rerun_drops_the_old_video(tmp_path):
   out = tmp_path / "out"
   _fake_run(out, ["trajectory.mp4", "figure3_trajectory.png"], "earlier")
@@ -125,6 +126,7 @@ def _start(out):
   )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
   "signum, delays",
   [
@@ -257,7 +259,7 @@ def test_a_directory_that_cannot_be_renamed_is_refused_before_any_work(tmp_path,
 
   monkeypatch.setattr(os, "rename", refuse)
   refused = pytest.raises(ValidationError, match="cannot be renamed, so a run could not replace")
-  with refused, ResultsDirectory(out, option="--out"):
+  with refused, ResultsDirectory(out):
     pytest.fail("the run must not start")
   monkeypatch.undo()
   assert json.loads((out / "results.json").read_text())["marker"] == "first"

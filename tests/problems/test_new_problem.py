@@ -33,7 +33,7 @@ def registered():
 
 def test_a_registered_task_gets_benchmark_rows(registered, tmp_path):
   payload = benchmark.run(
-    tmp_path / "b", entries=["lqr", "mpc"], chosen=[registered], episodes=2, videos=False
+    tmp_path / "b", controllers=["lqr", "mpc"], problems=[registered], episodes=2, videos=False
   )
   rows = {r["controller"]: r for r in payload["rows"]}
   assert set(rows) == {"lqr", "mpc"}
@@ -45,7 +45,7 @@ def test_a_registered_task_gets_benchmark_rows(registered, tmp_path):
 
 def test_a_registered_task_gets_a_robustness_row(registered, tmp_path):
   payload = robustness.run(
-    tmp_path / "r", entries=["lqr"], chosen=[registered], criteria=["delay"], steps=3,
+    tmp_path / "r", controllers=["lqr"], problems=[registered], criteria=["delay"], steps=3,
     videos=False,
   )  # fmt: skip
   (row,) = payload["scores"]

@@ -12,7 +12,7 @@ import pytest
 from fqi_mujoco.cli import specs as specs_command
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.rendering import gl_backend
-from support.cli import main_in_process, one_line_error, require_gl, run
+from support.cli import main_in_process, one_line_error, require_gl, run, run_here
 
 _COARSE = ["--angle-cores=-180,-90,0,5,90", "--velocity-cores=-360,0,360"]
 
@@ -36,12 +36,15 @@ _COARSE = ["--angle-cores=-180,-90,0,5,90", "--velocity-cores=-360,0,360"]
     (["reproduce", "--camera", "side"], ["camera"]),
     (["reproduce", "--width", "4000"], ["width"]),
     (["rollout", "none.npz"], ["none.npz"]),
+    (["benchmark", "--out", "b", "--episodes", "abc"], ["--episodes", "must be one integer"]),
+    (["benchmark", "--out", ""], ["--out", "must name a directory, got ''"]),
+    (["robustness", "--out", "r", "--steps", "0"], ["--steps", "an odd integer >= 3"]),
   ],
 )
-def test_bad_values_are_one_line(args, needles, tmp_path):
+def test_bad_values_are_one_line(args, needles, tmp_path, monkeypatch, capsys):
   if "--out" not in args and args[0] == "reproduce":
     args = [*args, "--out", str(tmp_path / "out")]
-  one_line_error(run(*args, check=False), *needles)
+  one_line_error(run_here(monkeypatch, capsys, *args), *needles)
   assert not (tmp_path / "out").exists()
 
 
@@ -68,6 +71,7 @@ def test_solve_output_that_is_a_directory(tmp_path):
   one_line_error(result, "--out", "directory")
 
 
+@pytest.mark.slow
 def test_rollout_refuses_a_start_the_task_refuses(tmp_path):
   model = tmp_path / "m.npz"
   run("solve", "--out", str(model), *_COARSE, "--quiet")
@@ -111,6 +115,7 @@ def test_mujoco_gl_osmesa_is_used_or_refused_in_one_line(tmp_path, monkeypatch):
   one_line_error(result, "none.npz" if works else "MUJOCO_GL=osmesa")
 
 
+@pytest.mark.slow
 def test_unwritable_kernel_cache_falls_back_then_errors(tmp_path):
   # Through the command line, in a child process whose temporary folder is tmp_path's own,
   # so nothing is left in the machine's /tmp.

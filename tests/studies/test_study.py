@@ -73,6 +73,7 @@ def local_study(tmp_path_factory):
   return out, result
 
 
+@pytest.mark.slow
 def test_local_study_writes_its_files_without_ray(local_study):
   out, result = local_study
   assert "RAY_IMPORTED False" in result.stdout
@@ -119,6 +120,7 @@ def test_the_two_held_definitions(inside, at_end, from_first_entry):
   assert trajectory.stays_in_goal == from_first_entry  # held_from_first_entry these.
 
 
+@pytest.mark.slow
 def test_a_rerun_resumes_from_the_kept_cells(local_study):
   out, _ = local_study
   again = _run_cli("study", "consistency", "--levels", "0", "--out", str(out))
@@ -132,6 +134,7 @@ def _require_ray():
     pytest.skip("Ray is not installed (pip install -e '.[ray]'): the optional engine is untested")
 
 
+@pytest.mark.slow
 def test_ray_build_is_bit_identical_to_the_local_build():
   _require_ray()
   import ray
@@ -168,6 +171,7 @@ def test_ray_build_is_bit_identical_to_the_local_build():
     np.testing.assert_array_equal(getattr(compact, name), getattr(expected, name), err_msg=name)
 
 
+@pytest.mark.slow
 def test_ray_study_cells_equal_the_local_ones(local_study, tmp_path):
   _require_ray()
   out, _ = local_study
@@ -185,6 +189,7 @@ def test_arm_control_timestep_must_be_positive():
     two_link_arm.stabilize(control_timestep=0.0)
 
 
+@pytest.mark.slow
 def test_a_refined_ts_cell_runs_at_its_ts_and_scores_on_the_base_grid(monkeypatch):
   coarse = paper_setup.arm_partition((-180, -90, 0, 5, 90), (-360, 0, 360))
   monkeypatch.setattr(consistency, "partition", lambda level: coarse)
@@ -210,6 +215,7 @@ def test_a_refined_ts_cell_runs_at_its_ts_and_scores_on_the_base_grid(monkeypatc
   assert row["box_returns"][0] == pytest.approx(expected, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_ray_leaderboard_cells_equal_the_local_ones(tmp_path):
   _require_ray()
   common = [
@@ -235,6 +241,7 @@ def test_ray_leaderboard_cells_equal_the_local_ones(tmp_path):
       )
 
 
+@pytest.mark.slow
 def test_a_killed_study_resumes_to_the_clean_runs_cells(local_study, tmp_path):
   clean, _ = local_study
   out = tmp_path / "s"

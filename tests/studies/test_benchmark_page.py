@@ -32,6 +32,7 @@ def _chromium() -> str:
   return path
 
 
+@pytest.mark.slow
 def test_index_page_shows_every_row_and_loads_every_video(tmp_path):
   require_gl()
   chromium = _chromium()

@@ -7,7 +7,7 @@ import pytest
 
 from fqi_mujoco.cli import main as cli
 from fqi_mujoco.storage import saved_model
-from support.cli import one_line_error, run
+from support.cli import one_line_error, run, run_here
 
 _REQUIRED = {  # What each subcommand needs to parse, so that only the option under test fails.
   "solve": ["--out", "m.npz"],
@@ -139,13 +139,16 @@ def pendulum_model(tmp_path_factory):
     (["benchmark", "--out", "{tmp}/b", "--train-steps", "0"], ["--train-steps"]),
   ],
 )  # fmt: skip
-def test_bad_input_is_one_line_and_leaves_nothing(args, needles, pendulum_model, tmp_path):
+def test_bad_input_is_one_line_and_leaves_nothing(
+  args, needles, pendulum_model, tmp_path, monkeypatch, capsys
+):
   (tmp_path / "file").write_text("mine")
   filled = [a.format(model=pendulum_model, tmp=tmp_path) for a in args]
-  one_line_error(run(*filled, check=False), *needles)
+  one_line_error(run_here(monkeypatch, capsys, *filled), *needles)
   assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]  # Nothing created, nothing lost.
 
 
+@pytest.mark.slow
 def test_an_unregistered_task_solves_as_an_ad_hoc_problem(tmp_path):
   out = tmp_path / "sparse.npz"
   run(

@@ -139,6 +139,7 @@ def test_the_entrys_own_exception_shows_its_own_frames(tmp_path, monkeypatch, ca
   assert "fqi_mujoco" not in frames  # Ours are not the user's frames.
 
 
+@pytest.mark.slow
 def test_the_console_script_imports_from_the_current_directory(tmp_path):
   (tmp_path / "zero.py").write_text(_module())
   script = pathlib.Path(sys.executable).with_name("fqi-mujoco")
@@ -193,6 +194,7 @@ def test_an_edited_entry_is_scored_again_in_the_benchmark(tmp_path, monkeypatch,
   assert edited["returns"] != first["returns"]
 
 
+@pytest.mark.slow
 def test_an_edited_entry_is_scored_again_in_robustness(tmp_path, monkeypatch, capsys):
   command = ["robustness", "--criteria", "delay", "--steps", "3"]
   module, runs = _edit_and_rerun(tmp_path, monkeypatch, capsys, command)
@@ -203,6 +205,7 @@ def test_an_edited_entry_is_scored_again_in_robustness(tmp_path, monkeypatch, ca
   assert [r["return"] for r in edited] != [r["return"] for r in first]
 
 
+@pytest.mark.slow
 def test_a_third_party_entry_point_runs_by_name(tmp_path):
   # What `pip install` of a package declaring the group leaves in site-packages.
   site = tmp_path / "site"
@@ -233,8 +236,8 @@ def test_a_third_party_entry_point_runs_by_name(tmp_path):
 
 
 def test_the_readme_entry_is_the_file_the_tests_run():
-  readme = (pathlib.Path(__file__).resolve().parents[1] / "README.md").read_text()
-  entry = (pathlib.Path(__file__).resolve().parent / "support" / "user_entry.py").read_text()
+  readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text()
+  entry = (pathlib.Path(__file__).resolve().parents[1] / "support" / "user_entry.py").read_text()
   assert f"```python\n{entry}```" in readme
   imports = [line for line in entry.splitlines() if line.startswith(("import", "from"))]
   assert imports == ["import numpy as np", "import fqi_mujoco as fqi"]

@@ -16,6 +16,9 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage.results_dir import check_listed_files
 from fqi_mujoco.studies import benchmark, scoring
 
+# End-to-end runs of many seconds each: outside the fast loop, in CI.
+pytestmark = pytest.mark.slow
+
 _ARM = problems.get("two_link_arm", "stabilize")
 
 
@@ -26,7 +29,7 @@ def test_the_rl_extra_is_installed():
 def test_a_short_training_saves_a_model_that_scores_through_the_protocol(tmp_path):
   # 300 steps: one and a half of the arm's 10 s training episodes.
   payload = benchmark.run(
-    tmp_path / "b", entries=["sac"], chosen=[_ARM], starts=2, videos=False, train_steps=300
+    tmp_path / "b", controllers=["sac"], problems=[_ARM], starts=2, videos=False, train_steps=300
   )
   (row,) = payload["rows"]
   assert row["offline_transitions"] == 300 and row["settings"]["train_steps"] == 300
@@ -152,7 +155,7 @@ def test_a_benchmark_reuses_a_model_trained_elsewhere_and_reports_its_training_t
   )
   trained.prepare(_ARM.environment())
   payload = benchmark.run(
-    tmp_path / "b", entries=["sac"], chosen=[_ARM], starts=2, videos=False, train_steps=200,
+    tmp_path / "b", controllers=["sac"], problems=[_ARM], starts=2, videos=False, train_steps=200,
     models=sweep,
   )  # fmt: skip
   (row,) = payload["rows"]
@@ -176,7 +179,7 @@ def test_a_benchmark_reuses_a_model_trained_elsewhere_and_reports_its_training_t
 
 def test_another_training_seed_is_another_model_and_another_cell(tmp_path):
   payload = benchmark.run(
-    tmp_path / "b", entries=["sac"], chosen=[_ARM], starts=1, videos=False, train_steps=150,
+    tmp_path / "b", controllers=["sac"], problems=[_ARM], starts=1, videos=False, train_steps=150,
     train_seed=1,
   )  # fmt: skip
   (row,) = payload["rows"]
@@ -187,7 +190,7 @@ def test_another_training_seed_is_another_model_and_another_cell(tmp_path):
   assert json.loads(cell.read_text())["settings"]["train_seed"] == 1
   for bad in (-1, 1.0, True):
     with pytest.raises(ValidationError, match="train_seed must be a non-negative integer"):
-      benchmark.run(tmp_path / "c", entries=["sac"], chosen=[_ARM], train_seed=bad)
+      benchmark.run(tmp_path / "c", controllers=["sac"], problems=[_ARM], train_seed=bad)
 
 
 def test_bad_reuse_folders_are_clear_errors(tmp_path):
@@ -196,4 +199,4 @@ def test_bad_reuse_folders_are_clear_errors(tmp_path):
   with pytest.raises(ValidationError, match="is not a folder"):
     sac.SoftActorCritic(_ARM, model_path=tmp_path / "m.zip", reuse_from=tmp_path / "none")
   with pytest.raises(ValidationError, match="models must be a folder of trained models"):
-    benchmark.run(tmp_path / "b", entries=["sac"], chosen=[_ARM], models=tmp_path / "none")
+    benchmark.run(tmp_path / "b", controllers=["sac"], problems=[_ARM], models=tmp_path / "none")

@@ -36,6 +36,7 @@ def test_an_lqr_row_is_the_settings_mean_return_on_the_tuning_starts():
   assert row.split(" | ")[2] == f"{np.mean(returns):.1f}"
 
 
+@pytest.mark.slow
 def test_the_sac_sweep_trains_each_setting_once_and_resumes_from_its_models(tmp_path):
   arm = ["two_link_arm/stabilize"]
   first = tuning.sweep("sac", problem_names=arm, models=tmp_path, train_steps=200, log=print)

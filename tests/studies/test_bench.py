@@ -5,10 +5,12 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from support.cli import require_gl
 
 
+@pytest.mark.slow
 def test_quick_bench_reports_every_key(tmp_path):
   require_gl()  # It measures off-screen rendering too.
   out = tmp_path / "bench.json"

@@ -10,9 +10,12 @@ from PIL import Image
 import pytest
 
 from fqi_mujoco.storage import saved_model
-from fqi_mujoco.storage.results_dir import check_listed_files
+from fqi_mujoco.storage.results_dir import ResultsDirectory, check_listed_files
 from support import reference
-from support.cli import decode_mp4, require_gl, run
+from support.cli import child_env, decode_mp4, main_in_process, require_gl, run
+
+# End-to-end runs of many seconds each: outside the fast loop, in CI.
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
@@ -117,7 +120,10 @@ def _wait_for(path_glob, folder, timeout=120):
 
 def _start(*args):
   return subprocess.Popen(
-    [sys.executable, "-m", "fqi_mujoco", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    [sys.executable, "-m", "fqi_mujoco", *args],
+    stdout=subprocess.PIPE,
+    stderr=subprocess.PIPE,
+    env=child_env(),
   )
 
 
@@ -159,24 +165,27 @@ def test_leaderboard_keeps_nothing_of_problems_it_no_longer_lists(tmp_path):
   assert check_listed_files(out, manifest="leaderboard.json") == []
 
 
-_BENCHMARK = ["benchmark", "--no-video", "--controllers", "lqr,mpc", "--problems",
-              "cartpole/balance", "--episodes", "2"]  # fmt: skip
+# LQR, then an entry that sleeps 5 ms a step (1000 steps an episode): a benchmark long
+# enough to interrupt inside its second cell.
+_BENCHMARK = ["benchmark", "--no-video", "--controllers", "lqr,support.slow_entry:make",
+              "--problems", "cartpole/balance", "--episodes", "1"]  # fmt: skip
 
 
-def test_leaderboard_study_and_benchmark_refuse_a_second_writer(tmp_path):
+def test_leaderboard_study_and_benchmark_refuse_a_second_writer(tmp_path, monkeypatch, capsys):
+  # The lock, tested in this process: a run holds the folder; each command then refuses it
+  # in one line, before any work, and leaves the holder's folder alone.
   for command in (
     ["leaderboard", "--quick", "--no-video", "--problems", "pendulum/swingup"],
     ["study", "consistency", "--levels", "0", "--rewards", "box"],
     _BENCHMARK,
   ):
     out = tmp_path / command[0]
-    first = _start(*command, "--out", str(out))
-    _wait_for(f".{out.name}.lock", tmp_path)
-    second = run(*command, "--out", str(out), check=False)
-    assert second.returncode == 2 and "another fqi-mujoco run is writing" in second.stderr
-    assert first.wait(timeout=300) == 0
-    manifest = {"study": "study.json"}.get(command[0], f"{command[0]}.json")
-    assert check_listed_files(out, manifest=manifest) == []
+    with ResultsDirectory(out) as holder:
+      assert main_in_process(monkeypatch, [*command, "--out", str(out)]) == 2
+      (line,) = capsys.readouterr().err.strip().splitlines()
+      assert "another fqi-mujoco run is writing" in line
+      holder.commit({})
+    assert check_listed_files(out) == []
 
 
 def test_leaderboard_refuses_a_folder_with_a_users_file(tmp_path):
@@ -214,7 +223,7 @@ def test_a_killed_benchmark_resumes_to_a_clean_runs_rows(tmp_path):
   run(*_BENCHMARK, "--out", str(clean), "--quiet")
   process = _start(*_BENCHMARK, "--out", str(out), "--quiet")
   _wait_for("cells/lqr--cartpole-balance.json", tmp_path / ".killed.partial")
-  process.kill()  # Inside the MPC cell: one cell kept, one not.
+  process.kill()  # Inside the slow entry's cell: one cell kept, one not.
   process.communicate()
   assert not out.exists()
   again = run(*_BENCHMARK, "--out", str(out))

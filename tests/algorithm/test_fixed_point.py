@@ -6,6 +6,7 @@ import pytest
 from fqi_mujoco.algorithm import fixed_point, q_iteration
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.studies import convergence, reproduce
+from support import reference
 from support.problems import paper_model, small_model
 
 _GAMMA = 0.98
@@ -42,7 +43,7 @@ def test_iterations_to_fig4_tolerance_are_the_papers(paper_star):
   model = paper_model()
   counts = {}
   for algorithm in ("serial", "parallel"):
-    recorder = convergence.DistanceRecorder(paper_star.theta)
+    recorder = reference.DistanceRecorder(paper_star.theta)
     q_iteration.q_iteration(
       model, algorithm=algorithm, gamma=_GAMMA, eps=q_iteration.DEFAULT_EPS, callback=recorder
     )

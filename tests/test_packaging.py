@@ -101,7 +101,7 @@ def test_wheel_in_a_fresh_virtual_environment_runs_from_another_directory(dist, 
       [str(script), *args], cwd=work, env=env, capture_output=True, text=True, timeout=300
     )
 
-  where = subprocess.run(
+  found = subprocess.run(
     [
       str(python),
       "-c",
@@ -110,10 +110,11 @@ def test_wheel_in_a_fresh_virtual_environment_runs_from_another_directory(dist, 
     ],
     cwd=work,
     env=env,
-    check=True,
     capture_output=True,
     text=True,
-  ).stdout.split()
+  )
+  assert found.returncode == 0, found.stderr
+  where = found.stdout.split()
   assert all(pathlib.Path(p).is_relative_to(venv) for p in where), where
   version = run("--version")
   assert version.stdout.strip() == f"fqi-mujoco {importlib.metadata.version('fqi-mujoco')}"

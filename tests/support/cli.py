@@ -75,8 +75,9 @@ def main_in_process(monkeypatch, argv):
   for name in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "PYTHONPATH"):
     if name in os.environ:
       monkeypatch.setenv(name, os.environ[name])
-    else:
-      monkeypatch.delenv(name, raising=False)
+    else:  # Recorded as absent, so that undo removes what the command line sets.
+      monkeypatch.setenv(name, "")
+      monkeypatch.delenv(name)
   monkeypatch.setattr(sys, "path", list(sys.path))
   previous = signal.getsignal(signal.SIGTERM)
   try:

@@ -105,7 +105,7 @@ class EntryCell:
 
 _HEADER = (
   "controller | problem | mean | min | IQM [95% CI] | success | offline s | offline transitions"
-  " | online ms (median / p99) | physics steps per control step"
+  " | online ms (median / p99) | physics steps per control step | clipped steps"
 )
 
 
@@ -123,6 +123,7 @@ def _table_cells(rows: Sequence[dict[str, Any]]) -> list[tuple[str, ...]]:
       f"{r['offline_transitions']:,}",
       f"{r['online_ms_median']:.2f} / {r['online_ms_p99']:.2f}",
       f"{r['online_steps_per_control_step']:,}",
+      f"{r.get('clipped_steps', 0):,} / {r['control_steps']:,}",
     )
     for r in rows
   ]

@@ -4,6 +4,8 @@ Episode k runs in a fresh environment made with task_kwargs={"random": seed + k}
 start state is the task's own random draw, and is scored with the task's own rewards at
 the environment's control rate (not the model's, when the model repeats actions). The
 return of an episode is the undiscounted sum of its rewards (up to 1000 on the suite).
+These are the runs of `problems.protocol.Protocol()`, the protocol of episodes, taken
+from it: a saved model knows its task, not a registered problem's fixed starts.
 """
 
 from collections.abc import Sequence
@@ -16,10 +18,12 @@ from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.algorithm.policy import PolicyKind
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import environments
+from fqi_mujoco.problems.protocol import Protocol, begin
 from fqi_mujoco.storage.saved_model import SavedModel
 
 __all__ = ["Evaluation", "PolicyScore", "evaluate"]
 
+_EPISODES = Protocol()  # The task's own seeded episodes, scored by the sum of rewards.
 MAX_SEED = 2**32 - 1  # dm_control seeds numpy's RandomState, which takes 0 .. 2**32 - 1.
 
 
@@ -120,11 +124,13 @@ def evaluate(
   for kind in kinds:
     policy = saved.policy(kind)
     returns = []
-    for k in range(episodes):
+    for run in _EPISODES.runs(count=episodes, seed=seed):
       env = environments.load(
-        saved.domain, saved.task, task_kwargs={**saved.task_kwargs, "random": seed + k}
+        saved.domain, saved.task, task_kwargs={**saved.task_kwargs, "random": run.random}
       )
       saved.check_matches(env)
-      returns.append(closed_loop.episode(env, policy.bound_to(env)).total_reward)
+      time_step, _ = begin(env, _EPISODES, run)
+      trajectory = closed_loop.run_steps(env, policy.bound_to(env), time_step=time_step)
+      returns.append(_EPISODES.score(trajectory))
     scores[kind.value] = PolicyScore.of(kind.value, returns)
   return Evaluation(saved.domain, saved.task, episodes, seed, scores)

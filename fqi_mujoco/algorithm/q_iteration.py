@@ -22,7 +22,7 @@ __all__ = [
   "DEFAULT_EPS",
 ]
 
-# The one home of the solver's defaults (the command line and the experiments read them).
+# The one home of the solver's defaults (the command line and the studies read them).
 # eps = 1e-7: once ||theta_l+1 - theta_l||_inf <= eps, ||theta_l+1 - theta*||_inf <=
 # gamma eps / (1 - gamma), which at the paper's gamma = 0.98 is 4.9e-6, inside Fig. 4's 1e-5.
 DEFAULT_EPS = 1e-7

@@ -74,7 +74,7 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
   # scipy.stats and the controllers: only for this command.
   from fqi_mujoco.studies import benchmark as benchmark_lib  # noqa: PLC0415
 
-  chosen = options.chosen(args)
+  chosen = options.problems_of(args)
   evaluation.check_protocol(episodes=args.episodes, seed=args.seed)
   payload = benchmark_lib.run(
     pathlib.Path(args.out),

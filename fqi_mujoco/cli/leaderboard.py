@@ -34,7 +34,7 @@ def add(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace, reporter: Reporter) -> int:
-  chosen = options.chosen(args)
+  chosen = options.problems_of(args)
   episodes = args.episodes if args.episodes is not None else (1 if args.quick else 10)
   evaluation.check_protocol(episodes=episodes, seed=args.seed)
   if args.quick:

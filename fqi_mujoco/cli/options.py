@@ -221,7 +221,7 @@ def grid_options(args: argparse.Namespace, reporter: Reporter) -> dict[str, Any]
   return {"runner": runner}
 
 
-def chosen(args: argparse.Namespace) -> list[problems.Problem]:
+def problems_of(args: argparse.Namespace) -> list[problems.Problem]:
   """--problems as registered problems (default: all of them)."""
   if args.problems is None:
     return list(problems.PROBLEMS.values())

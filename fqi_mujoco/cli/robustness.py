@@ -65,7 +65,7 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
   # scipy.stats and the controllers: only for this command.
   from fqi_mujoco.studies import robustness as robustness_lib  # noqa: PLC0415
 
-  chosen = options.chosen(args)
+  chosen = options.problems_of(args)
   criteria = [name for name in args.criteria.split(",") if name]
   payload = robustness_lib.run(
     pathlib.Path(args.out),

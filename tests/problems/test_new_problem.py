@@ -31,6 +31,7 @@ def registered():
   problems.unregister("cartpole", "balance_sparse")
 
 
+@pytest.mark.slow  # The sampling planner's episodes: a few seconds.
 def test_a_registered_task_gets_benchmark_rows(registered, tmp_path):
   payload = benchmark.run(
     tmp_path / "b", controllers=["lqr", "mpc"], problems=[registered], episodes=2, videos=False

@@ -213,7 +213,8 @@ def video_settings(args: argparse.Namespace) -> VideoSettings:
 
 
 def grid_options(args: argparse.Namespace, reporter: Reporter) -> dict[str, Any]:
-  """What every grid command passes its experiment: the engine, the folder's option, the log."""
+  """What every grid command passes its study: the runner (its engine, Ray's address, the
+  log and the progress)."""
   engine = "local" if args.ray is None else "ray"
   runner = cells.Runner(
     engine=engine, ray_address=args.ray or None, log=reporter.log, progress=reporter.progress

@@ -116,7 +116,7 @@ class Problem:
       return self.environment(time_limit=self.protocol.seconds)
     return self.environment(random=run.random)
 
-  def run_steps(self, env: control.Environment) -> int:
+  def steps_per_run(self, env: control.Environment) -> int:
     """How many control steps one run takes (the task's time limit, without fixed starts)."""
     if self.protocol.fixed:
       assert self.protocol.seconds is not None

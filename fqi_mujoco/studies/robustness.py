@@ -3,18 +3,13 @@
 Each controller is prepared once on the problem's nominal environment and keeps that
 model; only the plant is perturbed. The five criteria, their values and one perturbed run
 are `robustness_criteria`; this is the grid: cells of (controller, problem, criterion),
-each run over `steps` values (21 by default) from `starts` starts, their scores, and the
-folder.
+each run over `steps` values (21 by default) from `starts` starts, and the folder; their
+scores are `robustness_scores`. A criterion's score is the percentage of successful runs
+(the problem's registered `success` rule) over its values, parameters and starts.
 
-`measurement_noise` is also run behind the low-pass filter, reported as
-`measurement_noise_filtered` beside the five; the overall score is the mean of the five
-with weight 0.2 each. A criterion's score is the percentage of successful runs (the
-problem's registered `success` rule) over its values, parameters and starts.
-`nominal_success` is the same percentage unperturbed, so that a controller that fails
-unperturbed is not mistaken for a fragile one.
-
-Starts: on the arm, the paper's x0 and then the study's rest states (10 s runs); on a suite
-task, the task's own start drawn with `random = seed + start` (its whole episode). Run
+Starts: the problem's protocol's runs (`problems.protocol`): on the arm, the paper's x0 and
+then the study's rest states (10 s runs); on a suite task, the task's own start drawn with
+`random = seed + start` (its whole episode). Run
 seeds: a run's noise is drawn from its own generator, seeded by (seed + start, criterion,
 the value in millionths), so one seed gives the same runs, a value's runs are the same in
 a grid of any `steps`, and the filtered and unfiltered runs of a value see the same noise.
@@ -338,7 +333,7 @@ def _estimate(grid: Sequence[RobustnessCell]) -> str:
   for cell in grid:
     if cell.problem.name not in lengths:
       env = cell.problem.environment()
-      n = cell.problem.run_steps(env)
+      n = cell.problem.steps_per_run(env)
       lengths[cell.problem.name] = (n, env)
     n, env = lengths[cell.problem.name]
     count = len(cell.perturbations(env)) * cell.starts

@@ -10,6 +10,7 @@ import numpy as np
 from fqi_mujoco.algorithm import durations, memory, state
 from fqi_mujoco.algorithm.action_check import BadAction, checked_action
 from fqi_mujoco.algorithm.batch_task import BatchTask
+from fqi_mujoco.algorithm.real_time import RealTime, periods_overrun
 from fqi_mujoco.errors import ValidationError
 
 __all__ = ["Trajectory", "closed_loop", "episode"]
@@ -28,6 +29,9 @@ class Trajectory:
     gamma: the discount of `discounted_return`.
     clipped: (T,) bool, whether the controller's action had to be clipped to the
       actuators' range at that step (None: not recorded, as in a file written before).
+    held: (T,) bool, whether the step's action was the previous one, held because the
+      controller overran its period (the real-time mode); None: not run in real time.
+    missed_deadlines: the controller's calls that overran their period (real time).
   """
 
   times: np.ndarray
@@ -37,6 +41,13 @@ class Trajectory:
   in_goal: np.ndarray | None
   gamma: float
   clipped: np.ndarray | None = None
+  held: np.ndarray | None = None
+  missed_deadlines: int = 0
+
+  @property
+  def held_steps(self) -> int:
+    """How many control steps held the previous action (the real-time mode)."""
+    return 0 if self.held is None else int(np.count_nonzero(self.held))
 
   @property
   def clipped_steps(self) -> int:
@@ -55,6 +66,8 @@ class Trajectory:
       in_goal=None if self.in_goal is None else self.in_goal[: n + 1],
       gamma=self.gamma,
       clipped=None if self.clipped is None else self.clipped[:n],
+      held=None if self.held is None else self.held[:n],
+      missed_deadlines=self.missed_deadlines,
     )
 
   @property
@@ -188,6 +201,7 @@ def run_steps(
   time_step: Any = None,
   steps: int | None = None,
   gamma: float = 1.0,
+  real_time: RealTime | None = None,
 ) -> Trajectory:
   """The one control loop: act(time_step) -> action, env.step, until the episode ends.
 
@@ -204,6 +218,8 @@ def run_steps(
     time_step: the TimeStep that env.reset() returned, if any.
     steps: stop after this many steps, or at the episode's end if sooner (None: its end).
     gamma: the discount of the trajectory's `discounted_return`.
+    real_time: None, or the real-time mode's clock (`real_time.RealTime`): a call that
+      overruns the control period leaves the previous action applied meanwhile.
 
   Raises:
     BadAction: an action that is None, not numbers, of the wrong shape or not finite,
@@ -215,16 +231,39 @@ def run_steps(
   actions: list[np.ndarray] = []
   rewards: list[float] = []
   clipped: list[bool] = []
+  held: list[bool] = []
+  missed = 0
+  previous = checked_action(np.zeros(spec.shape), spec)[0]
+  period = env.control_timestep()
+
+  def apply(action: np.ndarray, was_clipped: bool, was_held: bool) -> Any:
+    step = env.step(action)
+    actions.append(action)
+    clipped.append(was_clipped)
+    held.append(was_held)
+    rewards.append(step.reward)
+    states.append(state.physics_state(physics))
+    return step
+
   while steps is None or len(actions) < steps:
+    began = real_time.clock() if real_time is not None else 0.0
     try:
       action, was_clipped = checked_action(act(time_step), spec)
     except BadAction as e:
       raise BadAction(e.what, step=len(actions)) from None
-    time_step = env.step(action)
-    actions.append(action)
-    clipped.append(was_clipped)
-    rewards.append(time_step.reward)
-    states.append(state.physics_state(physics))
+    if real_time is not None:
+      overrun = periods_overrun(real_time.clock() - began, period)
+      missed += overrun > 0
+      for _ in range(overrun):  # The plant moves on under the previous action.
+        time_step = apply(previous, False, True)
+        if time_step.last() or (steps is not None and len(actions) >= steps):
+          break
+      if (
+        time_step is not None and time_step.last() or (steps is not None and len(actions) >= steps)
+      ):
+        break
+    time_step = apply(action, was_clipped, False)
+    previous = action
     if time_step.last():
       break
   n_steps = len(actions)
@@ -240,4 +279,6 @@ def run_steps(
     in_goal=None if goal is None else np.asarray(goal(visited), dtype=bool),
     gamma=float(gamma),
     clipped=np.array(clipped, dtype=bool),
+    held=None if real_time is None else np.array(held, dtype=bool),
+    missed_deadlines=missed,
   )

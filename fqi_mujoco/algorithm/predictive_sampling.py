@@ -1,31 +1,27 @@
 """Predictive sampling (Howell et al., "Predictive Sampling: Real-time Behaviour Synthesis
-with MuJoCo", 2022), the simplest planner of MuJoCo MPC, on a model the caller owns.
+with MuJoCo", 2022), MuJoCo MPC's simplest planner, on a model the caller owns.
 
-A control sequence over the horizon of H control steps is a linear spline through a few
-knots (each control step's control held for its physics steps). At each control step,
-from the current state: roll out the nominal spline and K - 1 variants of it, Gaussian
-noise on its knots, with `mujoco.rollout` on a persistent thread pool; score each by its
-summed running cost after every control step; keep the cheapest as the new nominal, apply
-its first control, and shift the spline one control step forward. Noise on a few knots
-explores smooth controls over the whole horizon, where noise on every step would average
-out. Its standard deviation is a fraction of each actuator's range, drawn from the
-planner's own seeded generator, so the same seed plans the same controls.
+The planner keeps a whole plan of H control steps. At each control step, from the current
+state: draw K - 1 variants of the plan, Gaussian noise on a few knots interpolated to every
+step (`control_spline`) and added to the plan; roll the plan and the variants out with
+`mujoco.rollout` (`rollouts.Rollouts`); score each by its summed running cost; the cheapest
+becomes the plan (or, with a temperature, MPPI's cost-weighted average of them all:
+Williams et al., "Information Theoretic MPC for Model-Based Reinforcement Learning",
+ICRA 2017). Apply its first control, and shift it one control step on: the next replan
+starts from the whole plan, so the plan grows finer than the knot spacing over the
+replans. The noise's standard deviation is a fraction of each actuator's range, drawn
+from the planner's own seeded generator, so the same seed plans the same controls.
 """
 
-from collections.abc import Callable
-import os
-
 import mujoco
-from mujoco import rollout
 import numpy as np
 
-from fqi_mujoco.algorithm import state
+from fqi_mujoco.algorithm import control_spline, planning
+from fqi_mujoco.algorithm.planning import Cost
+from fqi_mujoco.algorithm.rollouts import Rollouts
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["PredictiveSampler", "Cost"]
-
-# cost(states (n, D) after each control step, controls (n, nu)) -> (n,), lower is better.
-Cost = Callable[[np.ndarray, np.ndarray], np.ndarray]
+__all__ = ["PredictiveSampler"]
 
 
 class PredictiveSampler:
@@ -33,15 +29,19 @@ class PredictiveSampler:
 
   Args:
     model: the planner's own MjModel (whose state is (qpos, qvel)).
-    cost: the running cost of a batch of (state, control) pairs.
+    cost: the running cost (`planning.Cost`).
     low, high: (nu,) the control bounds.
     n_substeps: physics steps per control step.
-    samples: K, candidates per plan (the nominal is one of them).
-    horizon: H, control steps per candidate.
+    samples: K, roll-outs per plan (the plan itself is one of them with keep_nominal).
+    horizon: H, control steps per roll-out.
     noise: the noise's standard deviation, a fraction of each control's range.
-    knots: the spline's knots over the horizon (2 to H).
+    knots: the noise spline's knots over the horizon (2 to H).
+    spline: the knots' interpolation, "zero", "linear" or "cubic".
+    keep_nominal: whether the plan itself is a candidate (else K noisy variants).
+    temperature: 0 keeps the cheapest candidate; above 0, MPPI's average of the candidates
+      weighted by exp(-(cost - least) / (temperature x (largest - least finite cost))).
     seed: the generator's seed (`reset` restarts it).
-    threads: rollout threads (default the usable cores).
+    threads: roll-out threads (default the usable cores).
   """
 
   def __init__(
@@ -56,73 +56,72 @@ class PredictiveSampler:
     horizon: int,
     noise: float,
     knots: int = 4,
+    spline: str = "linear",
+    keep_nominal: bool = True,
+    temperature: float = 0.0,
     seed: int = 0,
     threads: int | None = None,
   ):
-    for name, value in (("samples", samples), ("horizon", horizon), ("n_substeps", n_substeps)):
-      if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ValidationError(f"{name} must be a positive integer, got {value!r}")
-    if not (np.isfinite(noise) and noise >= 0):
-      raise ValidationError(f"noise must be a non-negative number, got {noise!r}")
+    planning.check_positive(samples=samples, horizon=horizon, n_substeps=n_substeps)
+    planning.check_fraction("noise", noise)
+    planning.check_fraction("temperature", temperature)
     if isinstance(knots, bool) or not isinstance(knots, int) or not 2 <= knots <= max(2, horizon):
       raise ValidationError(f"knots must be an integer from 2 to the horizon, got {knots!r}")
-    self.model, self.cost = model, cost
+    if spline not in control_spline.ORDERS:
+      raise ValidationError(f"spline must be one of {list(control_spline.ORDERS)}, got {spline!r}")
+    if keep_nominal and samples < 2:
+      raise ValidationError(f"samples must be at least 2 (the plan and a variant), got {samples}")
+    self.cost = cost
     self.low, self.high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
-    self.n_substeps, self.samples, self.horizon, self.noise = n_substeps, samples, horizon, noise
-    self.seed, self.knots = seed, knots
-    # Where the knots sit, in control steps from now: the first at 0, the last at H - 1.
-    self._at = np.linspace(0.0, horizon - 1, knots)
-    threads = threads or len(os.sched_getaffinity(0))
-    self._pool = rollout.Rollout(nthread=threads)
-    self._datas = [mujoco.MjData(model) for _ in range(threads)]
+    self.samples, self.horizon, self.noise, self.knots = samples, horizon, noise, knots
+    self.spline, self.keep_nominal, self.temperature = spline, keep_nominal, temperature
+    self.seed = seed
+    self.rollouts = Rollouts(model, n_substeps=n_substeps, threads=threads)
     self.reset()
 
+  @property
+  def physics_steps_per_plan(self) -> int:
+    """The physics steps one `plan` simulates: K x H x substeps."""
+    return self.samples * self.horizon * self.rollouts.n_substeps
+
   def reset(self) -> None:
-    """A zero nominal (clipped to the bounds) and a restarted generator."""
+    """A zero plan (clipped to the bounds) and a restarted generator."""
     self.rng = np.random.default_rng(self.seed)
-    self.nominal = np.clip(np.zeros((self.knots, len(self.low))), self.low, self.high)
+    self.nominal = np.clip(np.zeros((self.horizon, len(self.low))), self.low, self.high)
 
   def candidates(self) -> np.ndarray:
-    """(K, knots, nu): the nominal's knots first, then noisy variants, clipped to the bounds."""
+    """(K, H, nu): the plan first (with keep_nominal), then noisy variants, clipped."""
+    noisy = self.samples - 1 if self.keep_nominal else self.samples
     scale = self.noise * (self.high - self.low)
-    draws = self.rng.standard_normal((self.samples - 1, self.knots, len(self.low))) * scale
-    return np.clip(
-      np.concatenate([self.nominal[None], self.nominal[None] + draws]), self.low, self.high
-    )
-
-  def controls(self, knots: np.ndarray) -> np.ndarray:
-    """(K, H, nu) each control step's control: the linear splines through (K, knots, nu)."""
-    steps = np.arange(self.horizon, dtype=float)
-    # Each step lies between two knots: its weight on the right one, then a blend.
-    right = np.clip(np.searchsorted(self._at, steps, side="right"), 1, self.knots - 1)
-    weight = (steps - self._at[right - 1]) / (self._at[right] - self._at[right - 1])
-    return (1 - weight)[None, :, None] * knots[:, right - 1] + weight[None, :, None] * knots[
-      :, right
-    ]
+    draws = self.rng.standard_normal((noisy, self.knots, len(self.low))) * scale
+    variants = self.nominal[None] + control_spline.interpolate(draws, self.horizon, self.spline)
+    if self.keep_nominal:
+      variants = np.concatenate([self.nominal[None], variants])
+    return np.clip(variants, self.low, self.high)
 
   def costs(self, x: np.ndarray, candidates: np.ndarray) -> np.ndarray:
-    """(K,) the summed running cost of each candidate's rollout from (D,) state x."""
-    per_step = self.controls(candidates)
-    k, h, nu = per_step.shape
-    initial = state.full_states(self.model, np.asarray(x, dtype=float)[None])
-    controls = np.repeat(per_step, self.n_substeps, axis=1)  # Held for each physics step.
-    out, _ = self._pool.rollout(
-      self.model, self._datas, initial, controls, nstep=h * self.n_substeps
-    )
-    after = state.qpos_qvel_of(self.model, out[:, self.n_substeps - 1 :: self.n_substeps])
-    running = self.cost(after.reshape(k * h, -1), per_step.reshape(k * h, nu)).reshape(k, h)
-    return np.where(np.isfinite(running), running, np.inf).sum(axis=1)
+    """(K,) the summed running cost of each candidate's roll-out from (D,) state x."""
+    x = np.asarray(x, dtype=float)
+    return planning.plan_costs(self.cost, x, candidates, self.rollouts.run(x, candidates))
+
+  def chosen(self, candidates: np.ndarray, costs: np.ndarray) -> np.ndarray:
+    """(H, nu) the new plan: the cheapest candidate, or MPPI's weighted average."""
+    best = int(np.argmin(costs))
+    finite = np.isfinite(costs)
+    if self.temperature == 0 or finite.sum() < 2:
+      return candidates[best]
+    spread = costs[finite].max() - costs[best]
+    if spread <= 0:
+      return candidates[best]
+    weights = np.where(finite, np.exp(-(costs - costs[best]) / (self.temperature * spread)), 0.0)
+    return np.tensordot(weights / weights.sum(), candidates, axes=1)
 
   def plan(self, x: np.ndarray) -> np.ndarray:
-    """The first control of the cheapest candidate from state x; the nominal moves on."""
+    """The first control of the new plan from state x; the plan moves one step on."""
     candidates = self.candidates()
-    best = candidates[int(np.argmin(self.costs(x, candidates)))]
-    # The spline one control step on: its values there, the last knot held.
-    shifted = np.minimum(self._at + 1.0, self._at[-1])
-    self.nominal = np.stack(
-      [np.interp(shifted, self._at, best[:, j]) for j in range(best.shape[1])], axis=1
-    )
-    return self.controls(best[None])[0, 0].copy()
+    plan = self.chosen(candidates, self.costs(x, candidates))
+    self.nominal = control_spline.shifted(plan)
+    return plan[0].copy()
 
   def close(self) -> None:
-    self._pool.close()
+    self.rollouts.close()

@@ -26,8 +26,9 @@ def add(sub: Any) -> None:
     default=default,
     metavar="NAME,...",
     help=f"registered entries ({', '.join(controllers.registered())}; sac needs the rl "
-    f"extra) and package.module:factory, found from the current directory too "
-    f"(default {default})",
+    f"extra) and package.module:factory, found from the current directory too, each "
+    f"with settings in brackets if it takes them: 'mpc[horizon_s=2,noise=0.25]' (quote "
+    f"it for the shell) (default {default})",
   )
   p.add_argument(
     "--train-steps",
@@ -65,6 +66,21 @@ def add(sub: Any) -> None:
   p.add_argument(
     "--seed", type=options.non_negative_int, default=100, help="first episode's seed (default 100)"
   )
+  p.add_argument(
+    "--budgets",
+    type=options.ints_where(lambda v: v >= 1, "positive integers"),
+    default=(),
+    metavar="N,...",
+    help="also score each planner (mpc, cem, ilqg) at each budget of physics steps per "
+    "control step, e.g. 1000,4000,16000, and plot return against budget",
+  )
+  p.add_argument(
+    "--real-time",
+    action="store_true",
+    help="the plant does not wait: a control step that overruns its period leaves the "
+    "previous action applied for the periods it overran; rows report the real-time factor "
+    "and the missed deadlines, on this machine",
+  )
   p.add_argument("--no-video", action="store_true", help="skip the videos")
   options.ray_option(p)
   options.quiet(p)
@@ -72,13 +88,14 @@ def add(sub: Any) -> None:
 
 def run(args: argparse.Namespace, reporter: Reporter) -> int:
   # scipy.stats and the controllers: only for this command.
+  from fqi_mujoco import controllers  # noqa: PLC0415
   from fqi_mujoco.studies import benchmark as benchmark_lib  # noqa: PLC0415
 
   chosen = options.problems_of(args)
   evaluation.check_protocol(episodes=args.episodes, seed=args.seed)
   payload = benchmark_lib.run(
     pathlib.Path(args.out),
-    controllers=[name for name in args.controllers.split(",") if name],
+    controllers=controllers.split_names(args.controllers),
     problems=chosen,
     episodes=args.episodes,
     seed=args.seed,
@@ -87,6 +104,8 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
     train_steps=args.train_steps,
     train_seed=args.train_seed,
     models=None if args.models is None else pathlib.Path(args.models),
+    budgets=list(args.budgets),
+    real_time=args.real_time,
     **options.grid_options(args, reporter),
   )
   reporter.end_line()

@@ -63,13 +63,14 @@ def add(sub: Any) -> None:
 
 def run(args: argparse.Namespace, reporter: Reporter) -> int:
   # scipy.stats and the controllers: only for this command.
+  from fqi_mujoco import controllers  # noqa: PLC0415
   from fqi_mujoco.studies import robustness as robustness_lib  # noqa: PLC0415
 
   chosen = options.problems_of(args)
   criteria = [name for name in args.criteria.split(",") if name]
   payload = robustness_lib.run(
     pathlib.Path(args.out),
-    controllers=[name for name in args.controllers.split(",") if name],
+    controllers=controllers.split_names(args.controllers),
     problems=chosen,
     criteria=criteria,
     steps=args.steps,

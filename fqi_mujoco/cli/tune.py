@@ -14,12 +14,23 @@ RENDERS = "never"  # When it renders: "never", "always", unless "no-video", with
 def add(sub: Any) -> None:
   """The `tune` subcommand's options."""
   from fqi_mujoco import controllers  # noqa: PLC0415  # After start-up.
-  from fqi_mujoco.studies import tuning  # noqa: PLC0415  # After start-up.
+  from fqi_mujoco.studies import planner_tuning, tuning  # noqa: PLC0415  # After start-up.
 
   p = sub.add_parser(
     "tune", help="a baseline's tuning sweep, scored on the tuning seeds and starts only"
   )
-  p.add_argument("entry", choices=sorted(tuning.GRIDS), help="the entry whose grid is swept")
+  p.add_argument(
+    "entry",
+    choices=sorted({*tuning.GRIDS, *planner_tuning.SWEEPS}),
+    help="the entry whose settings are swept (the planners mpc, cem and ilqg one setting at "
+    "a time)",
+  )
+  p.add_argument(
+    "--out",
+    default=None,
+    metavar="FILE.json",
+    help="mpc, cem, ilqg: keep the sweep's rows here as they are measured",
+  )
   p.add_argument(
     "--problems",
     default=None,
@@ -52,8 +63,27 @@ def add(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace, reporter: Reporter) -> int:
-  from fqi_mujoco.studies import tuning  # noqa: PLC0415  # scipy: only for this command.
+  from fqi_mujoco.errors import ValidationError  # noqa: PLC0415
+  from fqi_mujoco.studies import planner_tuning, tuning  # noqa: PLC0415  # scipy: here only.
 
+  if args.entry in planner_tuning.SWEEPS:
+    given = [f"--{n}" for n in ("settings", "models", "train_steps") if getattr(args, n)]
+    if given:
+      raise ValidationError(
+        f"{given[0].replace('_', '-')} applies only to the entries that "
+        f"train or have a grid ({', '.join(sorted(tuning.GRIDS))})"
+      )
+    table = planner_tuning.coordinate_sweep(
+      args.entry,
+      problem_names=None if args.problems is None else args.problems.split(","),
+      out=None if args.out is None else pathlib.Path(args.out),
+      log=reporter.log,
+    )
+    reporter.end_line()
+    print(table)
+    return 0
+  if args.out is not None:
+    raise ValidationError("--out applies only to the planners' sweeps (mpc, cem, ilqg)")
   table = tuning.sweep(
     args.entry,
     problem_names=None if args.problems is None else args.problems.split(","),

@@ -4,8 +4,10 @@
 - `contract`: its checks at every call, with errors that name the entry;
 - `entries`: an entry by name, registered (the `fqi_mujoco.controllers` entry points, the
   built-ins among them) or `package.module:factory`;
-- the built-ins, one module each: `fqi`, `lqr`, `mpc`, `sac`, each with its `make` and
-  its tuned settings as its class's defaults (per problem where they differ: `sac.PRESETS`);
+- the built-ins, one module each: `fqi`, `lqr`, `mpc` (predictive sampling), `cem` (the
+  cross-entropy method), `ilqg` and `sac`, each with its `make`; what an entry takes on a
+  problem beyond its class's defaults is the problem's preset (`problems.presets`);
+- `planner_entry`: what the three planners share (their cost, horizon and budget);
 - the goal states and planning costs the model-based entries read are the problems'
   (`problems.goals`).
 """
@@ -17,6 +19,8 @@ from fqi_mujoco.controllers.entries import (
   entry,
   file_name,
   registered,
+  split_names,
+  split_settings,
 )
 from fqi_mujoco.controllers.interface import (
   DEFAULT_TRAIN_STEPS,
@@ -36,4 +40,6 @@ __all__ = [
   "entry",
   "file_name",
   "registered",
+  "split_names",
+  "split_settings",
 ]

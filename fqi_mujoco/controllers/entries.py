@@ -18,6 +18,7 @@ module or one package), and the installed distribution's version for a registere
 benchmark cell whose entry's identity changed is computed again.
 """
 
+import ast
 from collections.abc import Callable, Sequence
 import dataclasses
 import hashlib
@@ -33,7 +34,17 @@ from fqi_mujoco.controllers import contract
 from fqi_mujoco.controllers.interface import EntryOptions
 from fqi_mujoco.errors import EntryError, ValidationError
 
-__all__ = ["Entry", "GROUP", "as_entry", "check_entries", "entry", "file_name", "registered"]
+__all__ = [
+  "Entry",
+  "GROUP",
+  "as_entry",
+  "check_entries",
+  "entry",
+  "file_name",
+  "registered",
+  "split_names",
+  "split_settings",
+]
 
 GROUP = "fqi_mujoco.controllers"
 _OWN_DISTRIBUTION = "fqi-mujoco"
@@ -56,6 +67,7 @@ class Entry:
     own: whether it is this project's (its exceptions are our bugs, kept whole).
     learned: whether its results depend on the training options (`make.learned`).
     identity: what decides its results besides the problem and protocol (JSON-able).
+    settings: (name, value) pairs given in brackets, passed to the factory as keywords.
   """
 
   name: str
@@ -64,6 +76,13 @@ class Entry:
   own: bool
   learned: bool
   identity: dict[str, Any]
+  settings: tuple[tuple[str, Any], ...] = ()
+
+  @property
+  def planner(self) -> bool:
+    """Whether it takes a `budget` setting (`make.planner`): scored at each budget by
+    `benchmark --budgets`."""
+    return getattr(self.factory, "planner", False) is True
 
   def make(self, problem: Any, options: EntryOptions = EntryOptions()) -> contract.Checked:
     """A fresh controller for `problem`, behind the contract's checks.
@@ -73,7 +92,10 @@ class Entry:
     """
     made_by = f"{_short(self.name)}()" if self.no_arguments else f"{_short(self.name)}(...)"
     try:
-      made = self.factory() if self.no_arguments else self.factory(problem, options)
+      if self.no_arguments:
+        made = self.factory()
+      else:
+        made = self.factory(problem, options, **dict(self.settings))
     except EntryError:
       raise
     except Exception as e:
@@ -180,6 +202,9 @@ def entry(name: str) -> Entry:
     EntryError: a module that does not import (a SyntaxError names its file and line), an
       attribute that is not callable, or a factory that takes other arguments.
   """
+  base, settings = split_settings(name)
+  if settings:
+    return _with_settings(entry(base), name, settings)
   points = _entry_points()
   if name in points:
     return _registered_entry(name, points[name])
@@ -194,6 +219,67 @@ def entry(name: str) -> Entry:
     raise EntryError(f"{name}: {module_name} has no callable {attribute!r}")
   identity = {"name": name, "source": _source_hashes(module_name)}
   return Entry(name, factory, _no_arguments(name, factory), False, _learned(factory), identity)
+
+
+_SETTINGS = re.compile(r"^(?P<base>[^\[\]]+)\[(?P<settings>[^\[\]]*)\]$")
+
+
+def split_settings(name: str) -> tuple[str, tuple[tuple[str, Any], ...]]:
+  """("mpc", (("horizon_s", 2), ("noise", 0.25))) of "mpc[horizon_s=2,noise=0.25]"; a
+  name without brackets has no settings.
+
+  Raises:
+    ValidationError: brackets that are not one trailing [key=value,...], a key that is
+      not a Python name, or a key given twice.
+  """
+  if "[" not in name and "]" not in name:
+    return name, ()
+  found = _SETTINGS.match(name)
+  if found is None:
+    raise ValidationError(
+      f"controllers: {name!r} is not NAME[key=value,...] (one pair of brackets, at the end)"
+    )
+  pairs: dict[str, Any] = {}
+  for item in found["settings"].split(","):
+    key, equals, text = (part.strip() for part in item.partition("="))
+    if not equals or not key.isidentifier():
+      raise ValidationError(f"controllers: {name!r} has {item!r}, which is not key=value")
+    if key in pairs:
+      raise ValidationError(f"controllers: {name!r} gives {key!r} twice")
+    try:
+      pairs[key] = ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+      pairs[key] = text  # A bare word: a string (cost=reward).
+  return found["base"], tuple(pairs.items())
+
+
+def split_names(text: str) -> list[str]:
+  """The entries of a comma-separated list whose settings hold commas of their own:
+  "lqr,mpc[horizon_s=2,noise=0.25]" -> ["lqr", "mpc[horizon_s=2,noise=0.25]"]."""
+  names, depth, current = [], 0, ""
+  for char in text:
+    depth += {"[": 1, "]": -1}.get(char, 0)
+    if char == "," and depth == 0:
+      names.append(current)
+      current = ""
+    else:
+      current += char
+  names.append(current)
+  return [name for name in names if name]
+
+
+def _with_settings(base: Entry, name: str, settings: tuple[tuple[str, Any], ...]) -> Entry:
+  """The entry `base` with settings, refused where its factory cannot take them."""
+  if base.no_arguments:
+    raise EntryError(f"{name}: {_short(base.name)}() takes no settings")
+  try:
+    inspect.signature(base.factory).bind(None, None, **dict(settings))
+  except TypeError as e:
+    raise EntryError(f"{name}: {_short(base.name)} does not take these settings: {e}") from None
+  except ValueError:
+    pass  # A callable without a signature: its call says.
+  identity = {**base.identity, "name": name, "settings": dict(settings)}
+  return dataclasses.replace(base, name=name, identity=identity, settings=settings)
 
 
 def as_entry(controller: "str | Callable[..., Any] | Entry") -> Entry:

@@ -2,45 +2,40 @@
 
 Howell, Gileadi, Tunyasuvunakool, Zakka, Erez, Tassa, "Predictive Sampling: Real-time
 Behaviour Synthesis with MuJoCo" (2022), the simplest planner of MuJoCo MPC
-(`algorithm/predictive_sampling.py`). It replans at every control step from the observed
-state, with the planning cost of the problem's goal (`problems/goals.py`) (a sparse task
-reward gives a sampler no signal where no rollout reaches the goal, so, as MuJoCo MPC's
-tasks do, it ranks rollouts by its own dense cost); it is scored, like every entry, by
-the task's reward.
+(`algorithm/predictive_sampling.py`), with MPPI's weighting as a setting. Its settings
+per problem are the problem's preset for `mpc`, chosen by the sweep on the tuning seeds
+(`studies/tuning.py`); any can be given on the command line, `mpc[horizon_s=2,noise=0.25]`.
 """
 
-from dm_control.rl import control
+from typing import Any
+
 import numpy as np
 
-from fqi_mujoco.algorithm import durations
+from fqi_mujoco.algorithm.planning import Cost
 from fqi_mujoco.algorithm.predictive_sampling import PredictiveSampler
-from fqi_mujoco.controllers.interface import (
-  EntryOptions,
-  Preparation,
-  model_name,
-  own_model,
-)
-from fqi_mujoco.problems import Problem, goals
+from fqi_mujoco.controllers.interface import EntryOptions
+from fqi_mujoco.controllers.planner_entry import PlannerEntry, made, rollouts_for_budget
+from fqi_mujoco.problems import Problem
 from fqi_mujoco.problems.goals import Goal
 
 __all__ = ["SamplingMPC", "make"]
 
 
-class SamplingMPC:
-  """Predictive sampling: K candidates over H control steps, noise a fraction of the range.
-
-  The defaults are the tuned entry, chosen by its sweep on the tuning seeds
-  (`studies/tuning.py`): a 1 s horizon over 4 knots with noise 0.05 of the range was
-  best on cartpole balance and the arm, and level on cartpole swingup.
+class SamplingMPC(PlannerEntry):
+  """Predictive sampling: K roll-outs over H control steps, knot noise on the whole plan.
 
   Args:
-    samples: K. horizon_s: the horizon, s (H = horizon_s / the control timestep).
-    noise: the noise's standard deviation, as a fraction of each actuator's range.
-    knots: the control spline's knots over the horizon.
+    samples: K (a budget sets it instead). horizon_s: the horizon, s.
+    noise: the knot noise's standard deviation, as a fraction of each actuator's range.
+    knots: the noise spline's knots over the horizon. spline: "zero", "linear", "cubic".
+    keep_nominal: whether the plan itself is a candidate.
+    temperature: 0 keeps the cheapest roll-out; above 0, MPPI's weighted average.
+    cost: "goal" or "reward" (`planner_entry`). budget: physics steps per control step.
     seed: the planner's seed.
-    goal: the planning cost's goal (`problems.goals.Goal`); None: the one written for the
-      environment's MJCF model.
+    goal, problem: the planning cost's goal and problem (`planner_entry.PlannerEntry`).
   """
+
+  entry_name = "mpc"
 
   def __init__(
     self,
@@ -49,58 +44,55 @@ class SamplingMPC:
     horizon_s: float = 1.0,
     noise: float = 0.05,
     knots: int = 4,
+    spline: str = "linear",
+    keep_nominal: bool = True,
+    temperature: float = 0.0,
+    cost: str = "goal",
+    budget: int | None = None,
     seed: int = 0,
     goal: Goal | None = None,
+    problem: Problem | None = None,
   ):
-    self.goal = goal
-    self.samples, self.horizon_s, self.noise, self.seed = samples, horizon_s, noise, seed
-    self.knots = knots
-    self._planner: PredictiveSampler | None = None
+    super().__init__(horizon_s=horizon_s, cost=cost, budget=budget, goal=goal, problem=problem)
+    self.samples, self.noise, self.knots, self.spline = samples, noise, knots, spline
+    self.keep_nominal, self.temperature, self.seed = keep_nominal, temperature, seed
 
-  def prepare(self, env: control.Environment) -> Preparation:
-    model, _ = own_model(env)
-    goal = self.goal or goals.goal_of(model_name(model))
-    spec = env.action_spec()
-    horizon = durations.whole_steps(
-      self.horizon_s, env.control_timestep(), message="horizon_s must be a multiple of Ts"
-    )
-    n_substeps = durations.n_substeps(env)
-    self._planner = PredictiveSampler(
+  def _build(
+    self, model: Any, cost: Cost, low: np.ndarray, high: np.ndarray, n_substeps: int, horizon: int
+  ) -> tuple[PredictiveSampler, dict[str, Any]]:
+    samples = self.samples
+    if self.budget is not None:
+      samples = rollouts_for_budget(self.budget, horizon * n_substeps)
+    planner = PredictiveSampler(
       model,
-      goal.planning_cost,
-      spec.minimum,
-      spec.maximum,
+      cost,
+      low,
+      high,
       n_substeps=n_substeps,
-      samples=self.samples,
+      samples=samples,
       horizon=horizon,
       noise=self.noise,
       knots=self.knots,
+      spline=self.spline,
+      keep_nominal=self.keep_nominal,
+      temperature=self.temperature,
       seed=self.seed,
     )
-    return Preparation(
-      offline_transitions=0,
-      online_steps_per_control_step=self.samples * horizon * n_substeps,
-      settings={
-        "samples": self.samples,
-        "horizon_s": self.horizon_s,
-        "horizon_steps": horizon,
-        "noise": self.noise,
-        "knots": self.knots,
-        "planning_cost": goal.description,
-      },
-    )
-
-  def reset(self) -> None:
-    if self._planner is not None:
-      self._planner.reset()
-
-  def __call__(self, state: np.ndarray) -> np.ndarray:
-    if self._planner is None:
-      raise RuntimeError("prepare(env) must run before the controller acts")
-    return self._planner.plan(state)
+    settings = {
+      "samples": samples,
+      "noise": self.noise,
+      "knots": self.knots,
+      "spline": self.spline,
+      "keep_nominal": self.keep_nominal,
+      "temperature": self.temperature,
+    }
+    return planner, settings
 
 
-def make(problem: Problem, options: EntryOptions) -> SamplingMPC:
-  """The entry `mpc`: the tuned sampler, ranking by the problem's planning cost."""
+def make(problem: Problem, options: EntryOptions, **settings: Any) -> SamplingMPC:
+  """The entry `mpc`: predictive sampling with the problem's preset and these settings."""
   del options
-  return SamplingMPC(goal=problem.goal)
+  return made(SamplingMPC, "mpc", problem, settings)
+
+
+make.planner = True  # type: ignore[attr-defined]  # Scored at each budget by --budgets.

@@ -94,6 +94,33 @@ def _cartpole_cost(states: np.ndarray, controls: np.ndarray) -> np.ndarray:
   return -(upright * centered * small_control * small_velocity)
 
 
+def _acrobot_reward_cost(states: np.ndarray, controls: np.ndarray) -> np.ndarray:
+  """Minus the suite's smooth acrobot reward, from the state: a Gaussian tolerance of the
+  tip's distance to the target, 0 within its 0.2 m radius, 0.1 at 1 m beyond it.
+
+  acrobot.xml: both links are 1 m and hinge about y; the shoulder is at z = 2 m and the
+  target at z = 4 m above it, so the tip is (sin a1 + sin(a1 + a2), cos a1 + cos(a1 + a2))
+  from the shoulder, and the target (0, 2). Tested equal to the task's reward.
+  """
+  del controls
+  a1, a12 = states[:, 0], states[:, 0] + states[:, 1]
+  distance = np.hypot(np.sin(a1) + np.sin(a12), np.cos(a1) + np.cos(a12) - 2.0)
+  return -rewards.tolerance(distance, bounds=(0.0, ACROBOT_TARGET_RADIUS), margin=1.0)
+
+
+ACROBOT_TARGET_RADIUS = 0.2  # acrobot.xml's target site size, m.
+
+
+def _arm_box_cost(states: np.ndarray, controls: np.ndarray) -> np.ndarray:
+  """The arm's error in units of its goal box, squared, and a small control term:
+  (a / 5 deg)^2 + (a' / 0.1 rad/s)^2 summed over the joints, + 0.001 |u|^2, angles wrapped.
+  A cost in the box's own units keeps a planner inside it, where the study's quadratic
+  weighs a velocity of 0.1 rad/s (the box's edge) at nothing."""
+  angles = (states[:, :2] + np.pi) % (2 * np.pi) - np.pi
+  scaled = np.concatenate([angles / np.deg2rad(5.0), states[:, 2:] / 0.1], axis=1)
+  return (scaled**2).sum(axis=1) + 0.001 * (controls**2).sum(axis=1)
+
+
 _ARM_Q = (1.0, 1.0, 0.05, 0.05)  # The study's quadratic reward: angles, then 0.05 velocities.
 
 GOALS: dict[str, Goal] = {
@@ -102,8 +129,9 @@ GOALS: dict[str, Goal] = {
     angles=(0, 1),
     q=_ARM_Q,
     r=(0.1, 0.1),
-    planning_cost=_quadratic(_ARM_Q, 0.0, (0.0, 0.0, 0.0, 0.0), (0, 1)),
-    description="a1^2 + a2^2 + 0.05 (a1'^2 + a2'^2), angles wrapped (the study's quadratic)",
+    planning_cost=_arm_box_cost,
+    description="(a / 5 deg)^2 + (a' / 0.1 rad/s)^2 + 0.001 |u|^2, angles wrapped: the "
+    "error in units of the goal box",
   ),
   "cart-pole": Goal(
     state=(0.0, 0.0, 0.0, 0.0),
@@ -135,8 +163,9 @@ GOALS: dict[str, Goal] = {
     angles=(0, 1),
     q=(10.0, 10.0, 0.1, 0.1),
     r=(0.1,),
-    planning_cost=_upright(0.001, 0.001, 2),
-    description="(1 - cos a1) + (1 - cos(a1 + a2)) + 0.001 (|a'|^2 + u^2): both links up",
+    planning_cost=_acrobot_reward_cost,
+    description="minus the suite's smooth reward (the tip's distance to the target), from "
+    "the state",
   ),
 }
 

@@ -6,6 +6,12 @@ environment, scores it (`scoring`) and keeps its first episode's trajectory for 
 Then the table, two plots (each entry's interquartile mean with its interval per problem;
 return against compute), one video per cell and an offline page (`index.html`) are written,
 and the folder is committed whole (`storage.results_dir`: benchmark.json is the manifest).
+
+With `budgets`, each planner entry (`mpc`, `cem`, `ilqg`: `Entry.planner`) is also scored
+at each budget of physics steps per control step (`mpc[budget=4000]`), and a plot draws
+return against budget. With `real_time`, the plant does not wait for the controller
+(`scoring`); the rows record the real-time factor and the missed deadlines, and the
+manifest names the machine they were measured on.
 """
 
 from collections.abc import Callable, Sequence
@@ -18,6 +24,7 @@ from fqi_mujoco.controllers import (
   EntryOptions,
   check_entries,
   file_name,
+  split_settings,
 )
 from fqi_mujoco.controllers import entry as find_entry
 from fqi_mujoco.controllers.contract import in_context
@@ -53,6 +60,7 @@ class EntryCell:
   # Where trained models may be reused from: not a setting, since a reused model was
   # trained with the same settings (its record is checked) and training is seeded.
   reuse: str | None = None
+  real_time: bool = False
 
   @property
   def key(self) -> str:
@@ -70,6 +78,7 @@ class EntryCell:
       "starts": self.starts,
       # Only a learned entry's result depends on the budget; the others' cells are kept.
       **({"train_steps": self.train_steps, "train_seed": self.train_seed} if entry.learned else {}),
+      **({"real_time": True} if self.real_time else {}),
     }
 
   def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
@@ -86,8 +95,16 @@ class EntryCell:
     with in_context(entry.name, self.problem.name):
       made = entry.make(self.problem, options)
     row, first = scoring.score_controller(
-      made, self.problem, episodes=self.episodes, seed=self.seed, starts=self.starts
+      made,
+      self.problem,
+      episodes=self.episodes,
+      seed=self.seed,
+      starts=self.starts,
+      real_time=self.real_time,
     )
+    base, settings = split_settings(self.controller)
+    if "budget" in dict(settings):
+      row["planner"], row["budget"] = base, dict(settings)["budget"]
     trajectory_file = f"trajectories/{self.key}.npz"
     path = root / trajectory_file
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -106,6 +123,7 @@ class EntryCell:
 _HEADER = (
   "controller | problem | mean | min | IQM [95% CI] | success | offline s | offline transitions"
   " | online ms (median / p99) | physics steps per control step | clipped steps"
+  " | real-time factor (missed deadlines)"
 )
 
 
@@ -124,6 +142,9 @@ def _table_cells(rows: Sequence[dict[str, Any]]) -> list[tuple[str, ...]]:
       f"{r['online_ms_median']:.2f} / {r['online_ms_p99']:.2f}",
       f"{r['online_steps_per_control_step']:,}",
       f"{r.get('clipped_steps', 0):,} / {r['control_steps']:,}",
+      f"{r['real_time']['factor']:.2f} ({r['real_time']['missed_deadlines']:,})"
+      if "real_time" in r
+      else "",
     )
     for r in rows
   ]
@@ -144,6 +165,31 @@ def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
     fps /= 2
   settings = video.VideoSettings(width=320, height=240, fps=fps)
   return video.render_trajectory(env, trajectory, results.path(f"videos/{cell.key}.mp4"), settings)
+
+
+def with_budgets(controllers: Sequence[str], budgets: Sequence[int]) -> list[str]:
+  """The entries, then each planner entry at each budget: "mpc" -> "mpc[budget=1000]"
+  (its other settings kept: "mpc[noise=0.1,budget=1000]").
+
+  Raises:
+    ValidationError: a budget that is not a positive integer, or given twice.
+  """
+  for budget in budgets:
+    if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
+      raise ValidationError(f"budgets must be positive integers (physics steps), got {budget!r}")
+  if len(set(budgets)) < len(budgets):
+    raise ValidationError(f"budgets must be listed once each, got {list(budgets)}")
+  out = list(controllers)
+  for name in controllers:
+    base, settings = split_settings(name)
+    if not budgets or not find_entry(name).planner:
+      continue
+    if "budget" in dict(settings):
+      raise ValidationError(f"{name} has a budget already; --budgets gives one to each planner")
+    for budget in budgets:
+      given = ",".join(f"{k}={v!r}" for k, v in settings)
+      out.append(f"{base}[{given + ',' if given else ''}budget={budget}]")
+  return out
 
 
 def _check(
@@ -196,6 +242,10 @@ def _write_figures_and_page(
 
   results.add("returns", charts.benchmark_returns_figure(rows, results.path("returns.png")))
   results.add("compute", charts.compute_figure(rows, results.path("compute.png")))
+  if any(r.get("budget") is not None for r in rows):
+    from fqi_mujoco.rendering import budget_chart  # noqa: PLC0415
+
+    results.add("budgets", budget_chart.budget_figure(rows, results.path("budgets.png")))
   learned = [r for r in rows if "learning_curve" in r]
   if learned:
     results.add(
@@ -227,6 +277,8 @@ def run(
   train_steps: int = DEFAULT_TRAIN_STEPS,
   train_seed: int = 0,
   models: pathlib.Path | None = None,
+  budgets: Sequence[int] = (),
+  real_time: bool = False,
   runner: cells.Runner = cells.Runner(),
 ) -> dict[str, Any]:
   """Scores every entry on every problem and writes the benchmark's folder.
@@ -234,13 +286,18 @@ def run(
   `starts` is how many of a fixed-start problem's starts are run (None: all of them).
   `models` is a folder of trained models to reuse (a tuning sweep's, another benchmark's
   models/): a learned entry with a model there trained with its settings copies it into
-  OUT/models and loads it instead of training.
+  OUT/models and loads it instead of training. `budgets` adds each planner entry at each
+  budget of physics steps per control step; `real_time` runs the plant without waiting
+  for the controller (the module docstring).
 
   Raises:
     ValidationError: an unknown entry, a problem or entry listed twice, bad counts, an
       engine that cannot run, or a folder another run is writing into.
   """
   _check(controllers, problems, episodes, seed, starts, train_steps, train_seed, models)
+  controllers = with_budgets(controllers, budgets)
+  if budgets:
+    check_entries(controllers, problems)
   runner.check()
   with ResultsDirectory(out, manifest=BENCHMARK_JSON, resumable=True) as results:
     root = results.root
@@ -255,6 +312,7 @@ def run(
         train_steps,
         train_seed,
         None if models is None else str(models.resolve()),
+        real_time,
       )
       for p in problems
       for e in controllers
@@ -271,8 +329,11 @@ def run(
       "episodes": episodes,
       "seed": seed,
       "starts": starts,
+      "budgets": list(budgets),
+      "real_time": real_time,
       "rows": rows,
       "versions": provenance.versions(),
+      **({"machine": provenance.machine()} if real_time else {}),
     }
     results.commit(payload)
   return {**payload, "files": results.files}

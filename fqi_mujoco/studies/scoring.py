@@ -10,6 +10,11 @@
   bootstrap interval (rliable's statistic on one task, where the stratified bootstrap is
   the plain one over episodes: `scipy.stats.bootstrap`, percentile method, 2,000
   resamples, seed 0).
+- Real time (`real_time=True`, `benchmark --real-time`): the plant does not wait. A
+  control step whose computation overruns the control period leaves the previous action
+  applied for the periods it overran (`algorithm.real_time`); the row records the missed
+  deadlines, the steps held, and the real-time factor, simulated seconds per second of the
+  controller's computation (at least 1: it keeps up on average).
 - Compute: the preparation's wall seconds, its simulator transitions and the process's
   peak memory after it, and each control step's wall time (median, 99th percentile).
 - Every action is checked by the control loop (`algorithm.action_check`): one that is not
@@ -31,6 +36,7 @@ import numpy as np
 import scipy.stats
 
 from fqi_mujoco.algorithm import closed_loop, state
+from fqi_mujoco.algorithm.real_time import RealTime
 from fqi_mujoco.controllers.contract import Checked, in_context
 from fqi_mujoco.controllers.entries import Entry, as_entry
 from fqi_mujoco.controllers.interface import EntryOptions, Preparation
@@ -115,12 +121,18 @@ class _Runs:
   first: closed_loop.Trajectory
   starts: list[dict[str, Any]]
   clipped_steps: int
+  steps: int = 0
+  held_steps: int = 0
+  missed_deadlines: int = 0
 
 
-def _runs(timed: _Timed, problem: Problem, runs: list[Run]) -> _Runs:
+def _runs(
+  timed: _Timed, problem: Problem, runs: list[Run], real_time: RealTime | None = None
+) -> _Runs:
   """The protocol's runs of the controller; with fixed starts, a record of each."""
   protocol = problem.protocol
   returns, records, first, clipped = [], [], None, 0
+  total_steps = held = missed = 0
   for run in runs:
     with in_context(timed.controller.name, f"{problem.name}, {run.label()}"):
       env = problem.run_environment(run)
@@ -128,15 +140,18 @@ def _runs(timed: _Timed, problem: Problem, runs: list[Run]) -> _Runs:
       time_step, steps = begin(env, protocol, run)
       sensor = _Sensor(env.physics, timed)
       trajectory = closed_loop.run_steps(
-        env, sensor, time_step=time_step, steps=steps, gamma=protocol.gamma
+        env, sensor, time_step=time_step, steps=steps, gamma=protocol.gamma, real_time=real_time
       )
     returns.append(protocol.score(trajectory))
     clipped += trajectory.clipped_steps
+    total_steps += len(trajectory.actions)
+    held += trajectory.held_steps
+    missed += trajectory.missed_deadlines
     first = trajectory if first is None else first
     if run.start is not None:
       records.append(_start_record(problem, env, run, trajectory))
   assert first is not None
-  return _Runs(returns, first, records, clipped)
+  return _Runs(returns, first, records, clipped, total_steps, held, missed)
 
 
 def _start_record(
@@ -164,6 +179,7 @@ def score(
   starts: int | None = None,
   tuning: bool = False,
   options: EntryOptions = EntryOptions(),
+  real_time: bool = False,
 ) -> tuple[dict[str, Any], closed_loop.Trajectory]:
   """Makes a fresh controller, prepares it on the problem's nominal environment, scores it.
 
@@ -177,6 +193,7 @@ def score(
     tuning: run the protocol's tuning starts instead (none is among those it is scored
       on); on a suite task the seeds say what is tuned on.
     options: what a learned entry is told (its budget, seed, models folder).
+    real_time: the plant does not wait for a controller that overruns its period.
 
   Returns:
     (row, the first episode's trajectory): the row holds the scores and the compute.
@@ -189,7 +206,15 @@ def score(
   entry = as_entry(controller)
   with in_context(entry.name, problem.name):
     made = entry.make(problem, options)
-  return score_controller(made, problem, episodes=episodes, seed=seed, starts=starts, tuning=tuning)
+  return score_controller(
+    made,
+    problem,
+    episodes=episodes,
+    seed=seed,
+    starts=starts,
+    tuning=tuning,
+    real_time=real_time,
+  )
 
 
 def score_controller(
@@ -200,8 +225,11 @@ def score_controller(
   seed: int,
   starts: int | None = None,
   tuning: bool = False,
+  real_time: bool = False,
+  clock: Callable[[], float] = time.perf_counter,
 ) -> tuple[dict[str, Any], closed_loop.Trajectory]:
-  """`score` of a controller already made (`Entry.make`), not yet prepared."""
+  """`score` of a controller already made (`Entry.make`), not yet prepared; the real-time
+  mode's controller is timed on `clock`."""
   protocol = problem.protocol
   pool = protocol.tuning_starts if tuning else protocol.starts
   count = (len(pool) if starts is None else starts) if protocol.fixed else episodes
@@ -212,7 +240,7 @@ def score_controller(
   offline_s = time.perf_counter() - start + prepared.earlier_offline_s
   peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
   timed = _Timed(controller)
-  done = _runs(timed, problem, runs)
+  done = _runs(timed, problem, runs, RealTime(clock) if real_time else None)
   iqm, interval = iqm_interval(np.array(done.returns))
   row: dict[str, Any] = {
     "problem": problem.name,
@@ -232,6 +260,13 @@ def score_controller(
     "peak_mb": peak_mb,
     "settings": prepared.settings,
   }
+  if real_time:
+    simulated_s = done.steps * problem.environment().control_timestep()
+    row["real_time"] = {
+      "factor": simulated_s / max(sum(timed.ms) / 1e3, 1e-12),
+      "missed_deadlines": done.missed_deadlines,
+      "held_steps": done.held_steps,
+    }
   if protocol.fixed:
     row["starts"] = done.starts
     row["successes"] = sum(bool(s["success"]) for s in done.starts)

@@ -9,7 +9,7 @@ shows the tables and the defaults they chose (each entry's class defaults, and S
 `sac.PRESETS` per problem).
 
   fqi-mujoco tune lqr
-  fqi-mujoco tune mpc
+  fqi-mujoco tune mpc   (and cem, ilqg: `planner_tuning`, one setting at a time)
   fqi-mujoco tune sac --models DIR [--problems P,...] [--settings I,...]
 
 SAC trains one model per (setting, problem), with the benchmark's training seed and
@@ -33,7 +33,6 @@ from fqi_mujoco import problems
 from fqi_mujoco.controllers import Entry, EntryOptions, file_name
 from fqi_mujoco.controllers.interface import DEFAULT_TRAIN_STEPS, Controller
 from fqi_mujoco.controllers.lqr import LQR
-from fqi_mujoco.controllers.mpc import SamplingMPC
 from fqi_mujoco.controllers.sac import SoftActorCritic
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, presets
@@ -59,11 +58,6 @@ GRIDS: dict[str, tuple[Maker, dict[str, list[Any]], list[str]]] = {
     lambda _, settings, __: LQR(**settings),
     {"q_scale": [0.1, 1.0, 10.0], "r_scale": [0.1, 1.0, 10.0]},
     ["two_link_arm/stabilize", "cartpole/balance", "point_mass/easy"],
-  ),
-  "mpc": (
-    lambda _, settings, __: SamplingMPC(**settings),
-    {"noise": [0.05, 0.1, 0.2], "horizon_s": [0.5, 1.0], "samples": [32], "knots": [4]},
-    ["two_link_arm/stabilize", "cartpole/balance", "cartpole/swingup"],
   ),
   "sac": (
     lambda problem, settings, options: SoftActorCritic(

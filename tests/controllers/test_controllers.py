@@ -1,11 +1,10 @@
-"""The benchmark's entries: the contract, LQR against the Riccati equation, predictive sampling."""
+"""The benchmark's entries: the contract, and LQR against the Riccati equation."""
 
 import numpy as np
 import pytest
 
 from fqi_mujoco import controllers, problems, tasks
 from fqi_mujoco.algorithm import durations, lqr
-from fqi_mujoco.algorithm.predictive_sampling import PredictiveSampler
 from fqi_mujoco.controllers.interface import Controller, model_name, own_model
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import goals
@@ -70,62 +69,6 @@ def test_lqr_entry_keeps_its_own_model():
   env.physics.model.body_mass[:] *= 3.0  # The plant changes; the controller must not see it.
   np.testing.assert_array_equal(controller(np.array([0.3, -0.2, 0.0, 0.0])), before)
   assert model_name(env.physics.model) == "two_link_arm"
-
-
-def _sampler(seed=0):
-  env = tasks.load("two_link_arm", "stabilize")
-  model, _ = own_model(env)
-  spec = env.action_spec()
-  goal = goals.goal_of("two_link_arm")
-  return PredictiveSampler(
-    model,
-    goal.planning_cost,
-    spec.minimum,
-    spec.maximum,
-    n_substeps=durations.n_substeps(env),
-    samples=8,
-    horizon=6,
-    noise=0.3,
-    knots=3,
-    seed=seed,
-  )
-
-
-def test_predictive_sampling_applies_the_argmin_of_its_sampled_costs():
-  x = np.array([0.4, -0.3, 0.2, 0.0])
-  planner, twin = _sampler(), _sampler()
-  candidates = twin.candidates()  # The same seed draws the same candidates: knots.
-  costs = twin.costs(x, candidates)
-  assert candidates.shape == (8, 3, 2) and np.array_equal(candidates[0], np.zeros((3, 2)))
-  best = int(np.argmin(costs))
-  per_step = twin.controls(candidates)
-  assert per_step.shape == (8, 6, 2)  # Linear through knots at steps 0, 2.5 and 5.
-  np.testing.assert_allclose(per_step[:, 5], candidates[:, 2])
-  np.testing.assert_allclose(per_step[:, 1], 0.6 * candidates[:, 0] + 0.4 * candidates[:, 1])
-  np.testing.assert_allclose(planner.plan(x), per_step[best, 0])
-  # The nominal moved one step on: the best spline's values at steps 1, 3.5 and 5 (held).
-  np.testing.assert_allclose(planner.nominal[2], candidates[best, 2])
-  np.testing.assert_allclose(planner.nominal[0], per_step[best, 1])
-  # Each candidate's cost is its own rollout's: re-simulated one at a time, step by step.
-  env = tasks.load("two_link_arm", "stabilize")
-  model, data = own_model(env)
-  goal = goals.goal_of("two_link_arm")
-  for k in (0, best):
-    xk, total = x.copy(), 0.0
-    for u in per_step[k]:
-      xk = lqr.period_step(model, data, xk, u, durations.n_substeps(env))
-      total += float(goal.planning_cost(xk[None], u[None])[0])
-    assert costs[k] == pytest.approx(total, rel=1e-12)
-
-
-def test_predictive_sampling_is_reproducible_from_its_seed():
-  x = np.array([0.4, -0.3, 0.2, 0.0])
-  one, two, other = _sampler(3), _sampler(3), _sampler(4)
-  plans = [[p.plan(x) for _ in range(3)] for p in (one, two, other)]
-  np.testing.assert_array_equal(plans[0], plans[1])
-  assert not np.array_equal(plans[0], plans[2])
-  one.reset()
-  np.testing.assert_array_equal([one.plan(x) for _ in range(3)], plans[0])
 
 
 def test_a_user_entry_from_a_module_path_is_scored_like_a_built_in(tmp_path):

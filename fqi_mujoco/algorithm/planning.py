@@ -1,0 +1,56 @@
+"""What the receding-horizon planners share: the running cost they rank plans by, and a
+plan's total cost from its roll-out.
+
+Each planner (`predictive_sampling`, `cross_entropy`, `ilqg`) keeps a whole plan of H
+control steps, simulates on its own model through `rollouts.Rollouts`, applies its plan's
+first control and shifts the plan one control step on for the next replan (the warm start).
+"""
+
+from collections.abc import Callable
+
+import numpy as np
+
+from fqi_mujoco.errors import ValidationError
+
+__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
+
+# cost(states before (n, D), controls (n, nu), states after (n, D)) -> (n,), lower is better.
+Cost = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
+def plan_costs(cost: Cost, x: np.ndarray, controls: np.ndarray, after: np.ndarray) -> np.ndarray:
+  """(K,) each plan's summed running cost; a plan whose cost is not finite costs inf.
+
+  Args:
+    cost: the running cost.
+    x: (D,) the state the plans start from.
+    controls: (K, H, nu) the plans.
+    after: (K, H, D) the states after each of their control steps.
+  """
+  k, h, nu = controls.shape
+  before = np.concatenate([np.broadcast_to(x, (k, 1, len(x))), after[:, :-1]], axis=1)
+  running = cost(
+    before.reshape(k * h, -1), controls.reshape(k * h, nu), after.reshape(k * h, -1)
+  ).reshape(k, h)
+  return np.where(np.isfinite(running), running, np.inf).sum(axis=1)
+
+
+def check_positive(**values: object) -> None:
+  """Refuses any of the named values that is not a positive integer.
+
+  Raises:
+    ValidationError: naming the first one that is not.
+  """
+  for name, value in values.items():
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+      raise ValidationError(f"{name} must be a positive integer, got {value!r}")
+
+
+def check_fraction(name: str, value: float, *, low: float = 0.0, high: float = np.inf) -> None:
+  """Refuses a value that is not a number in [low, high].
+
+  Raises:
+    ValidationError: naming it.
+  """
+  if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
+    raise ValidationError(f"{name} must be a number from {low:g} to {high:g}, got {value!r}")

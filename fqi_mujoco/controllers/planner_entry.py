@@ -1,0 +1,169 @@
+"""What the planner entries (`mpc`, `cem`, `ilqg`) share: the planning cost, the horizon,
+the budget, and the contract's methods.
+
+Each replans at every control step from the observed state on its own copy of the nominal
+model (`own_model`), and is scored, like every entry, by the task's reward. It ranks its
+roll-outs by one of two costs, its `cost` setting:
+- "goal": the planning cost written for the task's model (`problems/goals.py`), dense
+  where the task's reward is sparse (a sparse reward gives a planner no signal where no
+  roll-out reaches the goal);
+- "reward": minus the task's own reward of each transition, computed for the batch
+  (`problems.suite_rewards`, or a task's `transition_rewards`, or its get_reward one
+  transition at a time), on a fresh nominal environment of its own.
+
+A `budget` fixes the physics steps the planner simulates per control step (`benchmark
+--budgets`): a sampling planner then draws as many roll-outs as the budget holds, so
+planners compare at equal compute, independent of the machine.
+"""
+
+import inspect
+from typing import Any
+
+from dm_control.rl import control
+import numpy as np
+
+from fqi_mujoco.algorithm import durations, model_rewards
+from fqi_mujoco.algorithm.planning import Cost
+from fqi_mujoco.controllers.interface import Preparation, model_name, own_model
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.problems import Problem, goals, suite_rewards
+from fqi_mujoco.problems.goals import Goal
+
+__all__ = ["PlannerEntry", "made", "rollouts_for_budget"]
+
+COSTS = ("goal", "reward")
+
+
+def goal_cost(goal: Goal) -> Cost:
+  """The goal's planning cost as a planner's running cost (of the state reached)."""
+
+  def cost(before: np.ndarray, controls: np.ndarray, after: np.ndarray) -> np.ndarray:
+    del before
+    return goal.planning_cost(after, controls)
+
+  return cost
+
+
+def reward_cost(problem: Problem) -> Cost:
+  """Minus the task's reward of each transition, on a fresh nominal environment."""
+  env = problem.environment()
+  batch = suite_rewards.batch_rewards(problem.domain, problem.task, env)
+
+  def cost(before: np.ndarray, controls: np.ndarray, after: np.ndarray) -> np.ndarray:
+    return -model_rewards.batch_rewards(env.physics, env.task, batch, before, controls, after)
+
+  return cost
+
+
+def rollouts_for_budget(budget: int, steps_per_rollout: int, *, least: int = 2) -> int:
+  """How many roll-outs of `steps_per_rollout` physics steps a budget holds.
+
+  Raises:
+    ValidationError: it holds fewer than `least`.
+  """
+  if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
+    raise ValidationError(f"budget must be a positive integer (physics steps), got {budget!r}")
+  count = budget // steps_per_rollout
+  if count < least:
+    raise ValidationError(
+      f"budget {budget} holds {count} roll-outs of {steps_per_rollout} physics steps; this "
+      f"planner needs at least {least} (at least {least * steps_per_rollout} steps), or a "
+      f"shorter horizon_s"
+    )
+  return count
+
+
+class PlannerEntry:
+  """The contract's methods around a planner made in `prepare` (`_planner`).
+
+  Args:
+    horizon_s: the horizon, s (H = horizon_s / the control timestep).
+    cost: "goal" or "reward" (the module docstring).
+    budget: physics steps per control step, None for the entry's own count.
+    goal: the goal of cost "goal"; None: the one written for the environment's model.
+    problem: the problem of cost "reward" (the entry's maker passes it).
+  """
+
+  entry_name = "planner"
+
+  def __init__(
+    self,
+    *,
+    horizon_s: float,
+    cost: str = "goal",
+    budget: int | None = None,
+    goal: Goal | None = None,
+    problem: Problem | None = None,
+  ):
+    if cost not in COSTS:
+      raise ValidationError(f"cost must be one of {list(COSTS)}, got {cost!r}")
+    if cost == "reward" and problem is None:
+      raise ValidationError("cost 'reward' needs the problem whose task's reward it is")
+    self.horizon_s, self.cost, self.budget = horizon_s, cost, budget
+    self.goal, self.problem = goal, problem
+    self._planner: Any = None
+
+  def _build(
+    self, model: Any, cost: Cost, low: np.ndarray, high: np.ndarray, n_substeps: int, horizon: int
+  ) -> tuple[Any, dict[str, Any]]:
+    """(the planner, its settings for the report); each entry writes its own."""
+    raise NotImplementedError
+
+  def prepare(self, env: control.Environment) -> Preparation:
+    model, _ = own_model(env)
+    if self.cost == "goal":
+      goal = self.goal or goals.goal_of(model_name(model))
+      cost, description = goal_cost(goal), goal.description
+    else:
+      assert self.problem is not None
+      cost, description = reward_cost(self.problem), f"minus {self.problem.name}'s reward"
+    horizon = durations.whole_steps(
+      self.horizon_s, env.control_timestep(), message="horizon_s must be a multiple of Ts"
+    )
+    spec = env.action_spec()
+    n_substeps = durations.n_substeps(env)
+    if self._planner is not None:
+      self._planner.close()
+    self._planner, settings = self._build(
+      model, cost, spec.minimum, spec.maximum, n_substeps, horizon
+    )
+    steps = self._planner.physics_steps_per_plan
+    return Preparation(
+      offline_transitions=0,
+      online_steps_per_control_step=steps,
+      settings={
+        **settings,
+        "horizon_s": self.horizon_s,
+        "horizon_steps": horizon,
+        "cost": self.cost,
+        "planning_cost": description,
+        "budget": self.budget,
+      },
+    )
+
+  def reset(self) -> None:
+    if self._planner is not None:
+      self._planner.reset()
+
+  def __call__(self, state: np.ndarray) -> np.ndarray:
+    if self._planner is None:
+      raise RuntimeError("prepare(env) must run before the controller acts")
+    return self._planner.plan(state)
+
+
+def made(cls: type, entry: str, problem: Problem, settings: dict[str, Any]) -> Any:
+  """An entry's planner for `problem`: its class's defaults, then the problem's preset for
+  the entry, then the settings given (`mpc[horizon_s=2]`).
+
+  Raises:
+    ValidationError: a setting the class does not take (the message lists those it does).
+  """
+  known = [
+    name
+    for name, p in inspect.signature(cls).parameters.items()
+    if p.kind is p.KEYWORD_ONLY and name not in ("goal", "problem")
+  ]
+  unknown = sorted(set(settings) - set(known))
+  if unknown:
+    raise ValidationError(f"{entry} takes no setting {unknown[0]!r}; its settings: {known}")
+  return cls(**{**problem.preset(entry), **settings}, goal=problem.goal, problem=problem)

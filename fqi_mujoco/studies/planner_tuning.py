@@ -1,0 +1,136 @@
+"""The planners' tuning sweeps: one setting at a time, on the tuning seeds and starts only.
+
+A full grid over a planner's settings (4 horizons x 4 noises x 3 knot counts x 3 sample
+counts = 144 settings a problem) does not fit a laptop at an episode of up to a minute.
+So each sweep is a coordinate search: from a base setting, it tries every value of the
+first setting, keeps the best, then every value of the next with that one fixed, and so
+on, over grids wide enough to hold the optimum the issue names (horizons to 3 s, noise
+down to 0.01, knots up to 10, samples 16 to 128). Scored like `tuning.sweep`: one episode
+of each tuning seed 0..2 on a suite task, the arm's 5 tuning starts, so nothing is tuned
+on a seed or start the benchmark scores. Each row is logged as it is measured, and the
+best setting per problem is what `problems.presets` records.
+
+  fqi-mujoco tune mpc [--problems acrobot/swingup,...] [--out rows.json]
+"""
+
+from collections.abc import Callable, Sequence
+import pathlib
+import time
+from typing import Any
+
+import numpy as np
+
+from fqi_mujoco import problems
+from fqi_mujoco.controllers import entries
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.storage import json_file, markdown
+from fqi_mujoco.studies import scoring
+
+__all__ = ["SWEEPS", "coordinate_sweep"]
+
+TUNING_SEEDS = (0, 1, 2)
+_PROBLEMS = [
+  "two_link_arm/stabilize",
+  "pendulum/swingup",
+  "cartpole/balance",
+  "cartpole/swingup",
+  "point_mass/easy",
+  "acrobot/swingup",
+]
+_HORIZONS = [0.5, 1.0, 2.0, 3.0]
+# entry -> (the base setting, the coordinates in the order they are searched, problems).
+SWEEPS: dict[str, tuple[dict[str, Any], list[tuple[str, list[Any]]], list[str]]] = {
+  "mpc": (
+    {"horizon_s": 1.0, "noise": 0.05, "knots": 4, "samples": 32},
+    [
+      ("horizon_s", _HORIZONS),
+      ("noise", [0.01, 0.05, 0.1, 0.25]),
+      ("knots", [4, 6, 10]),
+      ("samples", [16, 32, 128]),
+    ],
+    _PROBLEMS,
+  ),
+  "cem": (
+    {"horizon_s": 1.0, "noise": 0.1, "elite_fraction": 0.1, "samples": 32},
+    [
+      ("horizon_s", _HORIZONS),
+      ("noise", [0.05, 0.1, 0.25]),
+      ("elite_fraction", [0.05, 0.1, 0.25]),
+    ],
+    _PROBLEMS,
+  ),
+  "ilqg": (
+    {"horizon_s": 1.0, "iterations": 1},
+    [("horizon_s", [0.5, 1.0, 2.0]), ("iterations", [1, 2])],
+    _PROBLEMS,
+  ),
+}
+
+
+def _name(entry: str, settings: dict[str, Any]) -> str:
+  return f"{entry}[{','.join(f'{k}={v!r}' for k, v in settings.items())}]"
+
+
+def _tuning_return(name: str, problem: problems.Problem) -> float:
+  """The mean return of one episode of each tuning seed, or of the tuning starts."""
+  found = entries.entry(name)
+  returns: list[float] = []
+  for seed in [0] if problem.protocol.fixed else TUNING_SEEDS:
+    row, _ = scoring.score(found, problem, episodes=1, seed=seed, tuning=True)
+    returns += row["returns"]
+  return float(np.mean(returns))
+
+
+def coordinate_sweep(
+  entry: str,
+  *,
+  problem_names: Sequence[str] | None = None,
+  out: pathlib.Path | None = None,
+  log: Callable[[str], object] = print,
+) -> str:
+  """Searches the entry's settings one at a time on each problem; a markdown table of every
+  setting tried, and the best per problem. `out` keeps the rows as JSON as they come.
+
+  Raises:
+    ValidationError: an unknown entry or problem.
+  """
+  if entry not in SWEEPS:
+    raise ValidationError(f"entry must be one of {sorted(SWEEPS)}, got {entry!r}")
+  base, coordinates, names = SWEEPS[entry]
+  for problem_name in problem_names or []:
+    if problem_name not in names:
+      raise ValidationError(f"problems: {problem_name!r} is not one of {names} for {entry}")
+  rows: list[dict[str, Any]] = []
+  best_rows = []
+  for problem_name in problem_names or names:
+    problem = problems.named(problem_name)
+    best, tried = dict(base), {}
+    for key, values in coordinates:
+      for value in values:
+        settings = {**best, key: value}
+        name = _name(entry, settings)
+        if name not in tried:
+          start = time.perf_counter()
+          tried[name] = _tuning_return(name, problem)
+          rows.append(
+            {
+              "problem": problem_name,
+              "settings": settings,
+              "mean": tried[name],
+              "seconds": time.perf_counter() - start,
+            }
+          )
+          log(f"{problem_name} {name}: {tried[name]:.1f} ({rows[-1]['seconds']:.0f} s)")
+          if out is not None:
+            json_file.write_json(out, {"entry": entry, "rows": rows})
+      best[key] = max(values, key=lambda v: tried[_name(entry, {**best, key: v})])
+    best_rows.append((problem_name, _name(entry, best), f"{tried[_name(entry, best)]:.1f}"))
+  table = markdown.table(
+    "problem | settings | mean return (tuning seeds) | seconds",
+    [
+      (r["problem"], _name(entry, r["settings"]), f"{r['mean']:.1f}", f"{r['seconds']:.0f}")
+      for r in rows
+    ],
+  )
+  chosen = markdown.table("problem | chosen | mean return (tuning seeds)", best_rows)
+  return f"{table}\n{chosen}"

@@ -6,9 +6,15 @@ once, and the initial full physics state of a reset MjData, read once, so a plan
 no MjData and re-reads no template (the planner's overhead over the raw roll-outs, which
 `fqi-mujoco bench` measures). Each call adds the physics steps it simulated to
 `physics_steps`, the count the budget mode (`benchmark --budgets`) holds a planner to.
+
+A small batch (iLQG's line search steps its few candidates one control step at a time)
+runs on the calling thread: handing a few microseconds of physics to a pool costs a few
+hundred microseconds of dispatch. The shapes are prepared here, so `mujoco.rollout`'s
+own checks and tiling are skipped (`skip_checks`).
 """
 
 import os
+from typing import Any
 
 import mujoco
 from mujoco import rollout
@@ -17,6 +23,10 @@ import numpy as np
 from fqi_mujoco.algorithm import state
 
 __all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
+
+# Below this many physics steps a call runs on the calling thread (measured on cartpole:
+# 8 single steps take 77 us there, 405 us on a pool of 2).
+SERIAL_BELOW = 256
 
 
 class Rollouts:
@@ -33,6 +43,8 @@ class Rollouts:
     threads = threads or len(os.sched_getaffinity(0))
     self._pool = rollout.Rollout(nthread=threads)
     self._datas = [mujoco.MjData(model) for _ in range(threads)]
+    self._serial = rollout.Rollout(nthread=0)
+    self._serial_data = [mujoco.MjData(model)]
     self._template = np.empty(mujoco.mj_stateSize(model, state.FULL_PHYSICS))
     mujoco.mj_getState(model, self._datas[0], self._template, state.FULL_PHYSICS)
     self._x = state.component_slice(model, state.FULL_PHYSICS, state.QPOS_QVEL)
@@ -52,14 +64,24 @@ class Rollouts:
       controls: (K, H, nu) each roll-out's control at each control step.
     """
     k, h, _ = controls.shape
+    nstep = h * self.n_substeps
     x = np.asarray(x, dtype=float)
-    initial = self.initial(x[None] if x.ndim == 1 else x)
-    per_physics_step = np.repeat(controls, self.n_substeps, axis=1)  # Held for each step.
-    out, _ = self._pool.rollout(
-      self.model, self._datas, initial, per_physics_step, nstep=h * self.n_substeps
+    initial = self.initial(np.broadcast_to(x, (k, len(x))) if x.ndim == 1 else x)
+    # Each control held for its physics steps.
+    per_physics_step = np.ascontiguousarray(np.repeat(controls, self.n_substeps, axis=1))
+    out = np.empty((k, nstep, len(self._template)))
+    sensors = np.empty((k, nstep, self.model.nsensordata))
+    pool, datas = (
+      (self._serial, self._serial_data) if k * nstep < SERIAL_BELOW else (self._pool, self._datas)
     )
-    self.physics_steps += k * h * self.n_substeps
+    models: Any = [self.model] * k
+    pool.rollout(
+      models, datas, initial, per_physics_step, nstep=nstep, skip_checks=True, state=out,
+      sensordata=sensors,
+    )  # fmt: skip
+    self.physics_steps += k * nstep
     return out[:, self.n_substeps - 1 :: self.n_substeps, self._x]
 
   def close(self) -> None:
     self._pool.close()
+    self._serial.close()

@@ -28,6 +28,7 @@ from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import paper_setup
 from fqi_mujoco.storage import provenance
+from fqi_mujoco.studies import planner_speed
 
 __all__ = ["run"]
 
@@ -356,6 +357,7 @@ def run(
     "end_to_end": _end_to_end_section(quick, 1 if quick else 3, log),
     "growth": _growth_section(sizes, q_iteration.DEFAULT_EPS, log),
     "suite_build": _suite_build_section(quick, log),
+    "planner": planner_speed.planner_section(quick, log),
     "render": _render_section(
       5 if quick else 100, 160 if quick else 640, 120 if quick else 480, log
     ),

@@ -75,6 +75,13 @@ def format_table(report: dict[str, Any]) -> str:
     f"({u['batch_over_rollout']:.2f}x; target <= {t['suite_build_over_rollout_max']}) | "
     f"with get_reward {u['generic_build_s']:.2f} s ({u['generic_over_rollout']:.1f}x)",
   ]
+  p = report["planner"]
+  lines += [
+    f"planner: mpc on {p['problem']}, K {p['samples']} x {p['horizon_s']} s "
+    f"({p['physics_steps']:,} physics steps)",
+    f"  one plan {p['plan_ms']:.2f} ms | raw mujoco.rollout {p['rollout_ms']:.2f} ms | "
+    f"plan / rollout = {p['plan_over_rollout']:.2f} (target <= {p['target_max']})",
+  ]
   r = report["render"]
   lines.append(f"rendering ({r['backend']}): {r['fps']:.1f} frames/s at {r['width']}x{r['height']}")
   return "\n".join(lines)

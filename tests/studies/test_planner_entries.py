@@ -1,0 +1,98 @@
+"""The planner entries through the command line and the benchmark: settings in brackets,
+budgets and the real-time mode, on the arm's first start (seconds each)."""
+
+import json
+
+import pytest
+
+from fqi_mujoco import controllers, problems
+from fqi_mujoco.errors import EntryError, ValidationError
+from fqi_mujoco.studies import benchmark
+from support.cli import run
+
+_ARM = problems.get("two_link_arm", "stabilize")
+
+
+def test_settings_in_brackets_are_parsed_as_literals():
+  assert controllers.split_settings("mpc[horizon_s=2,noise=0.25,cost=reward]") == (
+    "mpc",
+    (("horizon_s", 2), ("noise", 0.25), ("cost", "reward")),
+  )
+  assert controllers.split_settings("lqr") == ("lqr", ())
+  assert controllers.split_names("lqr,mpc[horizon_s=2,noise=0.25],cem") == [
+    "lqr",
+    "mpc[horizon_s=2,noise=0.25]",
+    "cem",
+  ]
+
+
+@pytest.mark.parametrize(
+  "name, message",
+  [
+    ("mpc[horizon_s]", "'horizon_s', which is not key=value"),
+    ("mpc[noise=0.1,noise=0.2]", "gives 'noise' twice"),
+    ("mpc[noise=0.1", "is not NAME[key=value,...]"),
+    ("mpc[horizon=2]", "mpc takes no setting 'horizon'; its settings: ['samples', 'horizon_s'"),
+  ],
+)
+def test_bad_settings_are_refused_naming_them(name, message):
+  with pytest.raises(ValidationError, match=message.replace("[", r"\[")):
+    controllers.check_entries([name], [_ARM])
+
+
+def test_a_factory_without_settings_refuses_them():
+  with pytest.raises(EntryError, match=r"user_entry:make\[gain=2\]: make\(\) takes no settings"):
+    controllers.entry("support.user_entry:make[gain=2]")
+
+
+def test_a_setting_reaches_the_planner_and_the_row(tmp_path):
+  payload = benchmark.run(
+    tmp_path / "b", controllers=["mpc[horizon_s=0.5,samples=4]"], problems=[_ARM], starts=1,
+    videos=False,
+  )  # fmt: skip
+  (row,) = payload["rows"]
+  assert row["settings"]["horizon_s"] == 0.5 and row["settings"]["samples"] == 4
+  assert row["online_steps_per_control_step"] == 4 * 10 * 5  # K x H x substeps.
+
+
+def test_budgets_score_each_planner_at_each_budget(tmp_path):
+  payload = benchmark.run(
+    tmp_path / "b", controllers=["lqr", "mpc[horizon_s=0.5]", "ilqg[horizon_s=0.25]"],
+    problems=[_ARM], starts=1, videos=False, budgets=[1000, 8000],
+  )  # fmt: skip
+  rows = {r["controller"]: r for r in payload["rows"]}
+  assert set(rows) == {
+    "lqr",
+    "mpc[horizon_s=0.5]",
+    "ilqg[horizon_s=0.25]",
+    "mpc[horizon_s=0.5,budget=1000]",
+    "mpc[horizon_s=0.5,budget=8000]",
+    "ilqg[horizon_s=0.25,budget=1000]",
+    "ilqg[horizon_s=0.25,budget=8000]",
+  }
+  assert rows["mpc[horizon_s=0.5,budget=8000]"]["online_steps_per_control_step"] == 8000
+  assert rows["mpc[horizon_s=0.5,budget=8000]"]["budget"] == 8000
+  assert rows["mpc[horizon_s=0.5,budget=1000]"]["settings"]["samples"] == 20  # 1000 / (10 x 5).
+  assert "budgets" in payload["files"] and payload["budgets"] == [1000, 8000]
+
+
+def test_a_budget_no_planner_iteration_fits_is_refused_before_any_work(tmp_path):
+  with pytest.raises(ValidationError, match="below one iLQG iteration"):
+    benchmark.run(
+      tmp_path / "b", controllers=["ilqg"], problems=[_ARM], starts=1, videos=False,
+      budgets=[1000],
+    )  # fmt: skip
+  assert not (tmp_path / "b" / "benchmark.json").exists()
+
+
+def test_the_real_time_mode_reports_its_factor_and_the_machine(tmp_path):
+  result = run(
+    "benchmark", "--out", str(tmp_path / "b"), "--controllers", "lqr,mpc[samples=4]",
+    "--problems", "two_link_arm/stabilize", "--starts", "1", "--no-video", "--real-time",
+  )  # fmt: skip
+  assert result.returncode == 0, result.stderr
+  payload = json.loads((tmp_path / "b" / "benchmark.json").read_text())
+  assert payload["real_time"] is True and payload["machine"]["cores"] >= 1
+  for row in payload["rows"]:
+    assert row["real_time"]["factor"] > 0 and row["real_time"]["missed_deadlines"] >= 0
+  assert "real-time factor" in result.stdout

@@ -28,7 +28,7 @@ class CrossEntropyMPC(PlannerEntry):
     min_noise: the deviation's floor, likewise. elite_fraction: the elites' share of K.
     knots: the noise spline's knots. spline: "zero", "linear" or "cubic".
     iterations: updates per control step.
-    cost: "goal" or "reward" (`planner_entry`). budget: physics steps per control step.
+    cost: "goal", "reward" or "lqr" (`planner_entry`). budget: physics steps per control step.
     seed: the planner's seed.
     goal, problem: the planning cost's goal and problem (`planner_entry.PlannerEntry`).
   """

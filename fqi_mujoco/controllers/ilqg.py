@@ -26,7 +26,7 @@ class ILQGMPC(PlannerEntry):
     horizon_s: the horizon, s. iterations: iLQG iterations per replan (a budget sets
       them instead). replan_every: control steps between replans, the feedback gains
       acting in between.
-    cost: "goal" or "reward" (`planner_entry`). budget: physics steps per control step.
+    cost: "goal", "reward" or "lqr" (`planner_entry`). budget: physics steps per control step.
     goal, problem: the planning cost's goal and problem (`planner_entry.PlannerEntry`).
   """
 

@@ -30,7 +30,7 @@ class SamplingMPC(PlannerEntry):
     knots: the noise spline's knots over the horizon. spline: "zero", "linear", "cubic".
     keep_nominal: whether the plan itself is a candidate.
     temperature: 0 keeps the cheapest roll-out; above 0, MPPI's weighted average.
-    cost: "goal" or "reward" (`planner_entry`). budget: physics steps per control step.
+    cost: "goal", "reward" or "lqr" (`planner_entry`). budget: physics steps per control step.
     seed: the planner's seed.
     goal, problem: the planning cost's goal and problem (`planner_entry.PlannerEntry`).
   """

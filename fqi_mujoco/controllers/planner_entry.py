@@ -9,7 +9,10 @@ roll-outs by one of two costs, its `cost` setting:
   roll-out reaches the goal);
 - "reward": minus the task's own reward of each transition, computed for the batch
   (`problems.suite_rewards`, or a task's `transition_rewards`, or its get_reward one
-  transition at a time), on a fresh nominal environment of its own.
+  transition at a time), on a fresh nominal environment of its own;
+- "lqr": the tuned LQR's quadratic about the goal, e' (10 Q) e + u' (0.1 R) u with the
+  goal's weights and its angle errors wrapped (`lqr.LQR`'s defaults): the objective LQR
+  optimises, given to a planner that can also respect the actuators' bounds.
 
 A `budget` fixes the physics steps the planner simulates per control step (`benchmark
 --budgets`): a sampling planner then draws as many roll-outs as the budget holds, so
@@ -31,7 +34,9 @@ from fqi_mujoco.problems.goals import Goal
 
 __all__ = ["PlannerEntry", "made", "rollouts_for_budget"]
 
-COSTS = ("goal", "reward")
+COSTS = ("goal", "reward", "lqr")
+# The tuned LQR's scales of the goal's weights (`controllers.lqr.LQR`'s defaults).
+LQR_Q_SCALE, LQR_R_SCALE = 10.0, 0.1
 
 
 def goal_cost(goal: Goal) -> Cost:
@@ -40,6 +45,19 @@ def goal_cost(goal: Goal) -> Cost:
   def cost(before: np.ndarray, controls: np.ndarray, after: np.ndarray) -> np.ndarray:
     del before
     return goal.planning_cost(after, controls)
+
+  return cost
+
+
+def lqr_cost(goal: Goal) -> Cost:
+  """The tuned LQR's quadratic about the goal, of the state reached and the control."""
+  q = LQR_Q_SCALE * np.asarray(goal.q)
+  r = LQR_R_SCALE * np.asarray(goal.r)
+
+  def cost(before: np.ndarray, controls: np.ndarray, after: np.ndarray) -> np.ndarray:
+    del before
+    error = goals.wrapped_error(after, goal)
+    return (error**2 * q).sum(axis=1) + (controls**2 * r).sum(axis=1)
 
   return cost
 
@@ -78,7 +96,7 @@ class PlannerEntry:
 
   Args:
     horizon_s: the horizon, s (H = horizon_s / the control timestep).
-    cost: "goal" or "reward" (the module docstring).
+    cost: "goal", "reward" or "lqr" (the module docstring).
     budget: physics steps per control step, None for the entry's own count.
     goal: the goal of cost "goal"; None: the one written for the environment's model.
     problem: the problem of cost "reward" (the entry's maker passes it).
@@ -111,9 +129,12 @@ class PlannerEntry:
 
   def prepare(self, env: control.Environment) -> Preparation:
     model, _ = own_model(env)
-    if self.cost == "goal":
+    if self.cost in ("goal", "lqr"):
       goal = self.goal or goals.goal_of(model_name(model))
       cost, description = goal_cost(goal), goal.description
+      if self.cost == "lqr":
+        cost = lqr_cost(goal)
+        description = f"the tuned LQR's quadratic: {LQR_Q_SCALE:g} Q, {LQR_R_SCALE:g} R"
     else:
       assert self.problem is not None
       cost, description = reward_cost(self.problem), f"minus {self.problem.name}'s reward"

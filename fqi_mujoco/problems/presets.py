@@ -14,9 +14,16 @@ reached the arm's box (-26.7 against -49.1).
 
 from typing import Any
 
-__all__ = ["SAC_GSDE", "SAC_WARM_UP"]
+__all__ = ["MPC_ACROBOT", "CEM_ACROBOT", "SAC_GSDE", "SAC_WARM_UP"]
 
 SAC_GSDE: dict[str, Any] = {
   "hyperparameters": {"use_sde": True, "train_freq": 64, "gradient_steps": 64}
 }
 SAC_WARM_UP: dict[str, Any] = {"hyperparameters": {"learning_starts": 10_000}}
+
+# Predictive sampling on acrobot, by its coordinate sweep (`studies/planner_tuning.py`,
+# results/tuning/mpc.json): a 2 s horizon (612.7 against 333.3 at 1 s), noise 0.1 (652.0),
+# 4 knots; 128 samples scored 662.9, within 2% of 32's, at four times the time.
+MPC_ACROBOT: dict[str, Any] = {"horizon_s": 2.0, "noise": 0.1, "knots": 4, "samples": 32}
+# The cross-entropy method on acrobot takes the sampler's horizon; it was not swept.
+CEM_ACROBOT: dict[str, Any] = {"horizon_s": 2.0, "noise": 0.1}

@@ -152,6 +152,7 @@ PROBLEMS: dict[tuple[str, str], Problem] = {
       target=300,
       budget_s=900,
       goal=goals.goal_of("acrobot"),
+      presets=(("mpc", presets.MPC_ACROBOT), ("cem", presets.CEM_ACROBOT)),
       gym_id="fqi_mujoco/AcrobotSwingup-v0",
     ),
   )

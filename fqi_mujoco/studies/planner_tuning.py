@@ -63,8 +63,8 @@ SWEEPS: dict[str, tuple[dict[str, Any], list[tuple[str, list[Any]]], list[str]]]
     _PROBLEMS,
   ),
   "ilqg": (
-    {"horizon_s": 1.0, "iterations": 1},
-    [("horizon_s", [0.5, 1.0, 2.0]), ("iterations", [1, 2])],
+    {"cost": "goal", "horizon_s": 1.0, "iterations": 1},
+    [("cost", ["goal", "lqr"]), ("horizon_s", [0.5, 1.0, 2.0]), ("iterations", [1, 2])],
     _PROBLEMS,
   ),
 }

@@ -301,3 +301,24 @@ def test_a_budget_below_two_rollouts_is_refused_with_what_it_needs():
     SamplingMPC(horizon_s=0.5, budget=60, goal=arm.goal).prepare(arm.environment())
   with pytest.raises(ValidationError, match="below one iLQG iteration"):
     ILQGMPC(horizon_s=0.5, budget=600, goal=arm.goal).prepare(arm.environment())
+
+
+def test_the_lqr_cost_is_the_tuned_lqrs_quadratic_and_acrobots_is_its_reward():
+  from fqi_mujoco.controllers.planner_entry import lqr_cost
+  from fqi_mujoco.problems import suite_rewards
+
+  goal = goals.goal_of("two_link_arm")
+  x, u = np.array([[0.5, -3.5, 0.2, 0.1]]), np.array([[0.3, -0.1]])
+  wrapped = np.array([0.5, -3.5 + 2 * np.pi, 0.2, 0.1])
+  expected = (10 * np.array(goal.q) * wrapped**2).sum() + (0.1 * np.array(goal.r) * u[0] ** 2).sum()
+  assert lqr_cost(goal)(x, u, x)[0] == pytest.approx(expected, rel=1e-12)
+  acrobot = problems.get("acrobot", "swingup")
+  env = acrobot.environment()
+  reward = suite_rewards.batch_rewards("acrobot", "swingup", env)
+  states = np.random.default_rng(6).uniform(-4, 4, (200, 4))
+  controls = np.zeros((200, 1))
+  np.testing.assert_allclose(
+    goals.goal_of("acrobot").planning_cost(states, controls),
+    -reward(states, controls, states),
+    atol=1e-12,
+  )

@@ -238,7 +238,7 @@ def test_the_same_seed_gives_the_same_run_and_another_seed_another():
 def test_a_perturbed_plant_never_reaches_the_controllers_model():
   lqr, mpc = _prepared("lqr", _ARM), _prepared("mpc", _ARM)
   gain = lqr.controller._gain.copy()
-  planned = mpc.controller._planner.model
+  planned = mpc.controller._planner.rollouts.model
   nominal_mass = planned.body_mass.copy()
   x0 = np.array([0.4, -0.3, 0.0, 0.0])
   for controller in (lqr, mpc):

@@ -46,8 +46,10 @@ def page(
   videos: Mapping[str, str],
   learned: bool,
   protocol: str,
+  aggregate: Sequence[str] = (),
 ) -> str:
-  """index.html: the table under its header, the plots, and the videos (name -> path)."""
+  """index.html: the table under its header, the plots, the aggregate across tasks (its
+  markdown lines, shown as preformatted text, with its plot), and the videos."""
   head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
   body = "".join(
     "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in cells
@@ -61,6 +63,12 @@ def page(
     '<h2>Returns</h2><img src="returns.png" alt="interquartile mean and interval per problem">',
     '<h2>Return against compute</h2><img src="compute.png" alt="return against compute">',
   ]
+  if aggregate:
+    text = html.escape("\n".join(aggregate).strip())
+    parts += [
+      f'<h2>Across tasks</h2><pre id="aggregate">{text}</pre>',
+      '<img src="aggregate.png" alt="performance profiles and probability of improvement">',
+    ]
   if learned:
     parts.append(
       '<h2>Learning curves</h2><img src="learning.png" alt="return against environment steps">'

@@ -33,7 +33,7 @@ from fqi_mujoco.problems import Problem
 from fqi_mujoco.runner import cells
 from fqi_mujoco.storage import atomic, markdown, provenance, trajectory_files
 from fqi_mujoco.storage.results_dir import ResultsDirectory
-from fqi_mujoco.studies import evaluation, scoring
+from fqi_mujoco.studies import aggregate, evaluation, scoring
 
 __all__ = ["run", "markdown_table", "BENCHMARK_JSON"]
 
@@ -231,6 +231,7 @@ def _write_figures_and_page(
   results: ResultsDirectory,
   grid: Sequence[EntryCell],
   rows: list[dict[str, Any]],
+  section: dict[str, Any],
   episodes: int,
   seed: int,
   videos: bool,
@@ -251,7 +252,14 @@ def _write_figures_and_page(
     results.add(
       "learning_curves", charts.learning_curves_figure(learned, results.path("learning.png"))
     )
-  atomic.write_text(results.path("benchmark.md"), markdown_table(rows))
+  if section.get("entries"):
+    from fqi_mujoco.rendering import aggregate_chart  # noqa: PLC0415
+
+    results.add(
+      "aggregate", aggregate_chart.aggregate_figure(section, results.path("aggregate.png"))
+    )
+  table = markdown_table(rows) + "\n".join(aggregate.markdown_lines(section)) + "\n"
+  atomic.write_text(results.path("benchmark.md"), table)
   results.add("table", results.path("benchmark.md"))
   clips: dict[str, str] = {}
   if videos:
@@ -260,7 +268,10 @@ def _write_figures_and_page(
       results.add(f"videos/{cell.key}", _video(cell, results))
       clips[f"{cell.controller} on {cell.problem.name}"] = f"videos/{cell.key}.mp4"
   protocol = page.protocol_line(episodes=episodes, seed=seed, rows=rows)
-  text = page.page(_HEADER.split(" | "), _table_cells(rows), clips, bool(learned), protocol)
+  text = page.page(
+    _HEADER.split(" | "), _table_cells(rows), clips, bool(learned), protocol,
+    aggregate.markdown_lines(section) if section.get("entries") else [],
+  )  # fmt: skip
   atomic.write_text(results.path("index.html"), text)
   results.add("page", results.path("index.html"))
 
@@ -319,11 +330,15 @@ def run(
     ]
     outcome = runner.run(grid, store=root / "cells", root=root)
     rows = [result["row"] for result in outcome]
+    by_name = {p.name: p for p in problems}
+    for row in rows:  # Normalised to [0, 1] for the aggregate (`aggregate.normalised`).
+      row["normalised"] = aggregate.normalised(row, by_name[row["problem"]])
+    section = aggregate.aggregate(rows, by_name)
     for cell, result in zip(grid, outcome):
       results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
       for name in result[cells.OUTPUTS]:
         results.add(name.removesuffix(".npz"), root / name)
-    _write_figures_and_page(results, grid, rows, episodes, seed, videos, runner.log)
+    _write_figures_and_page(results, grid, rows, section, episodes, seed, videos, runner.log)
     payload = {
       "protocol": scoring.__doc__,
       "episodes": episodes,
@@ -332,6 +347,7 @@ def run(
       "budgets": list(budgets),
       "real_time": real_time,
       "rows": rows,
+      "aggregate": section,
       "versions": provenance.versions(),
       **({"machine": provenance.machine()} if real_time else {}),
     }

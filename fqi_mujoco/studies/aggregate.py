@@ -1,0 +1,191 @@
+"""Across tasks: rliable's aggregate statistics of the benchmark's entries.
+
+Agarwal, Schwarzer, Castro, Courville, Bellemare, "Deep Reinforcement Learning at the Edge
+of the Statistical Precipice" (NeurIPS 2021), with their `rliable` package:
+
+- every run's score is normalised to [0, 1] (`normalised`): a suite task's return over its
+  steps (the suite's rewards lie in [0, 1] a step, so 1000 steps give return / 1000); the
+  arm's discounted box return (eq. 14) as 1 - R / R_never, 0 for never reaching the box
+  (R_never = -(1 - 0.98^200) / 0.02 = -49.1) and 1 for starting in it and staying;
+- for each entry, over the tasks every entry was scored on: the IQM, median, mean and
+  optimality gap of the normalised scores, each with its 95% stratified-bootstrap interval
+  (`rliable.library.get_interval_estimates`: runs resampled within each task); the
+  performance profile, the fraction of runs above each threshold, with its band; and the
+  probability that each entry improves on each other, with its interval;
+- the runs of a task are its episodes or starts. rliable's stratified bootstrap needs the
+  same number of runs on every task, so a task scored on another count than most (the
+  arm's 31 starts beside 10 episodes) is left out of the aggregate, and named under
+  `left_out` with its count: `--episodes N --starts N` scores every task on N runs;
+- an interval over a learned entry's episodes is an interval over one trained network,
+  not over the method: its aggregate says how many training seeds it holds.
+
+rliable 1.2's stratified bootstrap draws its resamples from numpy's global generator
+(`np.random.choice`), whatever `random_state` it is given; so each call here seeds that
+generator with 0 and puts its state back after (`_seeded`), and the same rows give the
+same intervals. rliable hands `random_state` to `arch` by a keyword arch 7 deprecates;
+that FutureWarning is rliable's to fix and is silenced here.
+"""
+
+from collections import Counter
+from collections.abc import Iterator, Mapping, Sequence
+import contextlib
+from typing import Any
+import warnings
+
+import numpy as np
+
+from fqi_mujoco.problems import Problem
+
+__all__ = ["REPS", "THRESHOLDS", "aggregate", "markdown_lines", "normalised"]
+
+REPS = 2000  # Bootstrap resamples (rliable's default is 50,000; 2,000 keep a rerun short).
+THRESHOLDS = np.linspace(0.0, 1.0, 21)
+_STATISTICS = ("iqm", "median", "mean", "optimality_gap")
+
+
+def normalised(row: Mapping[str, Any], problem: Problem) -> list[float]:
+  """Each run's score of a benchmark row in [0, 1] (the module docstring)."""
+  returns = np.asarray(row["returns"], dtype=float)
+  protocol = problem.protocol
+  if protocol.fixed:
+    steps = round(protocol.seconds / problem.environment().control_timestep())
+    never = -(1 - protocol.gamma**steps) / (1 - protocol.gamma)
+    return (1.0 - returns / never).tolist()
+  steps = problem.steps_per_run(problem.environment())
+  return (returns / steps).tolist()
+
+
+@contextlib.contextmanager
+def _quiet_arch() -> Iterator[None]:
+  """rliable's bootstrap, seeded 0 through numpy's global generator, its warning silenced."""
+  saved = np.random.get_state()  # noqa: NPY002  # rliable draws from the global generator.
+  np.random.seed(0)  # noqa: NPY002
+  try:
+    with warnings.catch_warnings():
+      warnings.filterwarnings(
+        "ignore", message="random_state is deprecated", category=FutureWarning
+      )
+      yield
+  finally:
+    np.random.set_state(saved)  # noqa: NPY002
+
+
+def _statistics(scores: np.ndarray) -> np.ndarray:
+  from rliable import metrics  # noqa: PLC0415  # pandas and arch: only when aggregating.
+
+  return np.array(
+    [
+      metrics.aggregate_iqm(scores),
+      metrics.aggregate_median(scores),
+      metrics.aggregate_mean(scores),
+      metrics.aggregate_optimality_gap(scores),
+    ]
+  )
+
+
+def _interval(point: Any, ci: np.ndarray, k: int | None = None) -> list[float]:
+  if k is None:
+    return [float(point), float(ci[0]), float(ci[1])]
+  return [float(point[k]), float(ci[0, k]), float(ci[1, k])]
+
+
+def aggregate(rows: Sequence[Mapping[str, Any]], problems: Mapping[str, Problem]) -> dict[str, Any]:
+  """The `aggregate` section of benchmark.json from its rows (each with `normalised`).
+
+  Returns:
+    {"rule", "tasks", "left_out", "runs_per_task", "reps", "entries": {entry: {statistic:
+    [point, low, high], "training_seeds"?}}, "performance_profile": {"thresholds",
+    entry: {"fraction", "low", "high"}}, "probability_of_improvement": {a: {b: [point,
+    low, high]}}}; with fewer than one task every entry shares, only the rule and why.
+  """
+  from rliable import library as rly  # noqa: PLC0415  # pandas and arch: only here.
+
+  entries = list(dict.fromkeys(r["controller"] for r in rows))
+  tasks = [t for t in dict.fromkeys(r["problem"] for r in rows)]
+  shared = [
+    t for t in tasks if {r["controller"] for r in rows if r["problem"] == t} == set(entries)
+  ]
+  counts = {t: len(next(r for r in rows if r["problem"] == t)["normalised"]) for t in shared}
+  runs = Counter(counts.values()).most_common(1)[0][0] if counts else 0
+  kept = [t for t in shared if counts[t] == runs]
+  left_out = [
+    {"task": t, "why": f"{counts[t]} runs, not {runs}" if t in counts else "not every entry ran it"}
+    for t in tasks
+    if t not in kept
+  ]
+  out: dict[str, Any] = {"rule": __doc__, "tasks": kept, "left_out": left_out}
+  if not kept:
+    return out
+  scores = {
+    e: np.array([next(r for r in rows if r["controller"] == e and r["problem"] == t)["normalised"]
+                 for t in kept]).T
+    for e in entries
+  }  # fmt: skip  # entry -> (runs, tasks)
+  state = np.random.RandomState(0)
+  with _quiet_arch():
+    points, cis = rly.get_interval_estimates(scores, _statistics, reps=REPS, random_state=state)
+  out.update(runs_per_task=runs, reps=REPS, entries={})
+  for e in entries:
+    out["entries"][e] = {s: _interval(points[e], cis[e], k) for k, s in enumerate(_STATISTICS)}
+    if any(r.get("learning_curve") for r in rows if r["controller"] == e):
+      out["entries"][e]["training_seeds"] = 1
+  with _quiet_arch():
+    fractions, bands = rly.create_performance_profile(scores, THRESHOLDS, reps=REPS)
+  out["performance_profile"] = {
+    "thresholds": THRESHOLDS.tolist(),
+    **{
+      e: {"fraction": fractions[e].tolist(), "low": bands[e][0].tolist(),
+          "high": bands[e][1].tolist()}
+      for e in entries
+    },
+  }  # fmt: skip
+  from rliable import metrics  # noqa: PLC0415
+
+  improvement: dict[str, dict[str, list[float]]] = {}
+  for a in entries:
+    improvement[a] = {}
+    for b in entries:
+      if a != b:
+        pair = {f"{a},{b}": [scores[a], scores[b]]}
+        with _quiet_arch():
+          point, ci = rly.get_interval_estimates(
+            pair, metrics.probability_of_improvement, reps=REPS, random_state=state
+          )
+        improvement[a][b] = _interval(point[f"{a},{b}"], ci[f"{a},{b}"][:, 0])
+  out["probability_of_improvement"] = improvement
+  return out
+
+
+def markdown_lines(section: Mapping[str, Any]) -> list[str]:
+  """The aggregate as markdown: one table of the statistics, one of the improvements."""
+  if not section.get("entries"):
+    return ["", "No aggregate: no task was scored by every entry on the same number of runs."]
+  lines = [
+    "",
+    f"Across {', '.join(section['tasks'])} ({section['runs_per_task']} runs each, normalised "
+    f"to [0, 1]; 95% stratified-bootstrap intervals, rliable, {section['reps']} resamples):",
+    "",
+    "| entry | IQM | median | mean | optimality gap |",
+    "|---|---|---|---|---|",
+  ]
+  for e, s in section["entries"].items():
+    cells = [f"{s[k][0]:.3f} [{s[k][1]:.3f}, {s[k][2]:.3f}]" for k in _STATISTICS]
+    seeds = " (one training seed: over its episodes only)" if "training_seeds" in s else ""
+    lines.append(f"| {e}{seeds} | " + " | ".join(cells) + " |")
+  if section["left_out"]:
+    lines += [
+      "",
+      "Left out: " + "; ".join(f"{x['task']} ({x['why']})" for x in section["left_out"]),
+    ]
+  names = list(section["entries"])
+  lines += ["", "P(row improves on column):", "", "| | " + " | ".join(names) + " |",
+            "|---" * (len(names) + 1) + "|"]  # fmt: skip
+  for a in names:
+    cells = [
+      ""
+      if a == b
+      else "{:.2f} [{:.2f}, {:.2f}]".format(*section["probability_of_improvement"][a][b])
+      for b in names
+    ]
+    lines.append(f"| {a} | " + " | ".join(cells) + " |")
+  return lines

@@ -1,36 +1,21 @@
-"""The README's Python examples run as written, and its two commands are the ones CI runs."""
+"""The README's first example needs only the public face, and its two commands are the ones
+CI runs (every Python block of the README and the site runs: `tests/docs/test_site.py`)."""
 
 import pathlib
 import re
-import subprocess
-import sys
 
 import pytest
 
-_README = (pathlib.Path(__file__).resolve().parents[1] / "README.md").read_text()
-_EXAMPLES = re.findall(r"```python\n(.*?)```", _README, flags=re.S)
+_ROOT = pathlib.Path(__file__).resolve().parents[1]
+_README = (_ROOT / "README.md").read_text()
 
 
 def test_own_model_example_needs_only_the_public_face():
   # The example a user copies first imports dm_control and the package root, nothing deeper.
-  section = _README.split("## On your own MuJoCo model", 1)[1].split("\n## ", 1)[0]
+  section = _README.split("## Ten lines", 1)[1].split("\n## ", 1)[0]
   (example,) = re.findall(r"```python\n(.*?)```", section, flags=re.S)
   imports = re.findall(r"^(?:from \S+ )?import .*$", example, flags=re.M)
   assert imports == ["from dm_control import suite", "import fqi_mujoco as fqi"]
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("index", range(len(_EXAMPLES)))
-def test_example_runs(index, tmp_path):
-  # Each in its own interpreter, from another folder: nothing leaks between examples.
-  result = subprocess.run(
-    [sys.executable, "-c", _EXAMPLES[index]],
-    cwd=tmp_path,
-    capture_output=True,
-    text=True,
-    timeout=600,
-  )
-  assert result.returncode == 0, f"README example {index + 1} failed:\n{result.stderr}"
 
 
 def _between(marker: str) -> list[str]:

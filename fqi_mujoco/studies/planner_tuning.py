@@ -9,9 +9,10 @@ down to 0.01, knots up to 10, samples 16 to 128). Scored like `tuning.sweep`: on
 of each tuning seed 0..2 on a suite task, the arm's 5 tuning starts, so nothing is tuned
 on a seed or start the benchmark scores. Each row is logged as it is measured, and the
 best setting per problem is what `problems.presets` records. "Best" is the highest mean,
-except that a value within 2% of it (of its magnitude) that ran in less time is taken
-instead, so a planner is not made four times slower for a gain inside the seeds' noise
-(acrobot: 128 samples scored 662.9, 32 samples 652.0).
+except on the last coordinate, the sample count (iLQG's: its iterations), which multiplies
+the compute: there the smallest value within 2% of the best mean's magnitude is taken, so a
+planner is not made four times slower for a gain inside the seeds' noise (acrobot: 128
+samples scored 662.9, 32 samples 652.0).
 
   fqi-mujoco tune mpc [--problems acrobot/swingup,...] [--out rows.json]
 """
@@ -84,22 +85,19 @@ def _tuning_return(name: str, problem: problems.Problem) -> float:
   return float(np.mean(returns))
 
 
-TIE = 0.02  # Within 2% of the best mean's magnitude, the faster value is taken.
+TIE = 0.02  # On the last coordinate, the smallest value within 2% of the best mean.
 
 
 def _chosen(
-  entry: str,
-  best: dict[str, Any],
-  key: str,
-  values: list[Any],
-  tried: dict[str, float],
-  seconds: dict[str, float],
+  entry: str, best: dict[str, Any], key: str, values: list[Any], tried: dict[str, float], last: bool
 ) -> Any:
-  """The value of `key` kept: the best mean, or a faster one within TIE of it."""
-  names = {v: _name(entry, {**best, key: v}) for v in values}
-  top = max(tried[names[v]] for v in values)
-  close = [v for v in values if tried[names[v]] >= top - TIE * abs(top)]
-  return min(close, key=lambda v: seconds[names[v]])
+  """The value of `key` kept: the best mean; on the last coordinate, the smallest value
+  within TIE of it."""
+  means = {v: tried[_name(entry, {**best, key: v})] for v in values}
+  top = max(means.values())
+  if not last:
+    return max(values, key=lambda v: means[v])
+  return min(v for v in values if means[v] >= top - TIE * abs(top))
 
 
 def coordinate_sweep(
@@ -125,7 +123,7 @@ def coordinate_sweep(
   best_rows = []
   for problem_name in problem_names or names:
     problem = problems.named(problem_name)
-    best, tried, seconds = dict(base), {}, {}
+    best, tried = dict(base), {}
     for key, values in coordinates:
       for value in values:
         settings = {**best, key: value}
@@ -133,7 +131,6 @@ def coordinate_sweep(
         if name not in tried:
           start = time.perf_counter()
           tried[name] = _tuning_return(name, problem)
-          seconds[name] = time.perf_counter() - start
           rows.append(
             {
               "problem": problem_name,
@@ -145,7 +142,8 @@ def coordinate_sweep(
           log(f"{problem_name} {name}: {tried[name]:.1f} ({rows[-1]['seconds']:.0f} s)")
           if out is not None:
             json_file.write_json(out, {"entry": entry, "rows": rows})
-      best[key] = _chosen(entry, best, key, values, tried, seconds)
+      last = key == coordinates[-1][0]
+      best[key] = _chosen(entry, best, key, values, tried, last)
     best_rows.append((problem_name, _name(entry, best), f"{tried[_name(entry, best)]:.1f}"))
   table = markdown.table(
     "problem | settings | mean return (tuning seeds) | seconds",

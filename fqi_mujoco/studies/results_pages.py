@@ -1,0 +1,98 @@
+"""The documentation's results, rendered from committed results files, never typed.
+
+The site's build (`docs/hooks/results.py`) replaces each marker `<!-- results:KIND:PATH -->`
+on a page by the markdown rendered here from the file at PATH (under `docs/results/data/`),
+and the README's headline table is the same rendering; `tests/docs/` checks that a page's
+numbers are its file's.
+
+- `benchmark`: a benchmark.json's table and its aggregate across tasks;
+- `headline`: the best row per problem of a benchmark.json, short;
+- `sweep`: a planner sweep's rows (`fqi-mujoco tune mpc --out FILE.json`) and the setting
+  it chose per problem.
+"""
+
+import json
+import pathlib
+import re
+from typing import Any
+
+from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.storage import markdown
+from fqi_mujoco.studies import aggregate, benchmark
+
+__all__ = ["MARKER", "headline_block", "render", "replace_markers"]
+
+MARKER = re.compile(r"<!-- results:(?P<kind>\w+):(?P<path>[^ ]+) -->")
+
+
+def _benchmark(payload: dict[str, Any]) -> str:
+  table = benchmark.markdown_table(payload["rows"])
+  lines = aggregate.markdown_lines(payload["aggregate"]) if "aggregate" in payload else []
+  return table + "\n".join(lines) + "\n"
+
+
+def _headline(payload: dict[str, Any]) -> str:
+  rows = [r for r in payload["rows"] if r.get("budget") is None]
+  out = []
+  for problem in dict.fromkeys(r["problem"] for r in rows):
+    mine = sorted((r for r in rows if r["problem"] == problem), key=lambda r: -r["mean"])
+    for r in mine:
+      out.append(
+        (r["controller"], problem, f"{r['mean']:.1f}", f"{r['min']:.1f}",
+         f"{r['iqm']:.1f} [{r['ci95'][0]:.1f}, {r['ci95'][1]:.1f}]",
+         f"{r['online_ms_median']:.1f}")
+      )  # fmt: skip
+  return markdown.table("entry | problem | mean | min | IQM [95% CI] | online ms (median)", out)
+
+
+def _sweep(payload: dict[str, Any]) -> str:
+  entry = payload["entry"]
+  rows = [
+    (r["problem"], ", ".join(f"{k} {v}" for k, v in r["settings"].items()), f"{r['mean']:.1f}",
+     f"{r['seconds']:.0f}")
+    for r in payload["rows"]
+  ]  # fmt: skip
+  return f"`{entry}`, one setting at a time:\n\n" + markdown.table(
+    "problem | settings | mean return (tuning seeds) | seconds", rows
+  )
+
+
+_KINDS = {"benchmark": _benchmark, "headline": _headline, "sweep": _sweep}
+
+
+def render(kind: str, path: pathlib.Path) -> str:
+  """The markdown of a results file of `kind` (the module docstring).
+
+  Raises:
+    ValidationError: an unknown kind, or a file that is missing or not JSON.
+  """
+  if kind not in _KINDS:
+    raise ValidationError(f"results kind must be one of {sorted(_KINDS)}, got {kind!r}")
+  try:
+    payload = json.loads(path.read_text())
+  except (OSError, json.JSONDecodeError) as e:
+    raise ValidationError(f"results file {str(path)!r} cannot be read as JSON: {e}") from None
+  return _KINDS[kind](payload)
+
+
+def replace_markers(text: str, root: pathlib.Path) -> str:
+  """`text` with every marker replaced by its rendering (PATH relative to `root`)."""
+  return MARKER.sub(lambda m: render(m["kind"], root / m["path"]), text)
+
+
+_HEADLINE = re.compile(r"(<!-- headline -->\n)(.*?)(<!-- /headline -->)", re.S)
+
+
+def headline_block(readme: str, data: pathlib.Path) -> str:
+  """The README with its headline table rendered from data/planners/benchmark.json."""
+  table = render("headline", data / "planners" / "benchmark.json")
+  return _HEADLINE.sub(lambda m: m[1] + table + m[3], readme)
+
+
+if __name__ == "__main__":
+  # python -m fqi_mujoco.studies.results_pages README.md: renders its headline table.
+  import sys
+
+  readme_path = pathlib.Path(sys.argv[1])
+  data_root = readme_path.resolve().parent / "docs" / "results" / "data"
+  readme_path.write_text(headline_block(readme_path.read_text(), data_root))

@@ -1,0 +1,73 @@
+site_name: fqi-mujoco
+site_description: Fuzzy Q-iteration as a MuJoCo / dm_control benchmark
+repo_url: https://github.com/fqi-mujoco/fqi-mujoco
+docs_dir: docs
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+hooks:
+  - docs/hooks/results.py
+markdown_extensions:
+  - tables
+  - admonition
+  - pymdownx.superfences
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
+  - toc:
+      permalink: true
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: ["."]
+          options:
+            docstring_style: google
+            show_source: false
+            show_root_heading: true
+            heading_level: 2
+            docstring_options:
+              warn_unknown_params: false
+              warn_missing_types: false
+validation:
+  nav:
+    omitted_files: warn
+    not_found: warn
+  links:
+    not_found: warn
+    anchors: info
+    unrecognized_links: info
+exclude_docs: |
+  hooks/
+  results/data/
+nav:
+  - Home: index.md
+  - Install: install.md
+  - Tutorials:
+      - Reproduce the paper: tutorials/reproduce.md
+      - The arm as a dm_control and Gymnasium environment: tutorials/environments.md
+      - Solve your own MuJoCo model: tutorials/own-model.md
+      - Enter your own controller: tutorials/own-controller.md
+      - Add a task: tutorials/add-a-task.md
+  - The reproduction: reproduction.md
+  - Planners: planners.md
+  - Results:
+      - Benchmark: results/benchmark.md
+      - Planners: results/planners.md
+      - Robustness: results/robustness.md
+      - Consistency: results/consistency.md
+      - Leaderboard: results/leaderboard.md
+      - Tuning: results/tuning.md
+  - Performance: performance.md
+  - Reference:
+      - The command line: reference/command-line.md
+      - The Python API: reference/api.md
+      - File formats: reference/formats.md
+  - Development: development.md
+  - Changelog: changelog.md
+  - Citation: citation.md

@@ -1,0 +1,123 @@
+"""The documentation site: it builds with --strict, its results pages are their committed
+files' numbers, it opens in a real browser with its navigation, tables and images, and
+every Python block on its pages and in the README runs."""
+
+import html
+import json
+import os
+import pathlib
+import re
+import shutil
+import subprocess
+import sys
+
+from PIL import Image
+import pytest
+
+from fqi_mujoco.studies import results_pages
+
+_ROOT = pathlib.Path(__file__).resolve().parents[2]
+_DATA = _ROOT / "docs" / "results" / "data"
+_CHROMIUM_FLAGS = [  # As root in a closed network: no sandbox, no background connections.
+  "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+  "--allow-file-access-from-files",
+]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+  out = tmp_path_factory.mktemp("site")
+  result = subprocess.run(
+    [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-d", str(out)],
+    cwd=_ROOT, capture_output=True, text=True, timeout=600,
+    env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},
+  )  # fmt: skip
+  assert result.returncode == 0, result.stderr
+  return out
+
+
+@pytest.mark.slow
+def test_the_site_builds_strict_and_every_page_is_in_the_navigation(site):
+  pages = sorted(p.relative_to(_ROOT / "docs").as_posix() for p in (_ROOT / "docs").rglob("*.md"))
+  config = (_ROOT / "mkdocs.yml").read_text()
+  assert [p for p in pages if not p.startswith("results/data/") and p not in config] == []
+  assert (site / "reference" / "api" / "index.html").read_text().count("fqi_mujoco.score") >= 1
+
+
+def _cells(page: str) -> list[list[str]]:
+  table = re.search(r"<table>.*?</table>", page, re.S)
+  assert table, page[:500]
+  rows = re.findall(r"<tr>(.*?)</tr>", table.group(0), re.S)
+  return [
+    [
+      html.unescape(re.sub("<.*?>", "", c)).strip()
+      for c in re.findall(r"<t[dh][^>]*>(.*?)</t[dh]>", r, re.S)
+    ]
+    for r in rows
+  ]
+
+
+@pytest.mark.slow
+def test_the_planners_page_has_its_files_numbers(site):
+  payload = json.loads((_DATA / "planners" / "benchmark.json").read_text())
+  cells = _cells((site / "results" / "planners" / "index.html").read_text())
+  header, body = cells[0], cells[1:]
+  assert header[:3] == ["controller", "problem", "mean"]
+  assert len(body) == len(payload["rows"])
+  for row, shown in zip(payload["rows"], body):
+    assert shown[0] == row["controller"] and shown[1] == row["problem"]
+    assert shown[2] == f"{row['mean']:.1f}" and shown[3] == f"{row['min']:.1f}"
+
+
+def test_the_readme_headline_is_rendered_from_the_committed_results():
+  readme = (_ROOT / "README.md").read_text()
+  assert results_pages.headline_block(readme, _DATA) == readme
+  assert len(readme.splitlines()) <= 200
+
+
+def _chromium() -> str:
+  path = shutil.which("chromium")
+  if path is None:
+    if os.environ.get("CI"):
+      pytest.fail("Debian's chromium is not installed on this CI machine (.ci/run installs it)")
+    pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
+  return path
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("page", ["index.html", "results/planners/index.html"])
+def test_a_page_renders_in_chromium_with_its_navigation_tables_and_images(site, page, tmp_path):
+  dom = subprocess.run(
+    [_chromium(), *_CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+     "--virtual-time-budget=5000", "--dump-dom", (site / page).as_uri()],
+    capture_output=True, text=True, timeout=120,
+  ).stdout  # fmt: skip
+  assert 'class="md-nav' in dom and "The reproduction" in dom  # Material's navigation.
+  images = re.findall(r'<img[^>]*src="([^"]+)"', dom)
+  if page == "index.html":
+    assert any(src.endswith(".gif") for src in images)
+  else:
+    assert "<table>" in dom and "P(row improves on column)" in dom
+  for src in images:  # Each image the browser was given is there and decodes.
+    with Image.open((site / page).parent / src) as image:
+      assert image.size[0] > 0
+
+
+def _python_blocks() -> list[tuple[str, int, str]]:
+  out = []
+  for path in [_ROOT / "README.md", *sorted((_ROOT / "docs").rglob("*.md"))]:
+    for k, block in enumerate(re.findall(r"```python\n(.*?)```", path.read_text(), flags=re.S)):
+      out.append((path.relative_to(_ROOT).as_posix(), k, block))
+  return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("where, index, code", _python_blocks(), ids=lambda v: str(v)[:40])
+def test_every_python_block_runs(where, index, code, tmp_path):
+  # Each in its own interpreter, from another folder: nothing leaks between examples.
+  result = subprocess.run(
+    [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=600,
+    env={**os.environ, "PYTHONPATH": os.pathsep.join([str(_ROOT / "tests"), *sys.path])},
+  )  # fmt: skip
+  assert result.returncode == 0, f"{where} block {index + 1} failed:\n{result.stderr}"

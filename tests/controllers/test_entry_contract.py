@@ -235,8 +235,9 @@ def test_a_third_party_entry_point_runs_by_name(tmp_path):
   assert third["control_steps"] == 1000
 
 
-def test_the_readme_entry_is_the_file_the_tests_run():
-  readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text()
+def test_the_tutorial_entry_is_the_file_the_tests_run():
+  root = pathlib.Path(__file__).resolve().parents[2]
+  readme = (root / "docs" / "tutorials" / "own-controller.md").read_text()
   entry = (pathlib.Path(__file__).resolve().parents[1] / "support" / "user_entry.py").read_text()
   assert f"```python\n{entry}```" in readme
   imports = [line for line in entry.splitlines() if line.startswith(("import", "from"))]

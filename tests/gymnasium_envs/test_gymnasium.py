@@ -118,11 +118,12 @@ def test_making_an_env_headless_prints_no_glfw_warning():
   assert "GLFW" not in result.stderr, result.stderr
 
 
-def test_the_readme_lists_every_id():
+def test_the_tutorial_lists_every_id():
   import pathlib
   import re
 
-  readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text()
+  root = pathlib.Path(__file__).resolve().parents[2]
+  readme = (root / "docs" / "tutorials" / "environments.md").read_text()
   section = readme.split("### As a Gymnasium environment", 1)[1].split("\n## ", 1)[0]
   listed = re.findall(r"^\| `(fqi_mujoco/[\w-]+)` \|", section, flags=re.M)
   assert listed == list(gymnasium_ids.ids())

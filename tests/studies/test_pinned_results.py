@@ -1,5 +1,6 @@
-"""The README's headline figures, pinned bit for bit: a change of layout or of the code
-around the algorithms must leave them exactly as they were measured."""
+"""The reproduction's headline figures (docs/reproduction.md), pinned bit for bit: a change
+of layout or of the code around the algorithms must leave them exactly as they were
+measured."""
 
 import hashlib
 import json

@@ -1,9 +1,9 @@
 """The package's layers: every import points down, no module imports itself back, and no
 module grows past a few hundred lines; the solver never imports a domain.
 
-The site's Development page (docs/development.md) shows the same ranks. Read from the source with `ast`,
-recursing into every folder, so an import inside a function, or under TYPE_CHECKING,
-counts as much as one at the top.
+The site's Development page (docs/development.md) shows the same ranks. Read from the
+source with `ast`, recursing into every folder, so an import inside a function, or under
+TYPE_CHECKING, counts as much as one at the top.
 """
 
 import ast

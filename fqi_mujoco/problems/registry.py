@@ -56,7 +56,7 @@ def arm_problem(
     success=Success("goal_box"),
     protocol=ARM_PROTOCOL,
     goal=goals.goal_of("two_link_arm"),
-    presets=(("sac", presets.SAC_WARM_UP),),
+    presets=(("sac", presets.SAC_WARM_UP), *presets.planners("two_link_arm/stabilize")),
     gym_id="fqi_mujoco/TwoLinkArm-v0",
   )
 
@@ -125,11 +125,15 @@ PROBLEMS: dict[tuple[str, str], Problem] = {
       budget_s=60,
       success=Success("upright", angle_deg=30.0, pole="hinge"),
       goal=goals.goal_of("pendulum"),
-      presets=(("sac", presets.SAC_GSDE),),
+      presets=(("sac", presets.SAC_GSDE), *presets.planners("pendulum/swingup")),
       gym_id="fqi_mujoco/PendulumSwingup-v0",
     ),
-    _cartpole("balance", target=980),
-    _cartpole("swingup", target=840, presets=(("sac", presets.SAC_GSDE),)),
+    _cartpole("balance", target=980, presets=presets.planners("cartpole/balance")),
+    _cartpole(
+      "swingup",
+      target=840,
+      presets=(("sac", presets.SAC_GSDE), *presets.planners("cartpole/swingup")),
+    ),
     Problem(
       "point_mass",
       "easy",
@@ -140,6 +144,7 @@ PROBLEMS: dict[tuple[str, str], Problem] = {
       target=880,
       budget_s=180,
       goal=goals.goal_of("planar point mass"),
+      presets=presets.planners("point_mass/easy"),
       gym_id="fqi_mujoco/PointMassEasy-v0",
     ),
     Problem(
@@ -152,7 +157,7 @@ PROBLEMS: dict[tuple[str, str], Problem] = {
       target=300,
       budget_s=900,
       goal=goals.goal_of("acrobot"),
-      presets=(("mpc", presets.MPC_ACROBOT), ("cem", presets.CEM_ACROBOT)),
+      presets=presets.planners("acrobot/swingup"),
       gym_id="fqi_mujoco/AcrobotSwingup-v0",
     ),
   )

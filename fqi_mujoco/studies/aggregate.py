@@ -36,7 +36,7 @@ import numpy as np
 
 from fqi_mujoco.problems import Problem
 
-__all__ = ["REPS", "THRESHOLDS", "aggregate", "markdown_lines", "normalised"]
+__all__ = ["REPS", "THRESHOLDS", "aggregate", "markdown_lines", "normalised", "seeded_bootstrap"]
 
 REPS = 2000  # Bootstrap resamples (rliable's default is 50,000; 2,000 keep a rerun short).
 THRESHOLDS = np.linspace(0.0, 1.0, 21)
@@ -56,7 +56,7 @@ def normalised(row: Mapping[str, Any], problem: Problem) -> list[float]:
 
 
 @contextlib.contextmanager
-def _quiet_arch() -> Iterator[None]:
+def seeded_bootstrap() -> Iterator[None]:
   """rliable's bootstrap, seeded 0 through numpy's global generator, its warning silenced."""
   saved = np.random.get_state()  # noqa: NPY002  # rliable draws from the global generator.
   np.random.seed(0)  # noqa: NPY002
@@ -122,14 +122,14 @@ def aggregate(rows: Sequence[Mapping[str, Any]], problems: Mapping[str, Problem]
     for e in entries
   }  # fmt: skip  # entry -> (runs, tasks)
   state = np.random.RandomState(0)
-  with _quiet_arch():
+  with seeded_bootstrap():
     points, cis = rly.get_interval_estimates(scores, _statistics, reps=REPS, random_state=state)
   out.update(runs_per_task=runs, reps=REPS, entries={})
   for e in entries:
     out["entries"][e] = {s: _interval(points[e], cis[e], k) for k, s in enumerate(_STATISTICS)}
     if any(r.get("learning_curve") for r in rows if r["controller"] == e):
       out["entries"][e]["training_seeds"] = 1
-  with _quiet_arch():
+  with seeded_bootstrap():
     fractions, bands = rly.create_performance_profile(scores, THRESHOLDS, reps=REPS)
   out["performance_profile"] = {
     "thresholds": THRESHOLDS.tolist(),
@@ -147,7 +147,7 @@ def aggregate(rows: Sequence[Mapping[str, Any]], problems: Mapping[str, Problem]
     for b in entries:
       if a != b:
         pair = {f"{a},{b}": [scores[a], scores[b]]}
-        with _quiet_arch():
+        with seeded_bootstrap():
           point, ci = rly.get_interval_estimates(
             pair, metrics.probability_of_improvement, reps=REPS, random_state=state
           )

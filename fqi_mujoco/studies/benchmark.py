@@ -192,6 +192,31 @@ def with_budgets(controllers: Sequence[str], budgets: Sequence[int]) -> list[str
   return out
 
 
+def infeasible_budgets(
+  controllers: Sequence[str], problems: Sequence[Problem]
+) -> list[dict[str, str]]:
+  """The (budgeted entry, problem) pairs whose budget holds no plan: each prepared here on
+  the nominal environment (a planner's preparation does no offline work), before any run.
+  They are not run, and the manifest and the table say why."""
+  out = []
+  for name in controllers:
+    if "budget" not in dict(split_settings(name)[1]):
+      continue
+    for problem in problems:
+      made = find_entry(name).make(problem)
+      try:
+        made.controller.prepare(problem.environment())
+      except ValidationError as e:
+        if not str(e).startswith("budget "):
+          raise
+        out.append({"controller": name, "problem": problem.name, "why": str(e)})
+      finally:
+        planner = getattr(made.controller, "_planner", None)
+        if planner is not None:
+          planner.close()
+  return out
+
+
 def _check(
   controllers: Sequence[str],
   problems: Sequence[Problem],
@@ -232,6 +257,7 @@ def _write_figures_and_page(
   grid: Sequence[EntryCell],
   rows: list[dict[str, Any]],
   section: dict[str, Any],
+  infeasible: list[dict[str, str]],
   episodes: int,
   seed: int,
   videos: bool,
@@ -259,6 +285,10 @@ def _write_figures_and_page(
       "aggregate", aggregate_chart.aggregate_figure(section, results.path("aggregate.png"))
     )
   table = markdown_table(rows) + "\n".join(aggregate.markdown_lines(section)) + "\n"
+  if infeasible:
+    table += "\nNot run, their budget holds no plan:\n\n" + "".join(
+      f"- {x['controller']} on {x['problem']}: {x['why']}\n" for x in infeasible
+    )
   atomic.write_text(results.path("benchmark.md"), table)
   results.add("table", results.path("benchmark.md"))
   clips: dict[str, str] = {}
@@ -309,6 +339,8 @@ def run(
   controllers = with_budgets(controllers, budgets)
   if budgets:
     check_entries(controllers, problems)
+  infeasible = infeasible_budgets(controllers, problems)
+  skip = {(x["controller"], x["problem"]) for x in infeasible}
   runner.check()
   with ResultsDirectory(out, manifest=BENCHMARK_JSON, resumable=True) as results:
     root = results.root
@@ -327,6 +359,7 @@ def run(
       )
       for p in problems
       for e in controllers
+      if (e, p.name) not in skip
     ]
     outcome = runner.run(grid, store=root / "cells", root=root)
     rows = [result["row"] for result in outcome]
@@ -338,13 +371,16 @@ def run(
       results.add(f"cells/{cell.key}", root / "cells" / f"{cell.key}.json")
       for name in result[cells.OUTPUTS]:
         results.add(name.removesuffix(".npz"), root / name)
-    _write_figures_and_page(results, grid, rows, section, episodes, seed, videos, runner.log)
+    _write_figures_and_page(
+      results, grid, rows, section, infeasible, episodes, seed, videos, runner.log
+    )
     payload = {
       "protocol": scoring.__doc__,
       "episodes": episodes,
       "seed": seed,
       "starts": starts,
       "budgets": list(budgets),
+      "infeasible": infeasible,
       "real_time": real_time,
       "rows": rows,
       "aggregate": section,

@@ -37,6 +37,7 @@ from fqi_mujoco.storage import atomic, provenance, trajectory_files
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.studies import evaluation
 from fqi_mujoco.studies.robustness_criteria import CRITERIA, Perturbation, run_one, values
+from fqi_mujoco.studies.robustness_intervals import intervals
 from fqi_mujoco.studies.robustness_scores import FILTERED, NOMINAL, markdown_tables, scores
 
 __all__ = ["run", "markdown_tables", "scores", "RobustnessCell", "ROBUSTNESS_JSON"]
@@ -269,6 +270,8 @@ def run(
       "skipped": skipped,
       "runs": all_runs,
       "scores": rows,
+      # Each criterion's and the overall success with 95% intervals over the starts.
+      "intervals": intervals(all_runs, criteria),
       "extremes": extremes,
       "versions": provenance.versions(),
     }

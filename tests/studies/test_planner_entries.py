@@ -76,13 +76,19 @@ def test_budgets_score_each_planner_at_each_budget(tmp_path):
   assert "budgets" in payload["files"] and payload["budgets"] == [1000, 8000]
 
 
-def test_a_budget_no_planner_iteration_fits_is_refused_before_any_work(tmp_path):
-  with pytest.raises(ValidationError, match="below one iLQG iteration"):
-    benchmark.run(
-      tmp_path / "b", controllers=["ilqg"], problems=[_ARM], starts=1, videos=False,
-      budgets=[1000],
-    )  # fmt: skip
-  assert not (tmp_path / "b" / "benchmark.json").exists()
+def test_a_budget_that_holds_no_plan_is_not_run_and_says_why(tmp_path):
+  payload = benchmark.run(
+    tmp_path / "b", controllers=["ilqg[horizon_s=0.25]"], problems=[_ARM], starts=1,
+    videos=False, budgets=[100, 8000],
+  )  # fmt: skip
+  (skipped,) = payload["infeasible"]
+  assert skipped["controller"] == "ilqg[horizon_s=0.25,budget=100]"
+  assert "below one iLQG iteration of 525 physics steps" in skipped["why"]
+  assert {r["controller"] for r in payload["rows"]} == {
+    "ilqg[horizon_s=0.25]",
+    "ilqg[horizon_s=0.25,budget=8000]",
+  }
+  assert "Not run, their budget holds no plan" in (tmp_path / "b" / "benchmark.md").read_text()
 
 
 def test_the_real_time_mode_reports_its_factor_and_the_machine(tmp_path):

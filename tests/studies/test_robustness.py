@@ -294,6 +294,11 @@ def test_the_command_writes_scores_runs_and_plots(tmp_path):
   assert score["overall"] == pytest.approx((score["delay"] + score["torque_response"]) / 2)
   nominal = [r["success"] for r in runs if r["controller"] == "lqr" and r["criterion"] == "nominal"]
   assert score["nominal_success"] == 100 * np.mean(nominal)
+  # The same scores with rliable's intervals over the starts: the points are the scores.
+  (interval,) = [s for s in payload["intervals"] if s["controller"] == "lqr"]
+  for name in ("delay", "torque_response", "overall"):
+    point, low, high = interval[name]
+    assert point == pytest.approx(score[name]) and low <= point <= high
   assert (tmp_path / "r" / "robustness-two_link_arm-stabilize.png").stat().st_size > 0
   assert "| lqr |" in (tmp_path / "r" / "robustness.md").read_text()
   assert (

@@ -6,7 +6,7 @@ and the README's headline table is the same rendering; `tests/docs/` checks that
 numbers are its file's.
 
 - `benchmark`: a benchmark.json's table and its aggregate across tasks;
-- `headline`: the best row per problem of a benchmark.json, short;
+- `headline`: the best entry per problem of a benchmark.json, short;
 - `targets`: the planners' held-out targets (issue 25's) against a benchmark.json's best
   planner row per problem;
 - `sweep`: a planner sweep's rows (`fqi-mujoco tune mpc --out FILE.json`) and the setting
@@ -34,17 +34,20 @@ def _benchmark(payload: dict[str, Any]) -> str:
 
 
 def _headline(payload: dict[str, Any]) -> str:
+  """The best entry per problem (by mean), with its spread and its online cost."""
   rows = [r for r in payload["rows"] if r.get("budget") is None]
   out = []
   for problem in dict.fromkeys(r["problem"] for r in rows):
-    mine = sorted((r for r in rows if r["problem"] == problem), key=lambda r: -r["mean"])
-    for r in mine:
-      out.append(
-        (r["controller"], problem, f"{r['mean']:.1f}", f"{r['min']:.1f}",
-         f"{r['iqm']:.1f} [{r['ci95'][0]:.1f}, {r['ci95'][1]:.1f}]",
-         f"{r['online_ms_median']:.1f}")
-      )  # fmt: skip
-  return markdown.table("entry | problem | mean | min | IQM [95% CI] | online ms (median)", out)
+    r = max((r for r in rows if r["problem"] == problem), key=lambda r: r["mean"])
+    held = f" ({r['successes']}/{len(r['starts'])} held)" if "starts" in r else ""
+    out.append(
+      (problem, r["controller"], f"{r['mean']:.1f}{held}", f"{r['min']:.1f}",
+       f"{r['iqm']:.1f} [{r['ci95'][0]:.1f}, {r['ci95'][1]:.1f}]",
+       f"{r['online_ms_median']:.1f}")
+    )  # fmt: skip
+  return markdown.table(
+    "problem | best entry | mean | min | IQM [95% CI] | online ms (median)", out
+  )
 
 
 def _sweep(payload: dict[str, Any]) -> str:

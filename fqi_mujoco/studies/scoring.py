@@ -13,8 +13,8 @@
 - Real time (`real_time=True`, `benchmark --real-time`): the plant does not wait. A
   control step whose computation overruns the control period leaves the previous action
   applied for the periods it overran (`algorithm.real_time`); the row records the missed
-  deadlines, the steps held, and the real-time factor, simulated seconds per second of the
-  controller's computation (at least 1: it keeps up on average).
+  deadlines, the steps held, and the real-time factor, the control period over the mean
+  computation of a call (at least 1: it keeps up on average).
 - Compute: the preparation's wall seconds, its simulator transitions and the process's
   peak memory after it, and each control step's wall time (median, 99th percentile).
 - Every action is checked by the control loop (`algorithm.action_check`): one that is not
@@ -261,9 +261,11 @@ def score_controller(
     "settings": prepared.settings,
   }
   if real_time:
-    simulated_s = done.steps * problem.environment().control_timestep()
+    # The control period over a call's mean computation: below 1, slower than real time
+    # (the held steps are not calls, so they do not flatter it).
+    period = problem.environment().control_timestep()
     row["real_time"] = {
-      "factor": simulated_s / max(sum(timed.ms) / 1e3, 1e-12),
+      "factor": len(timed.ms) * period / max(sum(timed.ms) / 1e3, 1e-12),
       "missed_deadlines": done.missed_deadlines,
       "held_steps": done.held_steps,
     }

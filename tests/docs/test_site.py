@@ -45,23 +45,23 @@ def test_the_site_builds_strict_and_every_page_is_in_the_navigation(site):
   assert (site / "reference" / "api" / "index.html").read_text().count("fqi_mujoco.score") >= 1
 
 
-def _cells(page: str) -> list[list[str]]:
-  table = re.search(r"<table>.*?</table>", page, re.S)
-  assert table, page[:500]
-  rows = re.findall(r"<tr>(.*?)</tr>", table.group(0), re.S)
-  return [
-    [
-      html.unescape(re.sub("<.*?>", "", c)).strip()
-      for c in re.findall(r"<t[dh][^>]*>(.*?)</t[dh]>", r, re.S)
-    ]
-    for r in rows
-  ]
+def _tables(page: str) -> list[list[list[str]]]:
+  """Every table of a built page: its rows of cell texts, the header first."""
+  out = []
+  for table in re.findall(r"<table>.*?</table>", page, re.S):
+    rows = re.findall(r"<tr>(.*?)</tr>", table, re.S)
+    cells = [re.findall(r"<t[dh][^>]*>(.*?)</t[dh]>", r, re.S) for r in rows]
+    out.append([[html.unescape(re.sub("<.*?>", "", c)).strip() for c in row] for row in cells])
+  return out
 
 
 @pytest.mark.slow
 def test_the_planners_page_has_its_files_numbers(site):
   payload = json.loads((_DATA / "planners" / "benchmark.json").read_text())
-  cells = _cells((site / "results" / "planners" / "index.html").read_text())
+  tables = _tables((site / "results" / "planners" / "index.html").read_text())
+  targets = next(t for t in tables if t[0][0] == "problem" and "verdict" in t[0])
+  assert len(targets) == 1 + 7 and {row[-1] for row in targets[1:]} <= {"met", "missed"}
+  cells = next(t for t in tables if t[0][0] == "controller")
   header, body = cells[0], cells[1:]
   assert header[:3] == ["controller", "problem", "mean"]
   assert len(body) == len(payload["rows"])

@@ -246,10 +246,10 @@ def test_the_tutorial_entry_is_the_file_the_tests_run():
 
 def test_every_entry_is_made_one_way():
   # The built-ins are the entry points of this package, made as make(problem, options),
-  # with their tuned settings as their classes' defaults.
-  assert {"fqi", "fqi-greedy", "lqr", "mpc", "sac"} <= set(controllers.registered())
+  # with their classes' defaults, then the problem's preset for them (the planners', SAC's).
+  assert {"fqi", "fqi-greedy", "lqr", "mpc", "cem", "ilqg", "sac"} <= set(controllers.registered())
   arm = problems.named("two_link_arm/stabilize")
-  for name in ("fqi", "fqi-greedy", "lqr", "mpc"):
+  for name in ("fqi", "fqi-greedy", "lqr", "mpc", "cem", "ilqg"):
     entry = controllers.entry(name)
     assert entry.own and not entry.no_arguments and not entry.learned
     assert entry.identity == {"name": name, "version": fqi.__version__}
@@ -257,7 +257,11 @@ def test_every_entry_is_made_one_way():
   lqr = controllers.entry("lqr").make(arm).controller
   assert (lqr.q_scale, lqr.r_scale) == (10.0, 0.1)
   mpc = controllers.entry("mpc").make(arm).controller
-  assert (mpc.samples, mpc.horizon_s, mpc.noise, mpc.knots) == (32, 1.0, 0.05, 4)
+  assert (mpc.samples, mpc.horizon_s, mpc.noise, mpc.knots) == (128, 1.0, 0.01, 4)  # Preset.
+  given = controllers.entry("mpc[samples=8]").make(arm).controller
+  assert (given.samples, given.noise) == (8, 0.01)  # A setting given overrides the preset.
+  balance = controllers.entry("mpc").make(problems.named("cartpole/balance")).controller
+  assert balance.samples == 16
 
 
 def test_a_python_factory_scores_through_the_face():

@@ -38,10 +38,12 @@ def add(sub: Any) -> None:
     f"(default {controllers.DEFAULT_TRAIN_STEPS})",
   )
   p.add_argument(
-    "--train-seed",
-    type=options.non_negative_int,
-    default=0,
-    help="a learned entry's training seed (default 0, the tuning sweep's)",
+    "--train-seeds",
+    type=options.ints_where(lambda v: v >= 0, "non-negative integers"),
+    default=(0,),
+    metavar="N,...",
+    help="a learned entry's training seeds, a training and a row each, e.g. 0,1,2 "
+    "(default 0, the tuning sweep's)",
   )
   p.add_argument(
     "--models",
@@ -102,7 +104,7 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
     starts=args.starts,
     videos=not args.no_video,
     train_steps=args.train_steps,
-    train_seed=args.train_seed,
+    train_seeds=list(args.train_seeds),
     models=None if args.models is None else pathlib.Path(args.models),
     budgets=list(args.budgets),
     real_time=args.real_time,

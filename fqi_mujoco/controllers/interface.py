@@ -106,10 +106,11 @@ class EntryOptions:
   reuse: pathlib.Path | None = None
 
   def model_path(self, entry: str, problem: "Problem") -> pathlib.Path | None:
-    """Where `entry`'s model of `problem` is saved: MODELS/ENTRY--DOMAIN-TASK.zip."""
+    """Where `entry`'s model of `problem` from `train_seed` is saved:
+    MODELS/ENTRY-seedN--DOMAIN-TASK.zip (one folder holds every seed's)."""
     if self.models is None:
       return None
-    return self.models / f"{entry}--{problem.domain}-{problem.task}.zip"
+    return self.models / f"{entry}-seed{self.train_seed}--{problem.domain}-{problem.task}.zip"
 
 
 class Factory(Protocol):

@@ -49,5 +49,7 @@ def aggregate_figure(section: Mapping[str, Any], path: str | os.PathLike[str]) -
   right.set_yticks(range(len(names)), names, fontsize=7)
   right.set_title("P(row improves on column)", fontsize=10)
   figure.colorbar(image, ax=right)
-  figure.suptitle(f"Across {len(section['tasks'])} tasks, {section['runs_per_task']} runs each")
+  counts = sorted(set(section["runs_per_task"].values()))
+  runs = str(counts[0]) if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
+  figure.suptitle(f"Across {len(section['tasks'])} tasks, {runs} runs per task and entry")
   return save(figure, path)

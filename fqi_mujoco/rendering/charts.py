@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 import numpy as np
 
 from fqi_mujoco.rendering.figures import save
+from fqi_mujoco.rendering.labels import row_label
 
 __all__ = ["returns_figure", "consistency_figure", "benchmark_returns_figure", "compute_figure"]
 
@@ -101,7 +102,7 @@ def benchmark_returns_figure(
   figure.subplots_adjust(left=0.08, right=0.98, top=0.85, bottom=0.25, wspace=0.35)
   axes = figure.subplots(1, len(by_problem), squeeze=False)[0]
   for ax, (problem, entries) in zip(axes, by_problem.items()):
-    names = [e["controller"] for e in entries]
+    names = [row_label(e) for e in entries]
     iqm = np.array([e["iqm"] for e in entries])
     low = iqm - np.array([e["ci95"][0] for e in entries])
     high = np.array([e["ci95"][1] for e in entries]) - iqm
@@ -125,7 +126,7 @@ def compute_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[st
   from matplotlib import ticker  # noqa: PLC0415  # With the figure, like Figure itself.
 
   problems = list(dict.fromkeys(r["problem"] for r in rows))
-  entries = list(dict.fromkeys(r["controller"] for r in rows))
+  entries = list(dict.fromkeys(row_label(r) for r in rows))
   columns = min(3, len(problems))
   lines = -(-len(problems) // columns)
   figure = Figure(figsize=(3.6 * columns, 2.9 * lines + 0.9))
@@ -139,8 +140,8 @@ def compute_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[st
     for r in (r for r in rows if r["problem"] == problem):
       episodes = max(1, len(r["returns"]))
       seconds = r["offline_s"] + r["online_ms_median"] * r["control_steps"] / episodes / 1e3
-      colour, marker = style[r["controller"]]
-      ax.semilogx(seconds, r["iqm"], marker, color=colour, label=r["controller"])
+      colour, marker = style[row_label(r)]
+      ax.semilogx(seconds, r["iqm"], marker, color=colour, label=row_label(r))
     ax.xaxis.set_major_locator(ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
     ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
     ax.xaxis.set_minor_formatter(ticker.NullFormatter())
@@ -173,7 +174,7 @@ def learning_curves_figure(
     for r in (r for r in rows if r["problem"] == problem):
       steps = np.asarray(r["learning_curve"]["steps"], dtype=float)
       returns = np.asarray(r["learning_curve"]["returns"], dtype=float)
-      (line,) = ax.plot([], [], label=r["controller"])
+      (line,) = ax.plot([], [], label=row_label(r))
       ax.plot(steps, returns, ".", ms=2, alpha=0.4, color=line.get_color())
       if len(returns):
         window = min(10, len(returns))

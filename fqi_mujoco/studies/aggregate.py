@@ -12,12 +12,17 @@ of the Statistical Precipice" (NeurIPS 2021), with their `rliable` package:
   (`rliable.library.get_interval_estimates`: runs resampled within each task); the
   performance profile, the fraction of runs above each threshold, with its band; and the
   probability that each entry improves on each other, with its interval;
-- the runs of a task are its episodes or starts. rliable's stratified bootstrap needs the
-  same number of runs on every task, so a task scored on another count than most (the
-  arm's 31 starts beside 10 episodes) is left out of the aggregate, and named under
-  `left_out` with its count: `--episodes N --starts N` scores every task on N runs;
-- an interval over a learned entry's episodes is an interval over one trained network,
-  not over the method: its aggregate says how many training seeds it holds.
+- the runs of a task are its episodes or starts and, for a learned entry, those of every
+  training seed it was trained from (`--train-seeds 0,1,2`: 3 x 31 runs of the arm),
+  pooled, so a training that fails is in its entry's runs and its interval. rliable's
+  stratified bootstrap needs an entry's tasks to have the same number of runs (entries
+  may differ), so a task scored on another count than most (the arm's 31 starts beside
+  10 episodes) is left out of the aggregate, and named under `left_out` with its count:
+  `--episodes 31` on the suite tasks beside the arm's 31 starts scores every task on 31;
+- the bootstrap resamples a learned entry's pooled runs, not its seeds and then their
+  episodes, so its interval is narrower than one over trainings alone would be; each
+  training seed's own IQM (`per_seed`) is given beside it, and with one training seed the
+  interval is over one trained network's episodes, not over the method, as its table says.
 
 rliable 1.2's stratified bootstrap draws its resamples from numpy's global generator
 (`np.random.choice`), whatever `random_state` it is given; so each call here seeds that
@@ -36,7 +41,10 @@ import numpy as np
 
 from fqi_mujoco.problems import Problem
 
-__all__ = ["REPS", "THRESHOLDS", "aggregate", "markdown_lines", "normalised", "seeded_bootstrap"]
+__all__ = [
+  "REPS", "THRESHOLDS", "aggregate", "entry_line", "markdown_lines", "normalised", "runs_line",
+  "seeded_bootstrap",
+]  # fmt: skip
 
 REPS = 2000  # Bootstrap resamples (rliable's default is 50,000; 2,000 keep a rerun short).
 THRESHOLDS = np.linspace(0.0, 1.0, 21)
@@ -89,46 +97,67 @@ def _interval(point: Any, ci: np.ndarray, k: int | None = None) -> list[float]:
   return [float(point[k]), float(ci[0, k]), float(ci[1, k])]
 
 
+def _pooled(rows: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str], list[float]]:
+  """(entry, task) -> its normalised runs, every training seed's in the rows' order."""
+  out: dict[tuple[str, str], list[float]] = {}
+  for r in rows:
+    out.setdefault((r["controller"], r["problem"]), []).extend(r["normalised"])
+  return out
+
+
+def _seeds(rows: Sequence[Mapping[str, Any]], entry: str) -> list[int]:
+  """A learned entry's training seeds (its rows' `train_seed`), none for another."""
+  return sorted({r["train_seed"] for r in rows if r["controller"] == entry and "train_seed" in r})
+
+
 def aggregate(rows: Sequence[Mapping[str, Any]], problems: Mapping[str, Problem]) -> dict[str, Any]:
   """The `aggregate` section of benchmark.json from its rows (each with `normalised`).
 
   Returns:
-    {"rule", "tasks", "left_out", "runs_per_task", "reps", "entries": {entry: {statistic:
-    [point, low, high], "training_seeds"?}}, "performance_profile": {"thresholds",
-    entry: {"fraction", "low", "high"}}, "probability_of_improvement": {a: {b: [point,
-    low, high]}}}; with fewer than one task every entry shares, only the rule and why.
+    {"rule", "tasks", "left_out", "runs_per_task": {entry: runs}, "reps", "entries":
+    {entry: {statistic: [point, low, high], "training_seeds"?, "per_seed"?: {seed: iqm}}},
+    "performance_profile": {"thresholds", entry: {"fraction", "low", "high"}},
+    "probability_of_improvement": {a: {b: [point, low, high]}}}; with no task every
+    entry shares on its usual run count, only the rule, the tasks and why.
   """
   from rliable import library as rly  # noqa: PLC0415  # pandas and arch: only here.
 
+  pooled = _pooled(rows)
   entries = list(dict.fromkeys(r["controller"] for r in rows))
-  tasks = [t for t in dict.fromkeys(r["problem"] for r in rows)]
-  shared = [
-    t for t in tasks if {r["controller"] for r in rows if r["problem"] == t} == set(entries)
-  ]
-  counts = {t: len(next(r for r in rows if r["problem"] == t)["normalised"]) for t in shared}
-  runs = Counter(counts.values()).most_common(1)[0][0] if counts else 0
-  kept = [t for t in shared if counts[t] == runs]
-  left_out = [
-    {"task": t, "why": f"{counts[t]} runs, not {runs}" if t in counts else "not every entry ran it"}
-    for t in tasks
-    if t not in kept
-  ]
+  tasks = list(dict.fromkeys(r["problem"] for r in rows))
+  shared = [t for t in tasks if all((e, t) in pooled for e in entries)]
+  usual = {
+    e: Counter(len(pooled[e, t]) for t in shared).most_common(1)[0][0] if shared else 0
+    for e in entries
+  }
+  kept, left_out = [], []
+  for t in tasks:
+    odd = [e for e in entries if t in shared and len(pooled[e, t]) != usual[e]]
+    if t in shared and not odd:
+      kept.append(t)
+    else:
+      why = f"{len(pooled[odd[0], t])} runs, not {usual[odd[0]]}" if odd else (
+        "not every entry ran it")  # fmt: skip
+      left_out.append({"task": t, "why": why})
   out: dict[str, Any] = {"rule": __doc__, "tasks": kept, "left_out": left_out}
   if not kept:
     return out
-  scores = {
-    e: np.array([next(r for r in rows if r["controller"] == e and r["problem"] == t)["normalised"]
-                 for t in kept]).T
-    for e in entries
-  }  # fmt: skip  # entry -> (runs, tasks)
+  scores = {e: np.array([pooled[e, t] for t in kept]).T for e in entries}  # (runs, tasks)
   state = np.random.RandomState(0)
   with seeded_bootstrap():
     points, cis = rly.get_interval_estimates(scores, _statistics, reps=REPS, random_state=state)
-  out.update(runs_per_task=runs, reps=REPS, entries={})
+  out.update(runs_per_task={e: usual[e] for e in entries}, reps=REPS, entries={})
   for e in entries:
     out["entries"][e] = {s: _interval(points[e], cis[e], k) for k, s in enumerate(_STATISTICS)}
-    if any(r.get("learning_curve") for r in rows if r["controller"] == e):
-      out["entries"][e]["training_seeds"] = 1
+    seeds = _seeds(rows, e)
+    if seeds:
+      out["entries"][e]["training_seeds"] = len(seeds)
+      out["entries"][e]["per_seed"] = {
+        str(seed): float(_statistics(np.array([
+          next(r for r in rows if r["controller"] == e and r["problem"] == t
+               and r["train_seed"] == seed)["normalised"] for t in kept]).T)[0])
+        for seed in seeds
+      }  # fmt: skip
   with seeded_bootstrap():
     fractions, bands = rly.create_performance_profile(scores, THRESHOLDS, reps=REPS)
   out["performance_profile"] = {
@@ -156,22 +185,42 @@ def aggregate(rows: Sequence[Mapping[str, Any]], problems: Mapping[str, Problem]
   return out
 
 
+def runs_line(section: Mapping[str, Any]) -> str:
+  """How many runs each task has: "10 runs each", or per entry where they differ."""
+  counts = section["runs_per_task"]
+  if len(set(counts.values())) == 1:
+    return f"{next(iter(counts.values()))} runs each"
+  return "runs per task: " + ", ".join(f"{e} {n}" for e, n in counts.items())
+
+
+def entry_line(entry: str, statistics: Mapping[str, Any]) -> str:
+  """An entry's name in the aggregate's table, with what its runs are over."""
+  per_seed = statistics.get("per_seed")
+  if per_seed is None:
+    return entry
+  if len(per_seed) == 1:
+    return f"{entry} (one training seed: over its episodes only, not over the method)"
+  each = ", ".join(f"{v:.3f}" for v in per_seed.values())
+  return f"{entry} ({len(per_seed)} training seeds pooled; each seed's IQM: {each})"
+
+
 def markdown_lines(section: Mapping[str, Any]) -> list[str]:
   """The aggregate as markdown: one table of the statistics, one of the improvements."""
   if not section.get("entries"):
     return ["", "No aggregate: no task was scored by every entry on the same number of runs."]
   lines = [
     "",
-    f"Across {', '.join(section['tasks'])} ({section['runs_per_task']} runs each, normalised "
-    f"to [0, 1]; 95% stratified-bootstrap intervals, rliable, {section['reps']} resamples):",
+    f"Across {', '.join(section['tasks'])} ({runs_line(section)}, normalised to [0, 1]; 95% "
+    f"stratified-bootstrap intervals, rliable, {section['reps']} resamples):",
     "",
-    "| entry | IQM | median | mean | optimality gap |",
-    "|---|---|---|---|---|",
+    "| entry | runs per task | IQM | median | mean | optimality gap |",
+    "|---|---|---|---|---|---|",
   ]
   for e, s in section["entries"].items():
     cells = [f"{s[k][0]:.3f} [{s[k][1]:.3f}, {s[k][2]:.3f}]" for k in _STATISTICS]
-    seeds = " (one training seed: over its episodes only)" if "training_seeds" in s else ""
-    lines.append(f"| {e}{seeds} | " + " | ".join(cells) + " |")
+    lines.append(
+      f"| {entry_line(e, s)} | {section['runs_per_task'][e]} | " + " | ".join(cells) + " |"
+    )
   if section["left_out"]:
     lines += [
       "",

@@ -30,6 +30,7 @@ from fqi_mujoco.controllers import entry as find_entry
 from fqi_mujoco.controllers.contract import in_context
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem
+from fqi_mujoco.rendering.labels import row_label
 from fqi_mujoco.runner import cells
 from fqi_mujoco.storage import atomic, markdown, provenance, trajectory_files
 from fqi_mujoco.storage.results_dir import ResultsDirectory
@@ -64,7 +65,10 @@ class EntryCell:
 
   @property
   def key(self) -> str:
-    return f"{file_name(self.controller)}--{self.problem.domain}-{self.problem.task}"
+    # A learned entry has a cell per training seed; the others, whose results no seed
+    # decides, one.
+    seed = f"-seed{self.train_seed}" if find_entry(self.controller).learned else ""
+    return f"{file_name(self.controller)}{seed}--{self.problem.domain}-{self.problem.task}"
 
   def settings(self) -> dict[str, Any]:
     entry = find_entry(self.controller)
@@ -114,6 +118,8 @@ class EntryCell:
     curve = getattr(made.controller, "curve", None)
     if curve is not None:
       row["learning_curve"] = dataclasses.asdict(curve.thinned())
+    if entry.learned:
+      row["train_seed"] = self.train_seed
     return {
       "row": {"controller": self.controller, **row},
       cells.OUTPUTS: [trajectory_file, *files],
@@ -131,7 +137,7 @@ def _table_cells(rows: Sequence[dict[str, Any]]) -> list[tuple[str, ...]]:
   """Each row's formatted cells, under _HEADER: the markdown table's and the page's."""
   return [
     (
-      r["controller"],
+      row_label(r),
       r["problem"],
       f"{r['mean']:.1f}",
       f"{r['min']:.1f}",
@@ -224,7 +230,7 @@ def _check(
   seed: int,
   starts: int | None,
   train_steps: int,
-  train_seed: int,
+  train_seeds: Sequence[int],
   models: pathlib.Path | None,
 ) -> None:
   """`run`'s refusals, before any work."""
@@ -237,8 +243,13 @@ def _check(
   check_entries(controllers, problems)
   if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
     raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
-  if isinstance(train_seed, bool) or not isinstance(train_seed, int) or train_seed < 0:
-    raise ValidationError(f"train_seed must be a non-negative integer, got {train_seed!r}")
+  seeds = list(train_seeds) if isinstance(train_seeds, (list, tuple)) else None
+  if not seeds or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in seeds):
+    raise ValidationError(
+      f"train_seeds must be a non-empty list of non-negative integers, got {train_seeds!r}"
+    )
+  if len(set(seeds)) < len(seeds):
+    raise ValidationError(f"train_seeds must be listed once each, got {seeds}")
   evaluation.check_protocol(episodes=episodes, seed=seed)
   fixed = [len(p.protocol.starts) for p in problems if p.protocol.fixed]
   n_starts = min(fixed) if fixed else None
@@ -316,7 +327,7 @@ def run(
   starts: int | None = None,
   videos: bool = True,
   train_steps: int = DEFAULT_TRAIN_STEPS,
-  train_seed: int = 0,
+  train_seeds: Sequence[int] = (0,),
   models: pathlib.Path | None = None,
   budgets: Sequence[int] = (),
   real_time: bool = False,
@@ -325,6 +336,8 @@ def run(
   """Scores every entry on every problem and writes the benchmark's folder.
 
   `starts` is how many of a fixed-start problem's starts are run (None: all of them).
+  A learned entry is trained once per seed of `train_seeds`, a row each (`train_seed`),
+  and the aggregate takes its runs from every seed (`aggregate`).
   `models` is a folder of trained models to reuse (a tuning sweep's, another benchmark's
   models/): a learned entry with a model there trained with its settings copies it into
   OUT/models and loads it instead of training. `budgets` adds each planner entry at each
@@ -335,7 +348,7 @@ def run(
     ValidationError: an unknown entry, a problem or entry listed twice, bad counts, an
       engine that cannot run, or a folder another run is writing into.
   """
-  _check(controllers, problems, episodes, seed, starts, train_steps, train_seed, models)
+  _check(controllers, problems, episodes, seed, starts, train_steps, train_seeds, models)
   controllers = with_budgets(controllers, budgets)
   if budgets:
     check_entries(controllers, problems)
@@ -360,6 +373,7 @@ def run(
       for p in problems
       for e in controllers
       if (e, p.name) not in skip
+      for train_seed in (train_seeds if find_entry(e).learned else (0,))
     ]
     outcome = runner.run(grid, store=root / "cells", root=root)
     rows = [result["row"] for result in outcome]
@@ -380,6 +394,7 @@ def run(
       "seed": seed,
       "starts": starts,
       "budgets": list(budgets),
+      "train_seeds": list(train_seeds),
       "infeasible": infeasible,
       "real_time": real_time,
       "rows": rows,

@@ -36,7 +36,7 @@ def test_a_short_training_saves_a_model_that_scores_through_the_protocol(tmp_pat
   assert row["settings"]["loaded_saved_model"] is False
   assert len(row["learning_curve"]["steps"]) == 1  # One finished training episode.
   assert row["learning_curve"]["steps"][0] == 200
-  model = tmp_path / "b" / "models" / "sac--two_link_arm-stabilize.zip"
+  model = tmp_path / "b" / "models" / "sac-seed0--two_link_arm-stabilize.zip"
   record = json.loads(model.with_suffix(".json").read_text())
   assert record["settings"]["train_steps"] == 300 and record["train_seconds"] > 0
   assert (tmp_path / "b" / "learning.png").stat().st_size > 0
@@ -161,7 +161,7 @@ def test_a_benchmark_reuses_a_model_trained_elsewhere_and_reports_its_training_t
   (row,) = payload["rows"]
   assert row["settings"]["loaded_saved_model"] is True
   assert row["settings"]["hyperparameters"] == dict(sorted(hyperparameters.items()))
-  copied = tmp_path / "b" / "models" / "sac--two_link_arm-stabilize.zip"
+  copied = tmp_path / "b" / "models" / "sac-seed0--two_link_arm-stabilize.zip"
   assert copied.read_bytes() == (sweep / "sac-y--two_link_arm-stabilize.zip").read_bytes()
   assert row["offline_s"] >= trained.train_seconds > 0
   assert check_listed_files(tmp_path / "b", manifest="benchmark.json") == []
@@ -177,20 +177,31 @@ def test_a_benchmark_reuses_a_model_trained_elsewhere_and_reports_its_training_t
   ]  # fmt: skip
 
 
-def test_another_training_seed_is_another_model_and_another_cell(tmp_path):
+def test_each_training_seed_is_its_own_model_cell_and_row_pooled_by_the_aggregate(tmp_path):
   payload = benchmark.run(
-    tmp_path / "b", controllers=["sac"], problems=[_ARM], starts=1, videos=False, train_steps=150,
-    train_seed=1,
+    tmp_path / "b", controllers=["sac", "lqr"], problems=[_ARM], starts=2, videos=False,
+    train_steps=150, train_seeds=[1, 2],
   )  # fmt: skip
-  (row,) = payload["rows"]
-  assert row["settings"]["seed"] == 1
-  model = tmp_path / "b" / "models" / "sac--two_link_arm-stabilize.zip"
-  assert json.loads(model.with_suffix(".json").read_text())["settings"]["seed"] == 1
-  (cell,) = (tmp_path / "b" / "cells").glob("*.json")
-  assert json.loads(cell.read_text())["settings"]["train_seed"] == 1
-  for bad in (-1, 1.0, True):
-    with pytest.raises(ValidationError, match="train_seed must be a non-negative integer"):
-      benchmark.run(tmp_path / "c", controllers=["sac"], problems=[_ARM], train_seed=bad)
+  sac_rows = [r for r in payload["rows"] if r["controller"] == "sac"]
+  assert [r["train_seed"] for r in sac_rows] == [1, 2]
+  assert [r["settings"]["seed"] for r in sac_rows] == [1, 2]
+  (lqr,) = [r for r in payload["rows"] if r["controller"] == "lqr"]
+  assert "train_seed" not in lqr  # No seed decides a planner's result: one row.
+  for s in (1, 2):
+    model = tmp_path / "b" / "models" / f"sac-seed{s}--two_link_arm-stabilize.zip"
+    assert json.loads(model.with_suffix(".json").read_text())["settings"]["seed"] == s
+    cell = tmp_path / "b" / "cells" / f"sac-seed{s}--two_link_arm-stabilize.json"
+    assert json.loads(cell.read_text())["settings"]["train_seed"] == s
+  # The aggregate's runs of sac are both seeds' starts: 2 x 2, against lqr's 2.
+  section = payload["aggregate"]
+  assert section["runs_per_task"] == {"sac": 4, "lqr": 2}
+  assert section["entries"]["sac"]["training_seeds"] == 2
+  table = (tmp_path / "b" / "benchmark.md").read_text()
+  assert "| sac (seed 1) |" in table and "| sac (seed 2) |" in table
+  assert "sac (2 training seeds" in table
+  for bad in ([-1], [1.0], [True], [], [0, 0], 1):
+    with pytest.raises(ValidationError, match="train_seeds must be"):
+      benchmark.run(tmp_path / "c", controllers=["sac"], problems=[_ARM], train_seeds=bad)
 
 
 def test_bad_reuse_folders_are_clear_errors(tmp_path):

@@ -35,7 +35,8 @@ def test_a_dominating_entry_improves_with_probability_one():
     ]
   rows.append(_row("good", "c/z", [0.5] * 4))  # Not every entry ran it: left out.
   section = aggregate.aggregate(rows, {})
-  assert section["tasks"] == ["a/x", "b/y"] and section["runs_per_task"] == 6
+  assert section["tasks"] == ["a/x", "b/y"]
+  assert section["runs_per_task"] == {"good": 6, "bad": 6}
   assert section["left_out"] == [{"task": "c/z", "why": "not every entry ran it"}]
   good = section["entries"]["good"]
   scores = np.array([r["normalised"] for r in rows[:4] if r["controller"] == "good"]).T

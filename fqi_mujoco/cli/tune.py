@@ -29,7 +29,7 @@ def add(sub: Any) -> None:
     "--out",
     default=None,
     metavar="FILE.json",
-    help="mpc, cem, ilqg: keep the sweep's rows here as they are measured",
+    help="keep the sweep's rows here as JSON as they are measured",
   )
   p.add_argument(
     "--problems",
@@ -82,14 +82,13 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
     reporter.end_line()
     print(table)
     return 0
-  if args.out is not None:
-    raise ValidationError("--out applies only to the planners' sweeps (mpc, cem, ilqg)")
   table = tuning.sweep(
     args.entry,
     problem_names=None if args.problems is None else args.problems.split(","),
     setting_indices=args.settings,
     models=None if args.models is None else pathlib.Path(args.models),
     train_steps=args.train_steps,
+    out=None if args.out is None else pathlib.Path(args.out),
     log=reporter.log,
   )
   reporter.end_line()

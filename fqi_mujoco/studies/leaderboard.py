@@ -141,6 +141,13 @@ _HEADER = (  # The markdown table's header row.
 )
 
 
+def _verdict(target: float | None, mean: float) -> str:
+  """The target and whether the interpolated policy's mean meets it."""
+  if target is None:
+    return "paper's setup"
+  return f">= {target:g} ({'met' if mean >= target else '**missed**'})"
+
+
 def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
   """The leaderboard as a markdown table."""
   cells = []
@@ -156,7 +163,7 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
         r["iterations"],
         f"{p['interpolated']['mean']:.1f} / {p['interpolated']['min']:.1f}",
         f"{p['greedy']['mean']:.1f} / {p['greedy']['min']:.1f}",
-        "paper's setup" if r["target"] is None else f">= {r['target']:g}",
+        _verdict(r["target"], p["interpolated"]["mean"]),
       )
     )
   return markdown.table(_HEADER, cells)

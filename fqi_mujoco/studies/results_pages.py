@@ -10,7 +10,13 @@ numbers are its file's.
 - `targets`: the planners' held-out targets (issue 25's) against a benchmark.json's best
   planner row per problem;
 - `sweep`: a planner sweep's rows (`fqi-mujoco tune mpc --out FILE.json`) and the setting
-  it chose per problem.
+  it chose per problem;
+- `leaderboard`: a leaderboard.json's table;
+- `robustness`: a robustness.json's scores per problem, then their 95% intervals;
+- `consistency`: the consistency study's study.json, its table of cells.
+
+Each kind is the same function the study writes its own `.md` with, so a page shows what
+the run's folder shows.
 """
 
 import json
@@ -20,7 +26,14 @@ from typing import Any
 
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage import markdown
-from fqi_mujoco.studies import aggregate, benchmark
+from fqi_mujoco.studies import (
+  aggregate,
+  benchmark,
+  consistency,
+  leaderboard,
+  robustness_intervals,
+  robustness_scores,
+)
 
 __all__ = ["MARKER", "headline_block", "render", "replace_markers"]
 
@@ -99,8 +112,21 @@ def _targets(payload: dict[str, Any]) -> str:
   return markdown.table("problem | target | best planner | measured | verdict", out)
 
 
+def _robustness(payload: dict[str, Any]) -> str:
+  criteria = payload["criteria"]
+  return (
+    robustness_scores.markdown_tables(payload["scores"], criteria)
+    + "\n\n"
+    + robustness_intervals.markdown_tables(payload["intervals"], criteria)
+    + "\n"
+  )
+
+
 _KINDS = {
   "benchmark": _benchmark,
+  "consistency": lambda payload: consistency.markdown_table(payload["cells"]),
+  "leaderboard": lambda payload: leaderboard.markdown_table(payload["rows"]),
+  "robustness": _robustness,
   "headline": _headline,
   "sweep": _sweep,
   "targets": _targets,

@@ -38,6 +38,7 @@ from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.studies import evaluation
 from fqi_mujoco.studies.robustness_criteria import CRITERIA, Perturbation, run_one, values
 from fqi_mujoco.studies.robustness_intervals import intervals
+from fqi_mujoco.studies.robustness_intervals import markdown_tables as interval_tables
 from fqi_mujoco.studies.robustness_scores import FILTERED, NOMINAL, markdown_tables, scores
 
 __all__ = ["run", "markdown_tables", "scores", "RobustnessCell", "ROBUSTNESS_JSON"]
@@ -255,7 +256,10 @@ def run(
       for name in result[cells.OUTPUTS]:
         results.add(name.removesuffix(".npz"), root / name)
     rows = scores(all_runs, criteria)
-    atomic.write_text(results.path("robustness.md"), markdown_tables(rows, criteria))
+    # Each criterion's and the overall success with 95% intervals over the starts.
+    with_intervals = intervals(all_runs, criteria)
+    table = markdown_tables(rows, criteria) + "\n" + interval_tables(with_intervals, criteria)
+    atomic.write_text(results.path("robustness.md"), table)
     results.add("table", results.path("robustness.md"))
     extremes = _extremes(grid, outcome)
     _write_plots_and_videos(results, problems, criteria, all_runs, extremes, videos, runner.log)
@@ -270,8 +274,7 @@ def run(
       "skipped": skipped,
       "runs": all_runs,
       "scores": rows,
-      # Each criterion's and the overall success with 95% intervals over the starts.
-      "intervals": intervals(all_runs, criteria),
+      "intervals": with_intervals,
       "extremes": extremes,
       "versions": provenance.versions(),
     }

@@ -14,9 +14,10 @@ from typing import Any
 
 import numpy as np
 
+from fqi_mujoco.storage import markdown
 from fqi_mujoco.studies.aggregate import REPS, seeded_bootstrap
 
-__all__ = ["intervals"]
+__all__ = ["intervals", "markdown_tables"]
 
 
 def _matrix(runs: Sequence[dict[str, Any]]) -> np.ndarray:
@@ -68,3 +69,19 @@ def intervals(runs: Sequence[dict[str, Any]], criteria: Sequence[str]) -> list[d
       row[name] = [float(points["all"][k]), float(cis["all"][0, k]), float(cis["all"][1, k])]
     out.append(row)
   return out
+
+
+def markdown_tables(rows: Sequence[dict[str, Any]], criteria: Sequence[str]) -> str:
+  """Per problem, a controller x criterion table of success % with its 95% interval."""
+  header = " | ".join(["controller", *criteria, "overall"])
+  parts = []
+  for problem in dict.fromkeys(r["problem"] for r in rows):
+    cells = [
+      (r["controller"], *(
+        "" if c not in r else "{:.1f} [{:.1f}, {:.1f}]".format(*r[c])
+        for c in (*criteria, "overall")))
+      for r in rows
+      if r["problem"] == problem
+    ]  # fmt: skip
+    parts.append(f"{problem}, 95% intervals over the starts\n\n{markdown.table(header, cells)}")
+  return "\n".join(parts)

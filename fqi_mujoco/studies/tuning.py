@@ -36,7 +36,7 @@ from fqi_mujoco.controllers.lqr import LQR
 from fqi_mujoco.controllers.sac import SoftActorCritic
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, presets
-from fqi_mujoco.storage import markdown
+from fqi_mujoco.storage import json_file, markdown
 from fqi_mujoco.studies import scoring
 
 __all__ = ["GRIDS", "label", "sweep"]
@@ -122,11 +122,14 @@ def sweep(
   setting_indices: Sequence[int] | None = None,
   models: pathlib.Path | None = None,
   train_steps: int | None = None,
+  out: pathlib.Path | None = None,
   log: Callable[[str], object] = print,
 ) -> str:
   """Scores the entry's grid (or the settings at `setting_indices`) on its tuning problems
   (or `problem_names`); a markdown table. `models` keeps a learned entry's models (a
-  temporary folder if None); `train_steps` is its budget (None: the benchmark's).
+  temporary folder if None); `train_steps` is its budget (None: the benchmark's). `out`
+  keeps the rows as JSON as they come, as the planners' sweeps do
+  ({"entry", "rows": [{"problem", "settings", "mean", "seconds"}]}).
 
   Raises:
     ValidationError: an unknown entry, problem or setting index, a budget or models folder
@@ -155,7 +158,7 @@ def sweep(
   with tempfile.TemporaryDirectory() as scratch:
     folder = pathlib.Path(scratch) if models is None else models
     options = EntryOptions(train_steps=train_steps, models=folder, log=log)
-    rows = []
+    rows, records = [], []
     for i in indices:
       settings = all_settings[i]
       for problem_name in problem_names or names:
@@ -173,4 +176,10 @@ def sweep(
         seconds = time.perf_counter() - start
         rows.append((label(settings), problem_name, f"{np.mean(returns):.1f}", f"{seconds:.0f}"))
         log(f"{rows[-1]}")
+        records.append(
+          {"problem": problem_name, "settings": settings, "mean": float(np.mean(returns)),
+           "seconds": seconds}
+        )  # fmt: skip
+        if out is not None:
+          json_file.write_json(out, {"entry": name, "rows": records})
   return markdown.table("settings | problem | mean return (tuning seeds) | seconds", rows)

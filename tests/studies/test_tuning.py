@@ -1,5 +1,7 @@
 """The baselines' tuning sweeps: each setting scored on the tuning seeds, SAC's models kept."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -18,10 +20,11 @@ def test_the_arms_tuning_starts_are_not_among_its_scored_starts():
   assert len(tuned) == 5 and not scored & tuned
 
 
-def test_an_lqr_row_is_the_settings_mean_return_on_the_tuning_starts():
+def test_an_lqr_row_is_the_settings_mean_return_on_the_tuning_starts(tmp_path):
   table = tuning.sweep(
-    "lqr", problem_names=["two_link_arm/stabilize"], setting_indices=[8], log=lambda _: None
-  )
+    "lqr", problem_names=["two_link_arm/stabilize"], setting_indices=[8], log=lambda _: None,
+    out=tmp_path / "lqr.json",
+  )  # fmt: skip
   (row,) = table.splitlines()[2:]
   arm = problems.get("two_link_arm", "stabilize")
   lqr = LQR(q_scale=10.0, r_scale=10.0)
@@ -34,6 +37,10 @@ def test_an_lqr_row_is_the_settings_mean_return_on_the_tuning_starts():
   returns = [run.discounted_return for run in runs]
   assert row.startswith("| q_scale 10, r_scale 10 | two_link_arm/stabilize | ")
   assert row.split(" | ")[2] == f"{np.mean(returns):.1f}"
+  # The file keeps the same row, in the planners' sweeps' format (the site renders it).
+  (kept,) = json.loads((tmp_path / "lqr.json").read_text())["rows"]
+  assert kept["settings"] == {"q_scale": 10.0, "r_scale": 10.0}
+  assert kept["mean"] == pytest.approx(np.mean(returns), abs=1e-9)
 
 
 @pytest.mark.slow

@@ -55,6 +55,48 @@ def _tables(page: str) -> list[list[list[str]]]:
   return out
 
 
+def _markdown_tables(text: str) -> list[list[list[str]]]:
+  """Every pipe table of a markdown text: its rows of cell texts, the header first."""
+  out, current = [], []
+  for line in [*text.splitlines(), ""]:
+    if line.startswith("|") and not line.startswith("|---"):
+      cells = [c.strip() for c in line.strip().strip("|").split(" | ")]
+      current.append([re.sub(r"\*\*|`", "", c).strip() for c in cells])
+    elif not line.startswith("|---") and current:
+      out.append(current)
+      current = []
+  return out
+
+
+_RESULTS_PAGES = sorted((_ROOT / "docs" / "results").glob("*.md"))
+
+
+@pytest.mark.parametrize("page", _RESULTS_PAGES, ids=lambda p: p.stem)
+def test_a_results_page_types_no_table_it_renders_each_from_a_committed_file(page):
+  text = page.read_text()
+  assert [line for line in text.splitlines() if line.startswith("|")] == [], (
+    f"{page.name} has a typed table: render it from a file under docs/results/data/"
+  )
+  markers = list(results_pages.MARKER.finditer(text))
+  assert markers, f"{page.name} renders no results"
+  for m in markers:
+    assert (_DATA / m["path"]).is_file(), m["path"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("page", _RESULTS_PAGES, ids=lambda p: p.stem)
+def test_a_built_results_page_has_its_files_numbers_cell_by_cell(site, page):
+  built = _tables((site / "results" / page.stem / "index.html").read_text())
+  expected = [
+    table
+    for m in results_pages.MARKER.finditer(page.read_text())
+    for table in _markdown_tables(results_pages.render(m["kind"], _DATA / m["path"]))
+  ]
+  assert len(built) >= len(expected) > 0
+  for table in expected:  # Every rendered table is on the page, row by row, cell by cell.
+    assert table in built, f"{page.name}: a table of its file is not on the page: {table[0]}"
+
+
 @pytest.mark.slow
 def test_the_planners_page_has_its_files_numbers(site):
   payload = json.loads((_DATA / "planners" / "benchmark.json").read_text())
@@ -76,6 +118,13 @@ def test_the_readme_headline_is_rendered_from_the_committed_results():
   assert len(readme.splitlines()) <= 200
 
 
+def test_the_readme_links_every_page_of_the_site():
+  readme = (_ROOT / "README.md").read_text()
+  pages = sorted(p.relative_to(_ROOT).as_posix() for p in (_ROOT / "docs").rglob("*.md"))
+  pages = [p for p in pages if not p.startswith("docs/results/data/")]
+  assert [p for p in pages if f"]({p})" not in readme] == []
+
+
 def _chromium() -> str:
   path = shutil.which("chromium")
   if path is None:
@@ -86,7 +135,9 @@ def _chromium() -> str:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("page", ["index.html", "results/planners/index.html"])
+@pytest.mark.parametrize(
+  "page", ["index.html", "results/benchmark/index.html", "results/planners/index.html"]
+)
 def test_a_page_renders_in_chromium_with_its_navigation_tables_and_images(site, page, tmp_path):
   dom = subprocess.run(
     [_chromium(), *_CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",

@@ -230,7 +230,7 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
     [
       (
         r["level"],
-        f"{r['ts']:g}",
+        f"{r['ts']:g}" + (" (refined)" if r.get("ts_mode") == "refined" else ""),
         r["reward"],
         f"{r['sets']:,}",
         r["iterations"],

@@ -35,6 +35,7 @@ from fqi_mujoco.runner import cells
 from fqi_mujoco.storage import atomic, markdown, provenance, trajectory_files
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.studies import aggregate, evaluation, scoring
+from fqi_mujoco.studies import budgets as budgets_lib
 
 __all__ = ["run", "markdown_table", "BENCHMARK_JSON"]
 
@@ -173,56 +174,6 @@ def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
   return video.render_trajectory(env, trajectory, results.path(f"videos/{cell.key}.mp4"), settings)
 
 
-def with_budgets(controllers: Sequence[str], budgets: Sequence[int]) -> list[str]:
-  """The entries, then each planner entry at each budget: "mpc" -> "mpc[budget=1000]"
-  (its other settings kept: "mpc[noise=0.1,budget=1000]").
-
-  Raises:
-    ValidationError: a budget that is not a positive integer, or given twice.
-  """
-  for budget in budgets:
-    if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
-      raise ValidationError(f"budgets must be positive integers (physics steps), got {budget!r}")
-  if len(set(budgets)) < len(budgets):
-    raise ValidationError(f"budgets must be listed once each, got {list(budgets)}")
-  out = list(controllers)
-  for name in controllers:
-    base, settings = split_settings(name)
-    if not budgets or not find_entry(name).planner:
-      continue
-    if "budget" in dict(settings):
-      raise ValidationError(f"{name} has a budget already; --budgets gives one to each planner")
-    for budget in budgets:
-      given = ",".join(f"{k}={v!r}" for k, v in settings)
-      out.append(f"{base}[{given + ',' if given else ''}budget={budget}]")
-  return out
-
-
-def infeasible_budgets(
-  controllers: Sequence[str], problems: Sequence[Problem]
-) -> list[dict[str, str]]:
-  """The (budgeted entry, problem) pairs whose budget holds no plan: each prepared here on
-  the nominal environment (a planner's preparation does no offline work), before any run.
-  They are not run, and the manifest and the table say why."""
-  out = []
-  for name in controllers:
-    if "budget" not in dict(split_settings(name)[1]):
-      continue
-    for problem in problems:
-      made = find_entry(name).make(problem)
-      try:
-        made.controller.prepare(problem.environment())
-      except ValidationError as e:
-        if not str(e).startswith("budget "):
-          raise
-        out.append({"controller": name, "problem": problem.name, "why": str(e)})
-      finally:
-        planner = getattr(made.controller, "_planner", None)
-        if planner is not None:
-          planner.close()
-  return out
-
-
 def _check(
   controllers: Sequence[str],
   problems: Sequence[Problem],
@@ -349,10 +300,10 @@ def run(
       engine that cannot run, or a folder another run is writing into.
   """
   _check(controllers, problems, episodes, seed, starts, train_steps, train_seeds, models)
-  controllers = with_budgets(controllers, budgets)
+  controllers = budgets_lib.with_budgets(controllers, budgets)
   if budgets:
     check_entries(controllers, problems)
-  infeasible = infeasible_budgets(controllers, problems)
+  infeasible = budgets_lib.infeasible_budgets(controllers, problems)
   skip = {(x["controller"], x["problem"]) for x in infeasible}
   runner.check()
   with ResultsDirectory(out, manifest=BENCHMARK_JSON, resumable=True) as results:

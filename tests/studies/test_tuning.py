@@ -55,9 +55,9 @@ def test_the_sac_sweep_trains_each_setting_once_and_resumes_from_its_models(tmp_
   ]
   models = sorted(p.name for p in tmp_path.glob("*.zip"))
   assert models == [
-    "sac-defaults--two_link_arm-stabilize.zip",
-    "sac-learning_starts_10000--two_link_arm-stabilize.zip",
-    "sac-use_sde_True_train_freq_64_gradient_steps_64--two_link_arm-stabilize.zip",
+    "sac-defaults-seed0--two_link_arm-stabilize.zip",
+    "sac-learning_starts_10000-seed0--two_link_arm-stabilize.zip",
+    "sac-use_sde_True_train_freq_64_gradient_steps_64-seed0--two_link_arm-stabilize.zip",
   ]
   stamps = {p: p.stat().st_mtime_ns for p in tmp_path.iterdir()}
   again = tuning.sweep("sac", problem_names=arm, models=tmp_path, train_steps=200, log=print)

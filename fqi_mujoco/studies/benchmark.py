@@ -37,7 +37,7 @@ from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.studies import aggregate, evaluation, scoring
 from fqi_mujoco.studies import budgets as budgets_lib
 
-__all__ = ["run", "markdown_table", "BENCHMARK_JSON"]
+__all__ = ["run", "markdown_report", "markdown_table", "BENCHMARK_JSON"]
 
 BENCHMARK_JSON = "benchmark.json"
 # The entries run when none are named: every built-in that needs no optional extra.
@@ -162,6 +162,18 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
   return markdown.table(_HEADER, _table_cells(rows))
 
 
+def markdown_report(
+  rows: Sequence[dict[str, Any]], section: dict[str, Any], infeasible: Sequence[dict[str, str]]
+) -> str:
+  """benchmark.md, and its page: the table, the aggregate across tasks, the budgets not run."""
+  text = markdown_table(rows) + "\n".join(aggregate.markdown_lines(section)) + "\n"
+  if infeasible:
+    text += "\nNot run, their budget holds no plan:\n\n" + "".join(
+      f"- {x['controller']} on {x['problem']}: {x['why']}\n" for x in infeasible
+    )
+  return text
+
+
 def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
   from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
 
@@ -246,12 +258,7 @@ def _write_figures_and_page(
     results.add(
       "aggregate", aggregate_chart.aggregate_figure(section, results.path("aggregate.png"))
     )
-  table = markdown_table(rows) + "\n".join(aggregate.markdown_lines(section)) + "\n"
-  if infeasible:
-    table += "\nNot run, their budget holds no plan:\n\n" + "".join(
-      f"- {x['controller']} on {x['problem']}: {x['why']}\n" for x in infeasible
-    )
-  atomic.write_text(results.path("benchmark.md"), table)
+  atomic.write_text(results.path("benchmark.md"), markdown_report(rows, section, infeasible))
   results.add("table", results.path("benchmark.md"))
   clips: dict[str, str] = {}
   if videos:

@@ -27,12 +27,10 @@ from typing import Any
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage import markdown
 from fqi_mujoco.studies import (
-  aggregate,
   benchmark,
   consistency,
   leaderboard,
   robustness_intervals,
-  robustness_scores,
 )
 
 __all__ = ["MARKER", "headline_block", "render", "replace_markers"]
@@ -41,9 +39,9 @@ MARKER = re.compile(r"<!-- results:(?P<kind>\w+):(?P<path>[^ ]+) -->")
 
 
 def _benchmark(payload: dict[str, Any]) -> str:
-  table = benchmark.markdown_table(payload["rows"])
-  lines = aggregate.markdown_lines(payload["aggregate"]) if "aggregate" in payload else []
-  return table + "\n".join(lines) + "\n"
+  return benchmark.markdown_report(
+    payload["rows"], payload["aggregate"], payload.get("infeasible", [])
+  )
 
 
 def _headline(payload: dict[str, Any]) -> str:
@@ -112,21 +110,13 @@ def _targets(payload: dict[str, Any]) -> str:
   return markdown.table("problem | target | best planner | measured | verdict", out)
 
 
-def _robustness(payload: dict[str, Any]) -> str:
-  criteria = payload["criteria"]
-  return (
-    robustness_scores.markdown_tables(payload["scores"], criteria)
-    + "\n\n"
-    + robustness_intervals.markdown_tables(payload["intervals"], criteria)
-    + "\n"
-  )
-
-
 _KINDS = {
   "benchmark": _benchmark,
   "consistency": lambda payload: consistency.markdown_table(payload["cells"]),
   "leaderboard": lambda payload: leaderboard.markdown_table(payload["rows"]),
-  "robustness": _robustness,
+  "robustness": lambda payload: robustness_intervals.markdown_report(
+    payload["scores"], payload["intervals"], payload["criteria"]
+  ),
   "headline": _headline,
   "sweep": _sweep,
   "targets": _targets,

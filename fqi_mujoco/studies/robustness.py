@@ -37,8 +37,7 @@ from fqi_mujoco.storage import atomic, provenance, trajectory_files
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.studies import evaluation
 from fqi_mujoco.studies.robustness_criteria import CRITERIA, Perturbation, run_one, values
-from fqi_mujoco.studies.robustness_intervals import intervals
-from fqi_mujoco.studies.robustness_intervals import markdown_tables as interval_tables
+from fqi_mujoco.studies.robustness_intervals import intervals, markdown_report
 from fqi_mujoco.studies.robustness_scores import FILTERED, NOMINAL, markdown_tables, scores
 
 __all__ = ["run", "markdown_tables", "scores", "RobustnessCell", "ROBUSTNESS_JSON"]
@@ -258,7 +257,7 @@ def run(
     rows = scores(all_runs, criteria)
     # Each criterion's and the overall success with 95% intervals over the starts.
     with_intervals = intervals(all_runs, criteria)
-    table = markdown_tables(rows, criteria) + "\n" + interval_tables(with_intervals, criteria)
+    table = markdown_report(rows, with_intervals, criteria)
     atomic.write_text(results.path("robustness.md"), table)
     results.add("table", results.path("robustness.md"))
     extremes = _extremes(grid, outcome)

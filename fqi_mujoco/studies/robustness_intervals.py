@@ -15,9 +15,10 @@ from typing import Any
 import numpy as np
 
 from fqi_mujoco.storage import markdown
+from fqi_mujoco.studies import robustness_scores
 from fqi_mujoco.studies.aggregate import REPS, seeded_bootstrap
 
-__all__ = ["intervals", "markdown_tables"]
+__all__ = ["intervals", "markdown_report", "markdown_tables"]
 
 
 def _matrix(runs: Sequence[dict[str, Any]]) -> np.ndarray:
@@ -85,3 +86,15 @@ def markdown_tables(rows: Sequence[dict[str, Any]], criteria: Sequence[str]) -> 
     ]  # fmt: skip
     parts.append(f"{problem}, 95% intervals over the starts\n\n{markdown.table(header, cells)}")
   return "\n".join(parts)
+
+
+def markdown_report(
+  scores: Sequence[dict[str, Any]], rows: Sequence[dict[str, Any]], criteria: Sequence[str]
+) -> str:
+  """robustness.md, and its page: the scores per problem, then their intervals."""
+  return (
+    robustness_scores.markdown_tables(scores, criteria)
+    + "\n\n"
+    + markdown_tables(rows, criteria)
+    + "\n"
+  )

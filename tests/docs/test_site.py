@@ -83,6 +83,12 @@ def test_a_results_page_types_no_table_it_renders_each_from_a_committed_file(pag
     assert (_DATA / m["path"]).is_file(), m["path"]
 
 
+@pytest.mark.parametrize("table", sorted(_DATA.glob("*/benchmark.md")), ids=lambda p: p.parent.name)
+def test_a_committed_runs_table_is_the_rendering_of_its_manifest(table):
+  # The page and the run's own benchmark.md are one function of benchmark.json.
+  assert results_pages.render("benchmark", table.with_suffix(".json")) == table.read_text()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("page", _RESULTS_PAGES, ids=lambda p: p.stem)
 def test_a_built_results_page_has_its_files_numbers_cell_by_cell(site, page):

@@ -31,6 +31,7 @@ def test_two_commands_each_one_line_from_a_fresh_clone():
   assert "python3 -m venv .venv && " in tests and "pytest" in tests
   assert "apt-get install -y -qq chromium" in tests  # The browser test's browser.
   assert "bash .ci/checks" in tests  # The static checks run before the tests, in CI too.
+  assert "bash .ci/pinned" in tests  # The pins, again with the CPU's dispatch narrowed.
 
 
 def test_the_public_face_resolves_every_name():

@@ -10,27 +10,27 @@ the same way:
 
 A factory that can be called with no arguments is called so (the simplest entry a user
 writes); any other is called with the problem and the options. An entry's `identity` is
-what decides its results besides the problem and the protocol: for this project's own
-entries the project's version; for any other, the SHA-256 of its module's source file, and
-of every .py file of its top-level package when it lives in one (its helpers are usually
-there; a helper in a separate top-level module is not seen, so keep an entry's code in one
-module or one package), and the installed distribution's version for a registered one. A
-benchmark cell whose entry's identity changed is computed again.
+what decides its results besides the problem and the protocol, and a cell whose entry's
+identity changed is computed again (`code_identity`):
+- every entry: this project's version and the SHA-256 of its installed code;
+- a user's entry: the SHA-256 of every module of the user's own that its module reaches
+  through its imports (the helpers beside it, a package of the user's own);
+- a registered entry of another package: its distribution's name and version, and the
+  same hashes where it is installed from a folder of sources (an editable install).
+A registered name that is also another distribution's entry point is refused: which of
+the two would run is not the user's choice to guess.
 """
 
 import ast
 from collections.abc import Callable, Sequence
 import dataclasses
-import hashlib
 import importlib
 import importlib.metadata
 import inspect
-import pathlib
 import re
-import sys
 from typing import Any
 
-from fqi_mujoco.controllers import contract
+from fqi_mujoco.controllers import code_identity, contract
 from fqi_mujoco.controllers.interface import EntryOptions
 from fqi_mujoco.errors import EntryError, ValidationError
 
@@ -47,6 +47,7 @@ __all__ = [
 ]
 
 GROUP = "fqi_mujoco.controllers"
+_OLD_LAYOUT = "fqi_mujoco.experiments"  # 0.4's package of the contract, gone since 0.5.
 _OWN_DISTRIBUTION = "fqi-mujoco"
 
 
@@ -84,11 +85,21 @@ class Entry:
     `benchmark --budgets`."""
     return getattr(self.factory, "planner", False) is True
 
-  def make(self, problem: Any, options: EntryOptions = EntryOptions()) -> contract.Checked:
+  def make(
+    self,
+    problem: Any,
+    options: EntryOptions = EntryOptions(),
+    *,
+    call_timeout_s: float | None = None,
+  ) -> contract.Checked:
     """A fresh controller for `problem`, behind the contract's checks.
 
+    Args:
+      call_timeout_s: a control step's call still running after this many seconds is
+        ended as the entry's error (`watchdog`); None: never.
+
     Raises:
-      EntryError: the factory raised, or returned no controller.
+      EntryError: the factory raised (a `sys.exit()` too), or returned no controller.
     """
     made_by = f"{_short(self.name)}()" if self.no_arguments else f"{_short(self.name)}(...)"
     try:
@@ -96,34 +107,18 @@ class Entry:
         made = self.factory()
       else:
         made = self.factory(problem, options, **dict(self.settings))
-    except EntryError:
+    except (EntryError, KeyboardInterrupt):
       raise
-    except Exception as e:
+    except BaseException as e:
       if self.own:
         raise  # Our own refusals (a missing extra) and bugs, unchanged.
       raise contract.raised(self.name, made_by, e) from None
     controller = contract.checked_controller(self.name, made, made_by)
-    return contract.Checked(controller, self.name, own=self.own)
+    return contract.Checked(controller, self.name, own=self.own, call_timeout_s=call_timeout_s)
 
 
 def _short(name: str) -> str:
   return name.rpartition(":")[2] or name
-
-
-def _source_hashes(module_name: str) -> dict[str, str]:
-  """file -> SHA-256 of the module's source, or of its top-level package's .py files."""
-  top = sys.modules.get(module_name.split(".")[0])
-  paths = getattr(top, "__path__", None)
-  if paths:  # A package: every .py file under it, relative to the folder holding it.
-    root = pathlib.Path(list(paths)[0])
-    files = sorted(p for p in root.rglob("*.py") if "__pycache__" not in p.parts)
-    base = root.parent
-  else:
-    module_file = getattr(sys.modules.get(module_name), "__file__", None)
-    if module_file is None:
-      return {}
-    files, base = [pathlib.Path(module_file)], pathlib.Path(module_file).parent
-  return {p.relative_to(base).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest() for p in files}
 
 
 def _no_arguments(name: str, factory: Callable[..., Any]) -> bool:
@@ -148,8 +143,40 @@ def _no_arguments(name: str, factory: Callable[..., Any]) -> bool:
   )
 
 
-def _entry_points() -> dict[str, importlib.metadata.EntryPoint]:
-  return {ep.name: ep for ep in importlib.metadata.entry_points(group=GROUP)}
+def _distribution(point: importlib.metadata.EntryPoint) -> str:
+  dist = point.dist
+  return "an unknown distribution" if dist is None else f"{dist.name} {dist.version}"
+
+
+def _entry_points() -> dict[str, list[importlib.metadata.EntryPoint]]:
+  """The group's entry points by name (importlib.metadata lists each distribution once)."""
+  points: dict[str, list[importlib.metadata.EntryPoint]] = {}
+  for point in importlib.metadata.entry_points(group=GROUP):
+    points.setdefault(point.name, []).append(point)
+  return points
+
+
+def _one_point(name: str, points: list[importlib.metadata.EntryPoint]) -> Any:
+  """The one entry point of `name`.
+
+  Raises:
+    EntryError: two distributions declare it (a third party's `lqr` beside the built-in):
+      one would silently shadow the other.
+  """
+  if len(points) > 1:
+    shown = " and ".join(f"{_distribution(p)} ({p.value})" for p in points)
+    raise EntryError(
+      f"{name}: declared as an entry point of {GROUP} by {shown}; which one runs is not "
+      f"to be guessed: uninstall one, or give it another name"
+    )
+  return points[0]
+
+
+def _own_identity() -> dict[str, str]:
+  """This project's version and code: every entry's results depend on them."""
+  from fqi_mujoco import __version__  # noqa: PLC0415  # The package's face: lazy.
+
+  return {"version": __version__, "source": code_identity.own_source()}
 
 
 def registered() -> list[str]:
@@ -165,8 +192,17 @@ def _import(name: str, module_name: str) -> Any:
     message = f"{name}: cannot import {module_name!r}: SyntaxError: {e.msg} ({where})"
     raise EntryError(message) from None
   except ImportError as e:
+    missing = getattr(e, "name", None) or ""
+    if missing == _OLD_LAYOUT or missing.startswith(f"{_OLD_LAYOUT}."):
+      raise EntryError(
+        f"{name}: cannot import {module_name!r}: it imports {missing}, 0.4's layout, which "
+        f"0.5 replaced; a controller's names are on the package's face: "
+        f"from fqi_mujoco import Controller, EntryOptions, Preparation"
+      ) from None
     raise EntryError(f"{name}: cannot import {module_name!r}: {e}") from None
-  except Exception as e:  # The module's own code raised while it was imported.
+  except KeyboardInterrupt:
+    raise
+  except BaseException as e:  # The module's own code raised (or exited) while imported.
     raise contract.raised(name, f"importing {module_name}", e) from None
 
 
@@ -177,16 +213,14 @@ def _registered_entry(name: str, point: importlib.metadata.EntryPoint) -> Entry:
     factory = point.load()
   except (ImportError, AttributeError) as e:
     raise EntryError(f"{name}: its entry point {point.value!r} does not load: {e}") from None
-  identity: dict[str, Any] = {"name": name}
-  if own:
-    from fqi_mujoco import __version__  # noqa: PLC0415  # The package's face: lazy.
-
-    identity["version"] = __version__
-  else:
-    identity["distribution"] = (
-      None if distribution is None else f"{distribution.name} {distribution.version}"
-    )
-    identity["source"] = _source_hashes(point.module)
+  except KeyboardInterrupt:
+    raise
+  except BaseException as e:  # Its module's own code raised (or exited) while imported.
+    raise contract.raised(name, f"importing {point.value}", e) from None
+  identity: dict[str, Any] = {"name": name, "fqi_mujoco": _own_identity()}
+  if not own:
+    identity["distribution"] = _distribution(point)
+    identity["source"] = code_identity.user_sources(point.module)
   return Entry(name, factory, _no_arguments(name, factory), own, _learned(factory), identity)
 
 
@@ -207,7 +241,7 @@ def entry(name: str) -> Entry:
     return _with_settings(entry(base), name, settings)
   points = _entry_points()
   if name in points:
-    return _registered_entry(name, points[name])
+    return _registered_entry(name, _one_point(name, points[name]))
   if ":" not in name:
     raise ValidationError(
       f"controllers must be one of {sorted(points)} or package.module:factory, got {name!r}"
@@ -217,8 +251,16 @@ def entry(name: str) -> Entry:
   factory = getattr(module, attribute, None)
   if not callable(factory):
     raise EntryError(f"{name}: {module_name} has no callable {attribute!r}")
-  identity = {"name": name, "source": _source_hashes(module_name)}
+  identity = _user_identity(name, module_name)
   return Entry(name, factory, _no_arguments(name, factory), False, _learned(factory), identity)
+
+
+def _user_identity(name: str, module_name: str) -> dict[str, Any]:
+  return {
+    "name": name,
+    "fqi_mujoco": _own_identity(),
+    "source": code_identity.user_sources(module_name),
+  }
 
 
 _SETTINGS = re.compile(r"^(?P<base>[^\[\]]+)\[(?P<settings>[^\[\]]*)\]$")
@@ -301,7 +343,7 @@ def as_entry(controller: "str | Callable[..., Any] | Entry") -> Entry:
     )
   module_name = getattr(controller, "__module__", None) or "__main__"
   name = f"{module_name}:{getattr(controller, '__qualname__', type(controller).__name__)}"
-  identity = {"name": name, "source": _source_hashes(module_name)}
+  identity = _user_identity(name, module_name)
   own = module_name.split(".")[0] == "fqi_mujoco"
   return Entry(
     name, controller, _no_arguments(name, controller), own, _learned(controller), identity

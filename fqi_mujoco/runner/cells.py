@@ -99,9 +99,17 @@ def changed(old: Any, new: dict[str, Any]) -> str:
   if not isinstance(old, dict):
     return "its stored record is unreadable"
   keys = [k for k in dict.fromkeys([*new, *old]) if old.get(k) != new.get(k)]
-  entry = new.get("entry")
+  entry, before = new.get("entry"), old.get("entry")
   if keys == ["entry"] and isinstance(entry, dict) and "name" in entry:
-    return f"{entry['name']} changed since the cell was computed"
+    now = entry.get("source")
+    then = before.get("source") if isinstance(before, dict) else None
+    modules: list[str] = []
+    if isinstance(now, dict) and isinstance(then, dict):
+      modules = sorted(m for m in {*now, *then} if now.get(m) != then.get(m))
+    if isinstance(before, dict) and before.get("fqi_mujoco") != entry.get("fqi_mujoco"):
+      modules.append("fqi-mujoco's own code")
+    which = f" ({', '.join(modules)})" if modules else ""
+    return f"{entry['name']}{which} changed since the cell was computed"
   return f"{', '.join(keys)} changed since the cell was computed"
 
 

@@ -13,6 +13,7 @@ import pytest
 
 import fqi_mujoco as fqi
 from fqi_mujoco import controllers, problems
+from fqi_mujoco.controllers import code_identity
 from fqi_mujoco.errors import EntryError, ValidationError
 from support.cli import main_in_process
 
@@ -190,7 +191,7 @@ def test_an_edited_entry_is_scored_again_in_the_benchmark(tmp_path, monkeypatch,
   (first,), (same,), (edited,) = (r["rows"] for r, _ in runs)
   assert "already done with the same settings" in runs[1][1]  # Unchanged: reused.
   assert same["returns"] == first["returns"]
-  assert f"{module}:make changed since the cell was computed" in runs[2][1]
+  assert f"{module}:make ({module}) changed since the cell was computed" in runs[2][1]
   assert edited["returns"] != first["returns"]
 
 
@@ -201,7 +202,7 @@ def test_an_edited_entry_is_scored_again_in_robustness(tmp_path, monkeypatch, ca
   first, same, edited = (r["runs"] for r, _ in runs)
   assert "already done with the same settings" in runs[1][1]
   assert same == first
-  assert f"{module}:make changed since the cell was computed" in runs[2][1]
+  assert f"{module}:make ({module}) changed since the cell was computed" in runs[2][1]
   assert [r["return"] for r in edited] != [r["return"] for r in first]
 
 
@@ -231,7 +232,7 @@ def test_a_third_party_entry_point_runs_by_name(tmp_path):
   third = next(r for r in rows if r["controller"] == "third-pd")
   cell = json.loads((tmp_path / "b" / "cells" / "third-pd--cartpole-balance.json").read_text())
   assert cell["settings"]["entry"]["distribution"] == "third-pd 0.1"
-  assert "third_pd/__init__.py" in cell["settings"]["entry"]["source"]
+  assert "third_pd" in cell["settings"]["entry"]["source"]  # Not site-packages: its source.
   assert third["control_steps"] == 1000
 
 
@@ -252,7 +253,8 @@ def test_every_entry_is_made_one_way():
   for name in ("fqi", "fqi-greedy", "lqr", "mpc", "cem", "ilqg"):
     entry = controllers.entry(name)
     assert entry.own and not entry.no_arguments and not entry.learned
-    assert entry.identity == {"name": name, "version": fqi.__version__}
+    own = {"version": fqi.__version__, "source": code_identity.own_source()}
+    assert entry.identity == {"name": name, "fqi_mujoco": own}
     assert isinstance(entry.make(arm).controller, fqi.Controller)
   lqr = controllers.entry("lqr").make(arm).controller
   assert (lqr.q_scale, lqr.r_scale) == (10.0, 0.1)

@@ -84,6 +84,7 @@ def add(sub: Any) -> None:
     "and the missed deadlines, on this machine",
   )
   p.add_argument("--no-video", action="store_true", help="skip the videos")
+  options.call_timeout_option(p)
   options.ray_option(p)
   options.quiet(p)
 
@@ -106,6 +107,7 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
     train_steps=args.train_steps,
     train_seeds=list(args.train_seeds),
     models=None if args.models is None else pathlib.Path(args.models),
+    call_timeout_s=args.call_timeout,
     budgets=list(args.budgets),
     real_time=args.real_time,
     **options.grid_options(args, reporter),

@@ -179,6 +179,19 @@ def ray_option(p: argparse.ArgumentParser) -> None:
   )
 
 
+def call_timeout_option(p: argparse.ArgumentParser) -> None:
+  """--call-timeout: the entries' control steps' deadline (`controllers.watchdog`)."""
+  p.add_argument(
+    "--call-timeout",
+    type=positive_float,
+    default=None,
+    metavar="S",
+    help="end the run, keeping the finished cells, when an entry's control step has not "
+    "returned after S seconds (default: never; a step still running after 60 s is named "
+    "on stderr)",
+  )
+
+
 def directory(text: str) -> str:
   """An argparse type: a directory's name, not empty (pathlib would read "" as ".")."""
   if not text.strip():
@@ -225,7 +238,7 @@ def grid_options(args: argparse.Namespace, reporter: Reporter) -> dict[str, Any]
 def problems_of(args: argparse.Namespace) -> list[problems.Problem]:
   """--problems as registered problems (default: all of them)."""
   if args.problems is None:
-    return list(problems.PROBLEMS.values())
+    return problems.registered()
   return [problems.get(*domain_task(name)) for name in args.problems.split(",")]
 
 

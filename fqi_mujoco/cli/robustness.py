@@ -57,6 +57,7 @@ def add(sub: Any) -> None:
     help="a benchmark's models/ folder: the learned entries' trained models",
   )
   p.add_argument("--no-video", action="store_true", help="skip the videos")
+  options.call_timeout_option(p)
   options.ray_option(p)
   options.quiet(p)
 
@@ -78,6 +79,7 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
     seed=args.seed,
     videos=not args.no_video,
     models=None if args.models is None else pathlib.Path(args.models),
+    call_timeout_s=args.call_timeout,
     **options.grid_options(args, reporter),
   )
   reporter.end_line()

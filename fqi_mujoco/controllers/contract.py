@@ -6,9 +6,13 @@ JSON-safe before any episode runs. For an entry that is not ours (`own=False`: a
 module or a third party's package), an exception raised in the entry's own code becomes an
 `EntryError` of one line naming the entry and the method, with the entry's own traceback
 frames under it (ours are dropped: they are not what its author needs). A built-in's
-exception is our bug and keeps its whole traceback. The actions themselves are checked by
-the control loop (`algorithm.action_check`); `in_context` names the entry, the problem and
-the episode or start in what it raises.
+exception is our bug and keeps its whole traceback. Not only an Exception: a `SystemExit`
+(a `sys.exit()` in the entry) or any other BaseException but KeyboardInterrupt is the
+entry's error too, so an entry cannot end the run, nor end it with status 0 and nothing
+written. Each control step's call is watched (`watchdog`): one that stalls is named on
+stderr, and one past the run's call timeout is ended as the entry's error. The actions
+themselves are checked by the control loop (`algorithm.action_check`); `in_context` names
+the entry, the problem and the episode or start in what it raises.
 """
 
 from collections.abc import Callable, Iterator
@@ -22,6 +26,7 @@ from dm_control.rl import control
 import numpy as np
 
 from fqi_mujoco.algorithm.action_check import BadAction
+from fqi_mujoco.controllers import watchdog
 from fqi_mujoco.controllers.interface import Preparation, json_safe
 from fqi_mujoco.errors import EntryError, ValidationError
 
@@ -112,21 +117,27 @@ class Checked:
     controller: what the entry's factory made.
     name: the entry's name, for messages ("myctl:make").
     own: whether the entry is this package's (its exceptions are then left alone).
+    call_timeout_s: a control step's call still running after this is ended as the
+      entry's error (None: never; a stalled call is still named on stderr).
   """
 
-  def __init__(self, controller: Any, name: str, *, own: bool):
+  def __init__(self, controller: Any, name: str, *, own: bool, call_timeout_s: float | None = None):
     self.controller, self.name, self.own = controller, name, own
+    self.call_timeout_s = watchdog.check_timeout(call_timeout_s)
+    self.step = 0  # The control step of the episode's next call.
 
   def _call(self, call: str, method: Callable[..., Any], *args: Any) -> Any:
     if self.own:
       return method(*args)
     try:
       return method(*args)
+    except KeyboardInterrupt:
+      raise
     except ValidationError as e:  # A contract check below (a bad action) is not its code.
       if isinstance(e, (BadAction, EntryError)):
         raise
       raise raised(self.name, call, e) from None
-    except Exception as e:  # The entry's own code: reported as its error, not ours.
+    except BaseException as e:  # The entry's own code (a sys.exit() too): its error, not ours.
       raise raised(self.name, call, e) from None
 
   def prepare(self, env: control.Environment) -> Preparation:
@@ -137,10 +148,13 @@ class Checked:
       raise EntryError(f"{self.name}: {e}") from None
 
   def reset(self) -> None:
+    self.step = 0
     self._call("reset()", self.controller.reset)
 
   def __call__(self, state: np.ndarray) -> Any:
-    return self._call("__call__(state)", self.controller, state)
+    step, self.step = self.step, self.step + 1
+    with watchdog.watched(self.name, "__call__(state)", step, self.call_timeout_s):
+      return self._call(f"__call__(state) at control step {step}", self.controller, state)
 
 
 @contextlib.contextmanager
@@ -150,7 +164,8 @@ def in_context(name: str, where: str) -> Iterator[None]:
   A bad action becomes an EntryError naming the entry, `where` and the control step.
   """
   try:
-    yield
+    with watchdog.where(where):
+      yield
   except BadAction as e:
     step = "" if e.step is None else f", control step {e.step}"
     raise EntryError(f"{name} on {where}{step}: {e.what}") from None

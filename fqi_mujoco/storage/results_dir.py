@@ -90,6 +90,18 @@ def _listed(directory: pathlib.Path, manifest: str) -> dict[str, str] | None:
     return None
 
 
+def _other_run(directory: pathlib.Path, present: list[str]) -> str | None:
+  """The manifest of another command's complete run that `directory` holds (one of its
+  top-level .json files listing every other file there), or None."""
+  for name in present:
+    if "/" in name or not name.endswith(".json"):
+      continue
+    listed = _listed(directory, name)
+    if listed and set(present) <= set(listed) | {name}:
+      return name
+  return None
+
+
 def _exchange(a: pathlib.Path, b: pathlib.Path) -> bool:
   """Swaps two paths in one atomic step; False where the system cannot."""
   try:
@@ -150,6 +162,10 @@ class ResultsDirectory:
     self._stage: pathlib.Path | None = None
     self._created: list[pathlib.Path] = []
     self._committed = False
+    # A resumable stage as this run found or made it (path -> (size, mtime)): a run that
+    # fails having added nothing to it leaves no folder behind that it did not find.
+    self._stage_as_opened: dict[str, tuple[int, int]] | None = None
+    self._stage_was_there = False
 
   def _check_only_earlier_results(self) -> None:
     """Refuses a directory that holds files no fqi-mujoco run listed: the swap would drop them."""
@@ -161,6 +177,13 @@ class ResultsDirectory:
     listed = set(_listed(self.out, self.manifest) or ()) | {self.manifest}
     foreign = [name for name in present if name not in listed]
     if foreign:
+      other = _other_run(self.out, present)
+      if other is not None:
+        raise ValidationError(
+          f"{self._option} {str(self.out)!r} holds another kind of fqi-mujoco run (its "
+          f"manifest is {other}, this run's {self.manifest}); a run replaces the whole "
+          f"directory, so name another one for this run"
+        )
       shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
       raise ValidationError(
         f"{self._option} {str(self.out)!r} holds files that no "
@@ -269,6 +292,7 @@ class ResultsDirectory:
       stage.mkdir()
       return stage
     stage = self._partial()
+    self._stage_was_there = stage.exists()
     if not stage.exists():
       # The previous complete run's files, so that its finished cells can be reused.
       tmp = self.out.parent / f".{self.out.name}.staging-{os.getpid()}"
@@ -278,6 +302,7 @@ class ResultsDirectory:
       else:
         tmp.mkdir()
       os.rename(tmp, stage)
+    self._stage_as_opened = _snapshot(stage)
     return stage
 
   @property
@@ -364,8 +389,14 @@ class ResultsDirectory:
 
   def _release(self) -> None:
     if self._stage is not None:
-      # The old run's files after a swap; else the new run's, kept if it can resume.
-      if self._committed or not self.resumable:
+      # The old run's files after a swap; else the new run's, kept if it can resume from
+      # them: a run refused or failed before it finished anything leaves no folder.
+      untouched = (
+        not self._stage_was_there
+        and self._stage_as_opened is not None
+        and _snapshot(self._stage) == self._stage_as_opened
+      )
+      if self._committed or not self.resumable or untouched:
         shutil.rmtree(self._stage, ignore_errors=True)
       self._stage = None
     if self._lock_fd is not None:
@@ -379,6 +410,16 @@ class ResultsDirectory:
           path.rmdir()
         except OSError:
           break
+
+
+def _snapshot(folder: pathlib.Path) -> dict[str, tuple[int, int]]:
+  """Every file below folder: relative path -> (size, modification time in ns)."""
+  out = {}
+  for path in folder.rglob("*"):
+    if path.is_file():
+      info = path.stat()
+      out[path.relative_to(folder).as_posix()] = (info.st_size, info.st_mtime_ns)
+  return out
 
 
 def _fsync(path: pathlib.Path) -> None:

@@ -25,6 +25,7 @@ from fqi_mujoco.controllers import (
   check_entries,
   file_name,
   split_settings,
+  watchdog,
 )
 from fqi_mujoco.controllers import entry as find_entry
 from fqi_mujoco.controllers.contract import in_context
@@ -63,6 +64,9 @@ class EntryCell:
   # trained with the same settings (its record is checked) and training is seeded.
   reuse: str | None = None
   real_time: bool = False
+  # A control step's call running longer is ended as the entry's error: not a setting,
+  # since it decides no result (a cell that times out keeps none).
+  call_timeout_s: float | None = None
 
   @property
   def key(self) -> str:
@@ -98,7 +102,7 @@ class EntryCell:
     )
     entry = find_entry(self.controller)
     with in_context(entry.name, self.problem.name):
-      made = entry.make(self.problem, options)
+      made = entry.make(self.problem, options, call_timeout_s=self.call_timeout_s)
     row, first = scoring.score_controller(
       made,
       self.problem,
@@ -289,6 +293,7 @@ def run(
   models: pathlib.Path | None = None,
   budgets: Sequence[int] = (),
   real_time: bool = False,
+  call_timeout_s: float | None = None,
   runner: cells.Runner = cells.Runner(),
 ) -> dict[str, Any]:
   """Scores every entry on every problem and writes the benchmark's folder.
@@ -300,7 +305,9 @@ def run(
   models/): a learned entry with a model there trained with its settings copies it into
   OUT/models and loads it instead of training. `budgets` adds each planner entry at each
   budget of physics steps per control step; `real_time` runs the plant without waiting
-  for the controller (the module docstring).
+  for the controller (the module docstring). A control step's call still running after
+  `call_timeout_s` is ended as the entry's error (`controllers.watchdog`); the cells
+  finished before it are kept.
 
   Raises:
     ValidationError: an unknown entry, a problem or entry listed twice, bad counts, an
@@ -327,6 +334,7 @@ def run(
         train_seed,
         None if models is None else str(models.resolve()),
         real_time,
+        watchdog.check_timeout(call_timeout_s),
       )
       for p in problems
       for e in controllers

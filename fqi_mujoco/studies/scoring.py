@@ -162,7 +162,9 @@ def _start_record(
   assert run.start is not None
   return {
     "x0": list(run.start),
-    "success": None if problem.success is None else problem.success.holds(trajectory.states, env),
+    "success": None
+    if problem.success is None
+    else problem.success.holds(trajectory.states, env, rewards=trajectory.rewards),
     "time_to_goal_s": trajectory.time_to_goal_s,
     "discounted_return": trajectory.discounted_return,
     "clipped_steps": trajectory.clipped_steps,
@@ -180,6 +182,7 @@ def score(
   tuning: bool = False,
   options: EntryOptions = EntryOptions(),
   real_time: bool = False,
+  call_timeout_s: float | None = None,
 ) -> tuple[dict[str, Any], closed_loop.Trajectory]:
   """Makes a fresh controller, prepares it on the problem's nominal environment, scores it.
 
@@ -194,6 +197,8 @@ def score(
       on); on a suite task the seeds say what is tuned on.
     options: what a learned entry is told (its budget, seed, models folder).
     real_time: the plant does not wait for a controller that overruns its period.
+    call_timeout_s: a control step's call still running after this many seconds is ended
+      as the entry's error (`controllers.watchdog`); None: never.
 
   Returns:
     (row, the first episode's trajectory): the row holds the scores and the compute.
@@ -205,7 +210,7 @@ def score(
   """
   entry = as_entry(controller)
   with in_context(entry.name, problem.name):
-    made = entry.make(problem, options)
+    made = entry.make(problem, options, call_timeout_s=call_timeout_s)
   return score_controller(
     made,
     problem,

@@ -18,7 +18,7 @@ def _base_problem(args: argparse.Namespace) -> problems.Problem:
     raise ValidationError(
       "--sizes and --angle-cores/--velocity-cores both set the partition; give one"
     )
-  if (args.domain, args.task) in problems.PROBLEMS:
+  if f"{args.domain}/{args.task}" in problems.names():  # The installed packages' too.
     return problems.with_arm_options(
       problems.get(args.domain, args.task),
       angle_cores_deg=args.angle_cores,
@@ -29,9 +29,12 @@ def _base_problem(args: argparse.Namespace) -> problems.Problem:
   given = [n for n, v in zip(ARM_OPTIONS, arm_options) if v is not None]
   if given:
     raise ValidationError(f"{', '.join(given)}: only for two_link_arm, not {args.domain}")
-    return problems.get(args.domain, args.task)
   if args.sizes is None or args.velocity_bounds is None:
-    problems.get(args.domain, args.task)  # Refuses, saying how to give an ad-hoc problem.
+    raise ValidationError(
+      f"no problem is registered for {args.domain}/{args.task}; registered: "
+      f"{problems.names()}; for another task give its partition (--sizes and "
+      f"--velocity-bounds), an ad-hoc problem"
+    )
   try:
     return problems.ad_hoc(
       args.domain, args.task, sizes=args.sizes, velocity_bounds=_bounds(args.velocity_bounds)

@@ -48,7 +48,8 @@ def _start_state(args: argparse.Namespace, saved: saved_model.SavedModel) -> tup
   size = saved.partition.ndim
   if args.x0 is None:
     # A problem with fixed starts runs from its first (the arm's: Fig. 3's x0) by default.
-    registered = problems.PROBLEMS.get((saved.domain, saved.task))
+    name = f"{saved.domain}/{saved.task}"
+    registered = problems.named(name) if name in problems.names() else None
     if registered is None or not registered.protocol.fixed:
       names = ", ".join(d.name for d in saved.partition.dimensions)
       raise ValidationError(f"--x0 is needed for {saved.domain}: {size} numbers ({names})")

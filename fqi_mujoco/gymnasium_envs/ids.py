@@ -9,8 +9,9 @@ later (`problems.register`) gets its id then. Without Gymnasium installed
 (`pip install -e '.[gym]'`), nothing happens.
 
 Gymnasium 1.x reads no plug-in entry points (its `gymnasium.envs` group was removed), so
-`import gymnasium` alone cannot register them; `gymnasium.make("fqi_mujoco:ID")` imports
-this package first, which does.
+`import gymnasium` alone cannot register them;
+`gymnasium.make("fqi_mujoco:fqi_mujoco/CartpoleBalance-v0")` (the module, a colon, then the
+id) imports this package first, which does.
 """
 
 import importlib.abc
@@ -27,7 +28,7 @@ def ids() -> dict[str, tuple[str, str]]:
   """id -> (domain, task) of every registered problem that has a Gymnasium id."""
   from fqi_mujoco import problems  # noqa: PLC0415  # Not at `import fqi_mujoco`: heavy.
 
-  return {p.gym_id: (p.domain, p.task) for p in problems.PROBLEMS.values() if p.gym_id}
+  return {p.gym_id: (p.domain, p.task) for p in problems.registered() if p.gym_id}
 
 
 def _register_one(gymnasium: Any, env_id: str, domain: str, task: str) -> None:

@@ -11,6 +11,7 @@ problem (`solving`).
 
 from fqi_mujoco.problems.protocol import Protocol
 from fqi_mujoco.problems.registry import (
+  GROUP,
   PROBLEMS,
   Problem,
   ad_hoc,
@@ -20,12 +21,14 @@ from fqi_mujoco.problems.registry import (
   names,
   on_register,
   register,
+  registered,
   unregister,
   with_arm_options,
 )
 from fqi_mujoco.problems.success import Success
 
 __all__ = [
+  "GROUP",
   "PROBLEMS",
   "Problem",
   "Protocol",
@@ -37,6 +40,7 @@ __all__ = [
   "names",
   "on_register",
   "register",
+  "registered",
   "unregister",
   "with_arm_options",
 ]

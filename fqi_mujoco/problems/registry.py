@@ -4,10 +4,18 @@ Adding a task is one `register(Problem(...))` (or one entry below): its partitio
 protocol, its success rule, its planning goal, its entries' presets and its Gymnasium id
 all live in the registration, and every study, entry and the Gymnasium ids read them from
 there.
+
+An installed package adds tasks as it adds entries: an entry point of the group
+`fqi_mujoco.problems` names a function that takes no arguments and returns a `Problem`.
+Such problems are registered the first time the registry is asked what it holds
+(`registered`, `names`, `get`, `named`), so `import fqi_mujoco` imports no other package;
+a problem whose name (or Gymnasium id) is registered already is refused in one line
+naming both origins.
 """
 
 from collections.abc import Callable, Sequence
 import dataclasses
+import importlib.metadata
 
 import numpy as np
 
@@ -19,6 +27,7 @@ from fqi_mujoco.problems.protocol import Protocol
 from fqi_mujoco.problems.success import Success
 
 __all__ = [
+  "GROUP",
   "PROBLEMS",
   "ad_hoc",
   "arm_problem",
@@ -27,8 +36,11 @@ __all__ = [
   "names",
   "on_register",
   "register",
+  "registered",
   "with_arm_options",
 ]
+
+GROUP = "fqi_mujoco.problems"  # The entry-point group of installed packages' problems.
 
 # The arm's protocol: Fig. 3's x0 and the 30 rest starts, 10 s each, discounted as eq. (14).
 ARM_PROTOCOL = Protocol(
@@ -165,23 +177,75 @@ PROBLEMS: dict[tuple[str, str], Problem] = {
 
 
 _LISTENERS: list[Callable[[Problem], object]] = []
+# Where each registered problem came from, for the refusals' messages.
+_ORIGINS: dict[tuple[str, str], str] = {key: "fqi-mujoco" for key in PROBLEMS}
+_INSTALLED_LOADED = False
 
 
-def register(problem: Problem) -> Problem:
+def register(problem: Problem, *, origin: str = "register()") -> Problem:
   """Adds a problem to the registry: every study, entry and Gymnasium id then knows it.
 
+  Args:
+    origin: who registers it, for the messages ("register()", an installed distribution).
+
   Raises:
-    ValidationError: (domain, task) or the Gymnasium id is registered already.
+    ValidationError: not a Problem, or (domain, task) or the Gymnasium id is registered
+      already.
   """
-  if (problem.domain, problem.task) in PROBLEMS:
-    raise ValidationError(f"a problem is registered for {problem.name} already")
-  ids = {p.gym_id for p in PROBLEMS.values()} - {None}
+  if not isinstance(problem, Problem):
+    raise ValidationError(f"{origin}: a Problem is registered, got {problem!r:.60}")
+  key = (problem.domain, problem.task)
+  if key in PROBLEMS:
+    raise ValidationError(
+      f"{origin}: a problem is registered for {problem.name} already (by {_ORIGINS[key]})"
+    )
+  ids = {p.gym_id: k for k, p in PROBLEMS.items() if p.gym_id is not None}
   if problem.gym_id is not None and problem.gym_id in ids:
-    raise ValidationError(f"gym_id {problem.gym_id!r} is another problem's")
-  PROBLEMS[(problem.domain, problem.task)] = problem
+    other = ids[problem.gym_id]
+    raise ValidationError(
+      f"{origin}: gym_id {problem.gym_id!r} of {problem.name} is {'/'.join(other)}'s "
+      f"(by {_ORIGINS[other]})"
+    )
+  PROBLEMS[key] = problem
+  _ORIGINS[key] = origin
   for listener in _LISTENERS:
     listener(problem)
   return problem
+
+
+def load_installed() -> None:
+  """Registers, once, the problems of installed packages (the group `fqi_mujoco.problems`).
+
+  Raises:
+    ValidationError: an entry point that does not load, or whose function raises, returns
+      no Problem, or a problem registered already; one line naming its distribution.
+  """
+  global _INSTALLED_LOADED
+  if _INSTALLED_LOADED:
+    return
+  _INSTALLED_LOADED = True  # First: a package's function may itself ask the registry.
+  for point in importlib.metadata.entry_points(group=GROUP):
+    dist = point.dist
+    origin = (
+      f"{'an unknown distribution' if dist is None else f'{dist.name} {dist.version}'}'s "
+      f"entry point {point.name} = {point.value}"
+    )
+    try:
+      made = point.load()()
+    except KeyboardInterrupt:
+      raise
+    except ValidationError as e:
+      raise ValidationError(f"problems: {origin}: {e}") from None
+    except BaseException as e:
+      what = f"{type(e).__name__}: {e}" if str(e) else type(e).__name__
+      raise ValidationError(f"problems: {origin} raised {what}") from None
+    register(made, origin=f"problems: {origin}")
+
+
+def registered() -> list[Problem]:
+  """Every registered problem, the installed packages' among them, in registration order."""
+  load_installed()
+  return list(PROBLEMS.values())
 
 
 def on_register(listener: Callable[[Problem], object]) -> None:
@@ -193,11 +257,12 @@ def on_register(listener: Callable[[Problem], object]) -> None:
 def unregister(domain: str, task: str) -> None:
   """Removes a registered problem (a test's own, registered for the test)."""
   del PROBLEMS[(domain, task)]
+  _ORIGINS.pop((domain, task), None)
 
 
 def names() -> list[str]:
   """The registered problems, as "domain/task"."""
-  return [p.name for p in PROBLEMS.values()]
+  return [p.name for p in registered()]
 
 
 def named(name: str) -> Problem:
@@ -217,12 +282,13 @@ def get(domain: str, task: str) -> Problem:
 
   Raises:
     ValidationError: none is registered (the message lists those that are, and how to
-      solve another task).
+      add another task).
   """
+  load_installed()
   if (domain, task) not in PROBLEMS:
     raise ValidationError(
-      f"no problem is registered for {domain}/{task}; registered: {names()}; for another "
-      f"task give its partition (--sizes and --velocity-bounds), an ad-hoc problem"
+      f"no problem is registered for {domain}/{task}; registered: {names()}; another task "
+      f"is added by problems.register(Problem(...)) or a package's {GROUP} entry point"
     )
   return PROBLEMS[(domain, task)]
 

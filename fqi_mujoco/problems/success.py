@@ -10,9 +10,20 @@ gives each problem its rule:
   cos(angle) >= cos(30 degrees), the bound inside which the task rewards 1;
 - `pole_and_rails` (cartpole): the pole within `angle_deg` (12) degrees of upright and the
   cart within its rails (the slider joint's range).
+
+Two rules any task can use without a kind of its own:
+- `reward`: the task's own reward is at least `reward` at every control step of the final
+  stretch (the rewards the run received, so the rule is the task's, whatever it rewards);
+- `condition`: a function of the (T, D) states and the environment that returns a (T,)
+  bool array: `Success("condition", condition=my_rule)`. It must be a module-level
+  function, so that it pickles (a Ray worker scores with it) and its name and module say
+  which rule a result was scored by.
 """
 
+from collections.abc import Callable
 import dataclasses
+import hashlib
+import inspect
 from typing import Any
 
 import numpy as np
@@ -21,7 +32,7 @@ from fqi_mujoco.errors import ValidationError
 
 __all__ = ["Success"]
 
-_KINDS = ("goal_box", "upright", "pole_and_rails")
+_KINDS = ("goal_box", "upright", "pole_and_rails", "reward", "condition")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -29,10 +40,12 @@ class Success:
   """A success rule (see the module docstring).
 
   Attributes:
-    kind: "goal_box", "upright" or "pole_and_rails".
+    kind: "goal_box", "upright", "pole_and_rails", "reward" or "condition".
     final_s: the final stretch it must hold over, s.
     angle_deg: the angle bound of `upright` and `pole_and_rails`.
     pole, cart: the joints the rule reads (hinge and slider names).
+    reward: the least reward of each final control step, for `reward`.
+    condition: for `condition`, a module-level function (states (T, D), env) -> (T,) bool.
   """
 
   kind: str
@@ -40,21 +53,79 @@ class Success:
   angle_deg: float = 0.0
   pole: str = ""
   cart: str = ""
+  reward: float | None = None
+  condition: Callable[[np.ndarray, Any], np.ndarray] | None = None
 
   def __post_init__(self) -> None:
     if self.kind not in _KINDS:
       raise ValidationError(f"success kind must be one of {_KINDS}, got {self.kind!r}")
+    if isinstance(self.final_s, bool) or not (
+      isinstance(self.final_s, (int, float)) and 0 <= self.final_s < float("inf")
+    ):
+      raise ValidationError(f"success final_s must be seconds >= 0, got {self.final_s!r}")
+    if (self.kind == "reward") != (self.reward is not None):
+      raise ValidationError(
+        f"success reward must be given for the kind 'reward', and only for it; got kind "
+        f"{self.kind!r} with reward {self.reward!r}"
+      )
+    if self.reward is not None and (
+      isinstance(self.reward, bool)
+      or not isinstance(self.reward, (int, float))
+      or not np.isfinite(self.reward)
+    ):
+      raise ValidationError(f"success reward must be a finite number, got {self.reward!r}")
+    if (self.kind == "condition") != (self.condition is not None):
+      raise ValidationError(
+        f"success condition must be given for the kind 'condition', and only for it; got "
+        f"kind {self.kind!r} with condition {self.condition!r:.60}"
+      )
+    if self.condition is not None:
+      name = getattr(self.condition, "__qualname__", "")
+      if not callable(self.condition) or not name or "<" in name:
+        raise ValidationError(
+          f"success condition must be a module-level function (states, env) -> bool "
+          f"array, got {self.condition!r:.60}"
+        )
 
   def description(self) -> str:
+    """The rule in words, as results record it (a condition by its name and source's hash,
+    so that a result scored by an edited rule is not taken for one scored by the old)."""
     held = f"for the whole final {self.final_s:g} s"
     if self.kind == "goal_box":
       return f"in the goal box {held}"
     if self.kind == "upright":
       return f"cos({self.pole}) >= cos({self.angle_deg:g} deg) {held}"
+    if self.kind == "reward":
+      return f"the task's reward >= {self.reward:g} {held}"
+    if self.kind == "condition":
+      assert self.condition is not None
+      where = f"{self.condition.__module__}.{self.condition.__qualname__}"
+      try:
+        source = inspect.getsource(self.condition)
+      except (OSError, TypeError):
+        source = ""
+      digest = hashlib.sha256(source.encode()).hexdigest()[:16]
+      return f"{where}(states) {held} (source {digest})"
     return f"|{self.pole}| <= {self.angle_deg:g} deg and {self.cart} within its rails {held}"
 
   def mask(self, states: np.ndarray, env: Any) -> np.ndarray:
-    """(T,) bool: the rule's condition at each of the (T, D) states of env's physics."""
+    """(T,) bool: the rule's condition at each of the (T, D) states of env's physics (not
+    for `reward`, whose condition is on the rewards: `holds`).
+
+    Raises:
+      ValidationError: the kind `reward`, or a condition that returns no (T,) bool array.
+    """
+    if self.kind == "reward":
+      raise ValidationError("success kind 'reward' holds on a run's rewards, not its states")
+    if self.kind == "condition":
+      assert self.condition is not None
+      out = np.asarray(self.condition(states, env))
+      if out.shape != (len(states),) or out.dtype != bool:
+        raise ValidationError(
+          f"success condition {self.condition.__qualname__} must return a ({len(states)},) "
+          f"bool array for {len(states)} states, got {out.dtype} of shape {out.shape}"
+        )
+      return out
     if self.kind == "goal_box":
       return np.asarray(env.task.in_goal(states), dtype=bool)
     model = env.physics.model
@@ -68,7 +139,19 @@ class Success:
     x = states[:, model.jnt_qposadr[cart]]
     return (np.abs(wrapped) <= bound) & (x >= low) & (x <= high)
 
-  def holds(self, states: np.ndarray, env: Any) -> bool:
-    """Whether the condition holds at each of the final `final_s` of the run's states."""
+  def holds(self, states: np.ndarray, env: Any, *, rewards: np.ndarray | None = None) -> bool:
+    """Whether the condition holds at each of the final `final_s` of the run's (T + 1, D)
+    states (the final state and the `final_s / Ts` before it), or, for `reward`, at each
+    of the final `final_s / Ts` of its (T,) rewards.
+
+    Raises:
+      ValidationError: `reward` without the run's rewards.
+    """
     final = int(round(self.final_s / env.control_timestep()))
+    if self.kind == "reward":
+      if rewards is None:
+        raise ValidationError("success kind 'reward' needs the run's rewards")
+      tail = np.asarray(rewards, dtype=float)[-final:] if final else np.zeros(0)
+      assert self.reward is not None
+      return bool(len(rewards) >= final and (tail >= self.reward).all())
     return bool(self.mask(states[-(final + 1) :], env).all())

@@ -18,7 +18,7 @@ from typing import Any
 from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.algorithm.policy import PolicyKind
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.problems import PROBLEMS, Problem, environments, solving
+from fqi_mujoco.problems import Problem, environments, registered, solving
 from fqi_mujoco.runner import cells
 from fqi_mujoco.storage import atomic, markdown, provenance, saved_model
 from fqi_mujoco.storage.results_dir import ResultsDirectory
@@ -203,7 +203,7 @@ def run(
     ValidationError: bad arguments, a problem listed twice,
       a problem too large for this machine, or a folder another run is writing into.
   """
-  problems = list(PROBLEMS.values()) if problems is None else list(problems)
+  problems = registered() if problems is None else list(problems)
   if not problems:
     raise ValidationError("there must be at least one problem")
   names = [p.name for p in problems]

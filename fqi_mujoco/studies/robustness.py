@@ -26,7 +26,7 @@ from typing import Any
 
 from fqi_mujoco import problems as problem_registry
 from fqi_mujoco.algorithm import closed_loop
-from fqi_mujoco.controllers import EntryOptions, check_entries, file_name
+from fqi_mujoco.controllers import EntryOptions, check_entries, file_name, watchdog
 from fqi_mujoco.controllers import entry as find_entry
 from fqi_mujoco.controllers.contract import in_context
 from fqi_mujoco.errors import ValidationError
@@ -63,6 +63,7 @@ class RobustnessCell:
   seed: int
   root: str
   models: str | None = None  # A learned entry's trained models (none is trained here).
+  call_timeout_s: float | None = None  # Not a setting: it decides no result.
 
   @property
   def key(self) -> str:
@@ -104,7 +105,7 @@ class RobustnessCell:
     nominal = self.problem.environment()
     log(f"preparing {self.controller} on {self.problem.name}")
     with in_context(entry.name, self.problem.name):
-      controller = entry.make(self.problem, options)
+      controller = entry.make(self.problem, options, call_timeout_s=self.call_timeout_s)
       controller.prepare(nominal)
     return controller, nominal
 
@@ -152,8 +153,11 @@ class RobustnessCell:
       "value": p.value,
       "start": run.index,
       "seed": run.random,
-      "success": success.holds(trajectory.states, plant),
+      "success": success.holds(trajectory.states, plant, rewards=trajectory.rewards),
       "return": self.problem.protocol.score(trajectory),
+      # Actions that left the actuators' range, clipped as the plant's actuators clip them.
+      "clipped_steps": trajectory.clipped_steps,
+      "control_steps": len(trajectory.actions),
     }
     return record, trajectory
 
@@ -214,6 +218,7 @@ def run(
   seed: int = 100,
   videos: bool = True,
   models: pathlib.Path | None = None,
+  call_timeout_s: float | None = None,
   runner: cells.Runner = cells.Runner(),
 ) -> dict[str, Any]:
   """Runs every controller on every problem under every criterion; writes the folder.
@@ -221,12 +226,15 @@ def run(
   Args:
     models: a folder of trained models of the learned controllers (a benchmark's `models/`);
       a learned entry is scored on the problems it has a trained model of, and only there.
+    call_timeout_s: a control step's call still running after this many seconds is ended
+      as the entry's error (`controllers.watchdog`); the cells finished before are kept.
 
   Raises:
     ValidationError: an unknown entry, criterion or problem, one listed twice, bad counts,
       an engine that cannot run, or a folder another run is writing into.
   """
   _check(controllers, problems, criteria, steps, starts)
+  call_timeout_s = watchdog.check_timeout(call_timeout_s)
   learned = sorted(name for name in controllers if find_entry(name).learned)
   if learned and models is None:
     raise ValidationError(
@@ -240,7 +248,15 @@ def run(
     root = results.root
     grid = [
       RobustnessCell(
-        e, p, c, steps, starts, seed, str(root), None if models is None else str(models)
+        e,
+        p,
+        c,
+        steps,
+        starts,
+        seed,
+        str(root),
+        None if models is None else str(models),
+        call_timeout_s,
       )
       for p in problems
       for e in controllers

@@ -127,3 +127,34 @@ def test_the_tutorial_lists_every_id():
   section = readme.split("### As a Gymnasium environment", 1)[1].split("\n## ", 1)[0]
   listed = re.findall(r"^\| `(fqi_mujoco/[\w-]+)` \|", section, flags=re.M)
   assert listed == list(gymnasium_ids.ids())
+
+
+def test_the_module_colon_id_form_needs_no_import_of_ours():
+  # The environments page's form: Gymnasium imports fqi_mujoco, then finds the id.
+  _gymnasium()
+  code = (
+    "import gymnasium\n"
+    "env = gymnasium.make('fqi_mujoco:fqi_mujoco/CartpoleBalance-v0')\n"
+    "print(env.unwrapped.spec.id)\n"
+  )
+  result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+  assert result.returncode == 0, result.stderr
+  assert result.stdout.strip() == "fqi_mujoco/CartpoleBalance-v0"
+
+
+def test_an_out_of_range_action_is_refused_and_clip_action_clips_it():
+  # The one documented behaviour: refused by the environment, clipped by ClipAction.
+  gymnasium = _gymnasium()
+  import fqi_mujoco  # noqa: F401
+
+  env = gymnasium.make("fqi_mujoco/CartpoleBalance-v0")
+  env.reset(seed=0)
+  too_far = 3 * env.action_space.high
+  with pytest.raises(ValueError, match="must lie in the action space"):
+    env.step(too_far)
+  clipped = gymnasium.wrappers.ClipAction(gymnasium.make("fqi_mujoco/CartpoleBalance-v0"))
+  at_bound = gymnasium.make("fqi_mujoco/CartpoleBalance-v0")
+  first, _ = clipped.reset(seed=0)
+  second, _ = at_bound.reset(seed=0)
+  np.testing.assert_array_equal(first, second)
+  np.testing.assert_array_equal(clipped.step(too_far)[0], at_bound.step(env.action_space.high)[0])

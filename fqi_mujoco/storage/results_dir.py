@@ -23,8 +23,6 @@ half-written when the run was killed) is deleted, so nothing stale is kept.
 
 import ctypes
 import fcntl
-import hashlib
-import json
 import os
 import pathlib
 import shutil
@@ -33,73 +31,13 @@ from types import TracebackType
 from typing import Any
 
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.storage import json_file
+from fqi_mujoco.storage import json_file, manifests
+from fqi_mujoco.storage.manifests import RESULTS_JSON, check_listed_files, sha256
 
-__all__ = ["ResultsDirectory", "check_listed_files"]
+__all__ = ["RESULTS_JSON", "ResultsDirectory", "check_listed_files", "sha256"]
 
-RESULTS_JSON = "results.json"
 _RENAME_EXCHANGE = 2  # renameat2 flag: swap two paths atomically (Linux >= 3.15).
 _AT_FDCWD = -100
-
-
-def sha256(path: str | os.PathLike[str]) -> str:
-  """The hex SHA-256 of a file's bytes."""
-  h = hashlib.sha256()
-  with open(path, "rb") as f:
-    for block in iter(lambda: f.read(1 << 20), b""):
-      h.update(block)
-  return h.hexdigest()
-
-
-def _relative_files(directory: pathlib.Path) -> list[str]:
-  """Every file below directory, as paths relative to it (with / between folders)."""
-  return sorted(
-    path.relative_to(directory).as_posix() for path in directory.rglob("*") if not path.is_dir()
-  )
-
-
-def check_listed_files(
-  directory: str | os.PathLike[str], *, manifest: str = RESULTS_JSON
-) -> list[str]:
-  """Problems of a results directory: listed files missing or changed, unlisted files.
-
-  Returns:
-    One line per problem; empty when the manifest's `files` is exactly what is there.
-  """
-  directory = pathlib.Path(directory)
-  payload = json.loads((directory / manifest).read_text())
-  listed = {entry["path"]: entry["sha256"] for entry in payload["files"].values()}
-  problems = []
-  for name, digest in listed.items():
-    if not (directory / name).is_file():
-      problems.append(f"{name} is listed but missing")
-    elif sha256(directory / name) != digest:
-      problems.append(f"{name} does not match its listed SHA-256")
-  for name in _relative_files(directory):
-    if name != manifest and name not in listed:
-      problems.append(f"{name} is not listed in {manifest}")
-  return problems
-
-
-def _listed(directory: pathlib.Path, manifest: str) -> dict[str, str] | None:
-  """The manifest's files (path -> sha256), or None where there is no readable manifest."""
-  try:
-    payload = json.loads((directory / manifest).read_text())
-    return {entry["path"]: entry["sha256"] for entry in payload["files"].values()}
-  except (OSError, ValueError, KeyError, TypeError, AttributeError):
-    return None
-
-
-def _other_run(directory: pathlib.Path, present: list[str]) -> str | None:
-  """The manifest of another command's complete run that `directory` holds (one of its
-  top-level .json files listing every other file there), or None."""
-  for name in present:
-    if "/" in name or not name.endswith(".json"):
-      continue
-    listed = _listed(directory, name)
-    if listed and set(present) <= set(listed) | {name}:
-      return name
-  return None
 
 
 def _exchange(a: pathlib.Path, b: pathlib.Path) -> bool:
@@ -171,13 +109,13 @@ class ResultsDirectory:
     """Refuses a directory that holds files no fqi-mujoco run listed: the swap would drop them."""
     if not self.out.is_dir():
       return
-    present = _relative_files(self.out)
+    present = manifests.relative_files(self.out)
     if not present:
       return
-    listed = set(_listed(self.out, self.manifest) or ()) | {self.manifest}
+    listed = set(manifests.listed(self.out, self.manifest) or ()) | {self.manifest}
     foreign = [name for name in present if name not in listed]
     if foreign:
-      other = _other_run(self.out, present)
+      other = manifests.other_run(self.out, present)
       if other is not None:
         raise ValidationError(
           f"{self._option} {str(self.out)!r} holds another kind of fqi-mujoco run (its "
@@ -302,7 +240,7 @@ class ResultsDirectory:
       else:
         tmp.mkdir()
       os.rename(tmp, stage)
-    self._stage_as_opened = _snapshot(stage)
+    self._stage_as_opened = manifests.snapshot(stage)
     return stage
 
   @property
@@ -345,7 +283,9 @@ class ResultsDirectory:
     """
     if self._stage is None:
       raise RuntimeError("ResultsDirectory.commit() outside its with-block")
-    unlisted = set(_relative_files(self._stage)) - {e["path"] for e in self._files.values()}
+    unlisted = set(manifests.relative_files(self._stage)) - {
+      e["path"] for e in self._files.values()
+    }
     if unlisted and not self.resumable:
       raise RuntimeError(f"files written but not added to {self.manifest}: {sorted(unlisted)}")
     for name in unlisted:  # A resumable run's stale files: earlier cells, half-written videos.
@@ -394,7 +334,7 @@ class ResultsDirectory:
       untouched = (
         not self._stage_was_there
         and self._stage_as_opened is not None
-        and _snapshot(self._stage) == self._stage_as_opened
+        and manifests.snapshot(self._stage) == self._stage_as_opened
       )
       if self._committed or not self.resumable or untouched:
         shutil.rmtree(self._stage, ignore_errors=True)
@@ -410,16 +350,6 @@ class ResultsDirectory:
           path.rmdir()
         except OSError:
           break
-
-
-def _snapshot(folder: pathlib.Path) -> dict[str, tuple[int, int]]:
-  """Every file below folder: relative path -> (size, modification time in ns)."""
-  out = {}
-  for path in folder.rglob("*"):
-    if path.is_file():
-      info = path.stat()
-      out[path.relative_to(folder).as_posix()] = (info.st_size, info.st_mtime_ns)
-  return out
 
 
 def _fsync(path: pathlib.Path) -> None:

@@ -208,3 +208,17 @@ def test_lazy_imports_are_lazy():
   )
   result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
   assert result.stdout.strip() == "[]"
+
+
+def test_the_parser_imports_no_statistics():
+  # Building every subcommand's parser (what `reproduce`, `--help` and `--version` do)
+  # imports no statistics: scipy.stats alone took about a second of each command's start.
+  code = (
+    "import sys\n"
+    "from fqi_mujoco.cli import main\n"
+    "main.build_parser()\n"
+    "heavy = ['scipy.stats', 'rliable', 'pandas', 'matplotlib']\n"
+    "print(sorted(m for m in heavy if m in sys.modules))\n"
+  )
+  result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+  assert result.stdout.strip() == "[]"

@@ -9,9 +9,9 @@ function, run only at the first control step, counts too), and hashes every one;
 in a package brings every .py file of its top-level package, since a package's modules
 import one another in ways a reader of the imports may miss (`importlib` by name).
 
-This project's own code is keyed by `own_source()`: one SHA-256 of every file that the
-installed package holds (its .py files and its MJCF models), so that an edited checkout
-never reuses the cells of the code before the edit.
+This project's own code, and the libraries it runs on, key every cell of every command
+(`storage.provenance.code`, which the cell runner stores beside each result), so they
+are not followed here.
 
 An import by a computed name (`importlib.import_module(name)`) cannot be read; a module
 reached only so is not part of the key. The docs say so.
@@ -28,7 +28,9 @@ import site
 import sys
 import sysconfig
 
-__all__ = ["own_source", "user_sources"]
+from fqi_mujoco.storage import provenance
+
+__all__ = ["user_sources"]
 
 _OWN_PACKAGE = "fqi_mujoco"
 
@@ -49,40 +51,8 @@ def _installed(path: pathlib.Path) -> bool:
   return any(path.is_relative_to(root) for root in _installed_roots())
 
 
-@functools.cache
-def _own_root() -> pathlib.Path:
-  return pathlib.Path(__file__).resolve().parents[1]
-
-
 def _is_own(path: pathlib.Path) -> bool:
-  return any(path.is_relative_to(folder) for folder in _own_package_folders())
-
-
-@functools.cache
-def _own_package_folders() -> tuple[pathlib.Path, ...]:
-  """fqi_mujoco's folders: the package, and tasks/ and models/ that it installs inside."""
-  import fqi_mujoco.models  # noqa: PLC0415  # Plain folders of data: cheap.
-  import fqi_mujoco.tasks  # noqa: PLC0415
-
-  folders = [_own_root()]
-  for package in (fqi_mujoco.tasks, fqi_mujoco.models):
-    folders.extend(pathlib.Path(p).resolve() for p in package.__path__)
-  return tuple(folders)
-
-
-@functools.cache
-def own_source() -> str:
-  """SHA-256 of every .py and .xml file of the installed fqi_mujoco (its sorted paths and
-  bytes): this project's code, as a cell's key holds it."""
-  digest = hashlib.sha256()
-  for folder in _own_package_folders():
-    files = sorted(
-      p for p in folder.rglob("*") if p.suffix in (".py", ".xml") and "__pycache__" not in p.parts
-    )
-    for path in files:
-      digest.update(path.relative_to(folder.parent).as_posix().encode() + b"\0")
-      digest.update(path.read_bytes())
-  return digest.hexdigest()
+  return any(path.is_relative_to(folder) for folder in provenance.own_folders())
 
 
 def _origin(name: str) -> pathlib.Path | None:
@@ -160,7 +130,7 @@ def user_sources(module: str) -> dict[str, str]:
   it reaches through its imports (see the module docstring); sorted by name.
 
   A module that is installed (the standard library, site-packages) or this project's own
-  is not followed: it is keyed by its distribution's version, or by `own_source`.
+  is not followed: it is keyed by its distribution's version, or by `provenance.code`.
   """
   found: dict[str, pathlib.Path] = {}
   queue = [module]

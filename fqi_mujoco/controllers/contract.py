@@ -126,7 +126,9 @@ class Checked:
     self.call_timeout_s = watchdog.check_timeout(call_timeout_s)
     self.step = 0  # The control step of the episode's next call.
 
-  def _call(self, call: str, method: Callable[..., Any], *args: Any) -> Any:
+  def _call(
+    self, call: str, method: Callable[..., Any], *args: Any, step: int | None = None
+  ) -> Any:
     if self.own:
       return method(*args)
     try:
@@ -136,9 +138,9 @@ class Checked:
     except ValidationError as e:  # A contract check below (a bad action) is not its code.
       if isinstance(e, (BadAction, EntryError)):
         raise
-      raise raised(self.name, call, e) from None
+      raise raised(self.name, _at(call, step), e) from None
     except BaseException as e:  # The entry's own code (a sys.exit() too): its error, not ours.
-      raise raised(self.name, call, e) from None
+      raise raised(self.name, _at(call, step), e) from None
 
   def prepare(self, env: control.Environment) -> Preparation:
     prepared = self._call("prepare(env)", self.controller.prepare, env)
@@ -153,8 +155,15 @@ class Checked:
 
   def __call__(self, state: np.ndarray) -> Any:
     step, self.step = self.step, self.step + 1
-    with watchdog.watched(self.name, "__call__(state)", step, self.call_timeout_s):
-      return self._call(f"__call__(state) at control step {step}", self.controller, state)
+    watchdog.begin(self.name, "__call__(state)", step, self.call_timeout_s)
+    try:
+      return self._call("__call__(state)", self.controller, state, step=step)
+    finally:
+      watchdog.end()
+
+
+def _at(call: str, step: int | None) -> str:
+  return call if step is None else f"{call} at control step {step}"
 
 
 @contextlib.contextmanager

@@ -11,8 +11,9 @@ the same way:
 A factory that can be called with no arguments is called so (the simplest entry a user
 writes); any other is called with the problem and the options. An entry's `identity` is
 what decides its results besides the problem and the protocol, and a cell whose entry's
-identity changed is computed again (`code_identity`):
-- every entry: this project's version and the SHA-256 of its installed code;
+identity changed is computed again (`code_identity`); this project's own code and the
+libraries key every cell besides (`storage.provenance.code`):
+- a built-in: this project's version;
 - a user's entry: the SHA-256 of every module of the user's own that its module reaches
   through its imports (the helpers beside it, a package of the user's own);
 - a registered entry of another package: its distribution's name and version, and the
@@ -172,13 +173,6 @@ def _one_point(name: str, points: list[importlib.metadata.EntryPoint]) -> Any:
   return points[0]
 
 
-def _own_identity() -> dict[str, str]:
-  """This project's version and code: every entry's results depend on them."""
-  from fqi_mujoco import __version__  # noqa: PLC0415  # The package's face: lazy.
-
-  return {"version": __version__, "source": code_identity.own_source()}
-
-
 def registered() -> list[str]:
   """The names registered in the entry-point group: the built-ins and any installed."""
   return sorted(_entry_points())
@@ -217,8 +211,12 @@ def _registered_entry(name: str, point: importlib.metadata.EntryPoint) -> Entry:
     raise
   except BaseException as e:  # Its module's own code raised (or exited) while imported.
     raise contract.raised(name, f"importing {point.value}", e) from None
-  identity: dict[str, Any] = {"name": name, "fqi_mujoco": _own_identity()}
-  if not own:
+  identity: dict[str, Any] = {"name": name}
+  if own:
+    from fqi_mujoco import __version__  # noqa: PLC0415  # The package's face: lazy.
+
+    identity["version"] = __version__
+  else:
     identity["distribution"] = _distribution(point)
     identity["source"] = code_identity.user_sources(point.module)
   return Entry(name, factory, _no_arguments(name, factory), own, _learned(factory), identity)
@@ -256,11 +254,7 @@ def entry(name: str) -> Entry:
 
 
 def _user_identity(name: str, module_name: str) -> dict[str, Any]:
-  return {
-    "name": name,
-    "fqi_mujoco": _own_identity(),
-    "source": code_identity.user_sources(module_name),
-  }
+  return {"name": name, "source": code_identity.user_sources(module_name)}
 
 
 _SETTINGS = re.compile(r"^(?P<base>[^\[\]]+)\[(?P<settings>[^\[\]]*)\]$")

@@ -17,16 +17,17 @@ warned about but never ended.
 
 from collections.abc import Iterator
 import contextlib
-import dataclasses
+import os
 import signal
 import sys
 import threading
 import time
 from types import FrameType
+from typing import NamedTuple
 
 from fqi_mujoco.errors import EntryError, ValidationError
 
-__all__ = ["CallTimeout", "WARN_AFTER_S", "check_timeout", "watched", "where"]
+__all__ = ["CallTimeout", "WARN_AFTER_S", "begin", "check_timeout", "end", "where"]
 
 WARN_AFTER_S = 60.0  # A call running this long is named on stderr, once.
 _POLL_S = 0.1  # How often the watcher looks: the timeout is kept to about this.
@@ -54,9 +55,9 @@ def check_timeout(timeout_s: float | None) -> float | None:
   return float(timeout_s)
 
 
-@dataclasses.dataclass
-class _Call:
-  """The call being watched: when it began, what it is, and whether it was warned of."""
+class _Call(NamedTuple):
+  """The call being watched: when it began and what it is (a new tuple per call, so that
+  the watcher's "warned" and "ended" marks, kept by identity, are per call)."""
 
   began: float
   name: str
@@ -65,30 +66,33 @@ class _Call:
   where: str
   timeout_s: float | None
   main: bool
-  warned: bool = False
-  ended: bool = False
 
 
 class _Watcher:
   def __init__(self) -> None:
     self.current: _Call | None = None
     self.where: list[str] = []  # What `in_context` says of the running entry, innermost last.
-    self._thread: threading.Thread | None = None
-    self._handler_installed = False
+    self.warned: _Call | None = None
+    self.ended: _Call | None = None
+    self.started = False
+    self.main_ident = threading.main_thread().ident
+    os.register_at_fork(after_in_child=self._forked)
+
+  def _forked(self) -> None:
+    self.started = False  # A forked child has no watcher thread: start its own.
+    self.main_ident = threading.main_thread().ident
 
   def start(self) -> None:
-    if self._thread is None or not self._thread.is_alive():
-      self._thread = threading.Thread(target=self._watch, name="fqi-mujoco call watch", daemon=True)
-      self._thread.start()
-    if not self._handler_installed and threading.current_thread() is threading.main_thread():
+    self.started = True
+    threading.Thread(target=self._watch, name="fqi-mujoco call watch", daemon=True).start()
+    if threading.get_ident() == self.main_ident:
       signal.signal(_SIGNAL, self._on_signal)
-      self._handler_installed = True
 
   def _on_signal(self, signum: int, frame: FrameType | None) -> None:
     del signum, frame
     call = self.current
-    if call is not None and call.ended:
-      call.ended = False  # Raised once; the contract reports it.
+    if call is not None and self.ended is call:
+      self.ended = None  # Raised once; the contract reports it.
       raise CallTimeout(
         f"{call.name}: {call.call} at control step {call.step} did not return within "
         f"{call.timeout_s:g} s (call_timeout)"
@@ -102,11 +106,11 @@ class _Watcher:
         continue
       running = time.monotonic() - call.began
       if call.timeout_s is not None and running > call.timeout_s and call.main:
-        if not call.ended:
-          call.ended = True
-          signal.pthread_kill(threading.main_thread().ident or 0, _SIGNAL)
-      elif running > WARN_AFTER_S and not call.warned:
-        call.warned = True
+        if self.ended is not call:
+          self.ended = call
+          signal.pthread_kill(self.main_ident or 0, _SIGNAL)
+      elif running > WARN_AFTER_S and self.warned is not call:
+        self.warned = call
         where = f" on {call.where}" if call.where else ""
         print(
           f"fqi-mujoco: {call.name}{where}: {call.call} at control step {call.step} has not "
@@ -129,14 +133,16 @@ def where(text: str) -> Iterator[None]:
     _WATCHER.where.pop()
 
 
-@contextlib.contextmanager
-def watched(name: str, call: str, step: int, timeout_s: float | None) -> Iterator[None]:
-  """Watches the entry `name`'s `call` ("__call__(state)") at control `step`."""
-  _WATCHER.start()
-  on_main = threading.current_thread() is threading.main_thread()
+def begin(name: str, call: str, step: int, timeout_s: float | None) -> None:
+  """Watches the entry `name`'s `call` ("__call__(state)") at control `step`, until `end()`.
+  A few hundred nanoseconds: it only fills the watcher's slot."""
+  if not _WATCHER.started:
+    _WATCHER.start()
   place = _WATCHER.where[-1] if _WATCHER.where else ""
+  on_main = threading.get_ident() == _WATCHER.main_ident
   _WATCHER.current = _Call(time.monotonic(), name, call, step, place, timeout_s, on_main)
-  try:
-    yield
-  finally:
-    _WATCHER.current = None
+
+
+def end() -> None:
+  """The watched call returned (or raised)."""
+  _WATCHER.current = None

@@ -4,10 +4,11 @@ The leaderboard, the consistency study, the benchmark and robustness are grids o
 A cell has a stable key, the settings that decide its result, and a `run()` that returns
 a JSON-able dict. A result may name files the cell wrote (`outputs`: paths relative to
 the run's root, such as its saved models). The runner keeps each result as it finishes
-(`STORE/KEY.json`, written atomically, with the settings and the SHA-256 of each output),
-and skips a cell whose stored settings are the same and whose outputs are still the files
-it computed, so an interrupted grid resumes where it stopped and a file overwritten since
-(by a run with other settings) makes its cell run again.
+(`STORE/KEY.json`, written atomically, with the settings, the code that computed it
+(`provenance.code`: the libraries' versions and this project's source) and the SHA-256 of
+each output), and skips a cell whose stored settings and code are the same and whose
+outputs are still the files it computed, so an interrupted grid resumes where it stopped
+and a file overwritten since (by a run with other settings) makes its cell run again.
 
 Locally the cells run one after the other in this process (each one already uses both
 cores); no Ray module is imported. With `engine="ray"`, each cell is a Ray task
@@ -25,7 +26,7 @@ import time
 from typing import Any, Protocol
 
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.storage import json_file
+from fqi_mujoco.storage import json_file, provenance
 from fqi_mujoco.storage.results_dir import sha256
 
 __all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
@@ -106,8 +107,6 @@ def changed(old: Any, new: dict[str, Any]) -> str:
     modules: list[str] = []
     if isinstance(now, dict) and isinstance(then, dict):
       modules = sorted(m for m in {*now, *then} if now.get(m) != then.get(m))
-    if isinstance(before, dict) and before.get("fqi_mujoco") != entry.get("fqi_mujoco"):
-      modules.append("fqi-mujoco's own code")
     which = f" ({', '.join(modules)})" if modules else ""
     return f"{entry['name']}{which} changed since the cell was computed"
   return f"{', '.join(keys)} changed since the cell was computed"
@@ -129,6 +128,12 @@ def _stored(
   if not isinstance(record, dict) or record.get("settings") != settings:
     old = record.get("settings") if isinstance(record, dict) else None
     return None, changed(old, settings)
+  code = provenance.code()
+  if record.get("code") != code:
+    stored = record.get("code")
+    before = stored if isinstance(stored, dict) else {}
+    what = [k for k in code if before.get(k) != code[k]]
+    return None, f"the code that computed it changed since ({', '.join(what)})"
   result = record.get("result")
   if not isinstance(result, dict) or record.get("files") != _hashes(root, result):
     # Its outputs are gone or were overwritten since: not what it computed.
@@ -141,7 +146,12 @@ def _keep(store: pathlib.Path, root: pathlib.Path, cell: Cell, result: dict[str,
   missing = [name for name, digest in hashes.items() if digest is None]
   if missing:
     raise RuntimeError(f"cell {cell.key} names outputs it did not write: {missing}")
-  record = {"settings": cell.settings(), "result": result, "files": hashes}
+  record = {
+    "settings": cell.settings(),
+    "code": provenance.code(),
+    "result": result,
+    "files": hashes,
+  }
   json_file.write_json(store / f"{cell.key}.json", record)
 
 

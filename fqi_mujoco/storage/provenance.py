@@ -1,7 +1,17 @@
-"""What a result was computed with: package versions and the machine."""
+"""What a result was computed with: package versions, this project's code, the machine.
 
+`code()` is what every stored cell is keyed on besides its settings (`runner.cells`):
+the versions of Python and of the libraries a result depends on, and one SHA-256 of this
+project's installed code (its .py files and MJCF models), so that a cell computed by other
+code, an edited checkout's or another release's, is computed again, never reused.
+"""
+
+import functools
+import hashlib
 import importlib.metadata
+import importlib.util
 import os
+import pathlib
 import platform
 
 __all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
@@ -29,3 +39,37 @@ def machine() -> dict[str, str | int]:
   except (OSError, StopIteration):
     pass
   return {"cpu": cpu, "cores": len(os.sched_getaffinity(0)), **versions()}
+
+
+@functools.cache
+def own_folders() -> tuple[pathlib.Path, ...]:
+  """The folders of this project's installed code: fqi_mujoco, and the tasks/ and models/
+  it installs inside (found, not imported)."""
+  root = pathlib.Path(__file__).resolve().parents[1]
+  folders = [root]
+  for name in ("fqi_mujoco.tasks", "fqi_mujoco.models"):
+    spec = importlib.util.find_spec(name)
+    for location in (spec.submodule_search_locations or []) if spec is not None else []:
+      folder = pathlib.Path(location).resolve()
+      if not folder.is_relative_to(root):
+        folders.append(folder)
+  return tuple(folders)
+
+
+@functools.cache
+def own_source() -> str:
+  """SHA-256 of every .py and .xml file of this project's installed code, by sorted path."""
+  digest = hashlib.sha256()
+  for folder in own_folders():
+    files = sorted(
+      p for p in folder.rglob("*") if p.suffix in (".py", ".xml") and "__pycache__" not in p.parts
+    )
+    for path in files:
+      digest.update(path.relative_to(folder.parent).as_posix().encode() + b"\0")
+      digest.update(path.read_bytes())
+  return digest.hexdigest()
+
+
+def code() -> dict[str, str]:
+  """What computed a result besides its settings: `versions()` and this project's source."""
+  return {**versions(), "fqi_mujoco_source": own_source()}

@@ -33,7 +33,6 @@ import time
 from typing import Any
 
 import numpy as np
-import scipy.stats
 
 from fqi_mujoco.algorithm import closed_loop, state
 from fqi_mujoco.algorithm.real_time import RealTime
@@ -50,6 +49,10 @@ _BOOTSTRAP_RESAMPLES = 2000
 
 def iqm_interval(returns: np.ndarray) -> tuple[float, tuple[float, float]]:
   """The interquartile mean of the returns and its 95% percentile-bootstrap interval."""
+  # scipy.stats takes about a second to import: only a command that scores pays for it
+  # (every subcommand's parser imports this module for its defaults).
+  import scipy.stats  # noqa: PLC0415
+
   returns = np.asarray(returns, dtype=float)
   iqm = float(scipy.stats.trim_mean(returns, 0.25))
   if np.ptp(returns) == 0.0 or len(returns) < 2:

@@ -43,6 +43,7 @@ def test_a_factored_build_is_the_csr_build_factored():
   np.testing.assert_array_equal(built.clipped, csr.clipped)
 
 
+@pytest.mark.slow  # Among the slowest of the fast loop's: the whole suite runs it.
 def test_factored_sweeps_equal_the_csr_sweeps_and_the_reference_exactly():
   csr = small_model()
   compact = factored(csr)

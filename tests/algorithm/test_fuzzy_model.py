@@ -49,6 +49,7 @@ def _compare_to_reference(env, partition, acts):
   return model
 
 
+@pytest.mark.slow  # Among the slowest of the fast loop's: the whole suite runs it.
 def test_arm_model_equals_environment_steps():
   env = arm_env()
   model = _compare_to_reference(env, small_partition(), actions.bound_levels(env.action_spec()))

@@ -1,6 +1,7 @@
 """The command line on dm_control's own tasks: solve, evaluate, rollout, leaderboard."""
 
 import json
+import shutil
 import subprocess
 import sys
 import time
@@ -90,13 +91,29 @@ def test_arm_options_and_unknown_problems_are_refused(task, extra, needle, tmp_p
   assert result.returncode == 2 and needle in result.stderr, result.stderr
 
 
-def test_leaderboard_quick_writes_everything_and_resumes(tmp_path):
+# One `leaderboard --quick` run, with its videos, that the leaderboard's tests start from
+# (each on a copy): three runs of the same grid would check nothing more.
+_QUICK = "pendulum/swingup,cartpole/balance,cartpole/swingup,point_mass/easy"
+
+
+@pytest.fixture(scope="module")
+def quick_board(tmp_path_factory):
   require_gl()
+  out = tmp_path_factory.mktemp("quick") / "board"
+  run("leaderboard", "--out", str(out), "--quick", "--problems", _QUICK)
+  return out
+
+
+def _copy(board, tmp_path):
   out = tmp_path / "board"
-  chosen = "pendulum/swingup,cartpole/balance,cartpole/swingup"
-  run("leaderboard", "--out", str(out), "--quick", "--problems", chosen)
+  shutil.copytree(board, out)
+  return out
+
+
+def test_leaderboard_quick_writes_everything_and_resumes(quick_board, tmp_path):
+  out = _copy(quick_board, tmp_path)
   board = json.loads((out / "leaderboard.json").read_text())
-  assert [r["problem"] for r in board["rows"]] == chosen.split(",")
+  assert [r["problem"] for r in board["rows"]] == _QUICK.split(",")
   swingup = board["rows"][2]
   assert swingup["model_reused"] and swingup["sets"] == 5**4
   assert "| cartpole/swingup | 625 |" in (out / "leaderboard.md").read_text()
@@ -104,8 +121,9 @@ def test_leaderboard_quick_writes_everything_and_resumes(tmp_path):
     assert image.format == "PNG"
   frames, fps = decode_mp4(out / "videos" / "pendulum_swingup.mp4")
   assert fps == pytest.approx(25) and frames.shape[1:] == (240, 320, 3)
-  again = run("leaderboard", "--out", str(out), "--quick", "--problems", chosen, "--no-video")
-  assert again.stderr.count("already done with the same settings") == 2
+  again = run("leaderboard", "--out", str(out), "--quick", "--problems", _QUICK, "--no-video")
+  # Three cells: pendulum, point mass, and the cartpoles' one (a shared model).
+  assert again.stderr.count("already done with the same settings") == 3
 
 
 def _wait_for(path_glob, folder, timeout=120):
@@ -127,11 +145,10 @@ def _start(*args):
   )
 
 
-def test_leaderboard_reuses_a_cell_only_with_the_files_it_computed(tmp_path):
-  out = tmp_path / "board"
+def test_leaderboard_reuses_a_cell_only_with_the_files_it_computed(quick_board, tmp_path):
+  out = _copy(quick_board, tmp_path)
   both = "cartpole/balance,cartpole/swingup"  # One cell, cartpole-balance+swingup.
   quick = ["leaderboard", "--out", str(out), "--quick", "--no-video", "--problems", both]
-  run(*quick)
   model = out / "models" / "cartpole_balance.npz"
   assert saved_model.load(model).theta.shape[0] == 5**4
   # The full cartpole/balance alone (another cell, the same model file), killed once it has
@@ -156,10 +173,9 @@ def test_leaderboard_reuses_a_cell_only_with_the_files_it_computed(tmp_path):
   assert sorted(p.name for p in tmp_path.iterdir()) == ["board"]
 
 
-def test_leaderboard_keeps_nothing_of_problems_it_no_longer_lists(tmp_path):
-  out = tmp_path / "board"
-  run("leaderboard", "--out", str(out), "--quick", "--problems", "pendulum/swingup,point_mass/easy")
-  run("leaderboard", "--out", str(out), "--quick", "--problems", "pendulum/swingup")
+def test_leaderboard_keeps_nothing_of_problems_it_no_longer_lists(quick_board, tmp_path):
+  out = _copy(quick_board, tmp_path)
+  run("leaderboard", "--out", str(out), "--quick", "--no-video", "--problems", "pendulum/swingup")
   files = sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file())
   assert not any("point_mass" in name for name in files), files
   assert check_listed_files(out, manifest="leaderboard.json") == []

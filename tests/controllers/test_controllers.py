@@ -71,6 +71,7 @@ def test_lqr_entry_keeps_its_own_model():
   assert model_name(env.physics.model) == "two_link_arm"
 
 
+@pytest.mark.slow  # Among the slowest of the fast loop's: the whole suite runs it.
 def test_a_user_entry_from_a_module_path_is_scored_like_a_built_in(tmp_path):
   arm = problems.get("two_link_arm", "stabilize")
   payload = benchmark.run(

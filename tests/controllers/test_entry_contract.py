@@ -13,7 +13,6 @@ import pytest
 
 import fqi_mujoco as fqi
 from fqi_mujoco import controllers, problems
-from fqi_mujoco.controllers import code_identity
 from fqi_mujoco.errors import EntryError, ValidationError
 from support.cli import main_in_process
 
@@ -253,8 +252,7 @@ def test_every_entry_is_made_one_way():
   for name in ("fqi", "fqi-greedy", "lqr", "mpc", "cem", "ilqg"):
     entry = controllers.entry(name)
     assert entry.own and not entry.no_arguments and not entry.learned
-    own = {"version": fqi.__version__, "source": code_identity.own_source()}
-    assert entry.identity == {"name": name, "fqi_mujoco": own}
+    assert entry.identity == {"name": name, "version": fqi.__version__}
     assert isinstance(entry.make(arm).controller, fqi.Controller)
   lqr = controllers.entry("lqr").make(arm).controller
   assert (lqr.q_scale, lqr.r_scale) == (10.0, 0.1)

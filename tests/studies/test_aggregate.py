@@ -25,6 +25,7 @@ def _row(entry, problem, scores):
   return {"controller": entry, "problem": problem, "normalised": list(scores)}
 
 
+@pytest.mark.slow  # Among the slowest of the fast loop's: the whole suite runs it.
 def test_a_dominating_entry_improves_with_probability_one():
   rng = np.random.default_rng(0)
   rows = []
@@ -59,6 +60,7 @@ def test_a_task_with_another_run_count_is_left_out_and_named():
   assert section["left_out"] == [{"task": "arm/s", "why": "5 runs, not 3"}]
 
 
+@pytest.mark.slow  # Among the slowest of the fast loop's: the whole suite runs it.
 def test_the_benchmark_writes_its_aggregate(tmp_path):
   payload = benchmark.run(
     tmp_path / "b", controllers=["lqr", "mpc[samples=4,horizon_s=0.2]"], problems=[_BALANCE],

@@ -55,6 +55,7 @@ def test_a_setting_reaches_the_planner_and_the_row(tmp_path):
   assert row["online_steps_per_control_step"] == 4 * 10 * 5  # K x H x substeps.
 
 
+@pytest.mark.slow  # Among the slowest of the fast loop's: the whole suite runs it.
 def test_budgets_score_each_planner_at_each_budget(tmp_path):
   payload = benchmark.run(
     tmp_path / "b", controllers=["lqr", "mpc[horizon_s=0.5]", "ilqg[horizon_s=0.25]"],
@@ -91,6 +92,7 @@ def test_a_budget_that_holds_no_plan_is_not_run_and_says_why(tmp_path):
   assert "Not run, their budget holds no plan" in (tmp_path / "b" / "benchmark.md").read_text()
 
 
+@pytest.mark.slow  # Among the slowest of the fast loop's: the whole suite runs it.
 def test_the_real_time_mode_reports_its_factor_and_the_machine(tmp_path):
   result = run(
     "benchmark", "--out", str(tmp_path / "b"), "--controllers", "lqr,mpc[samples=4]",

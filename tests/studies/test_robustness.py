@@ -235,6 +235,7 @@ def test_the_same_seed_gives_the_same_run_and_another_seed_another():
     assert not np.array_equal(runs[0].states, runs[2].states)
 
 
+@pytest.mark.slow  # Among the slowest of the fast loop's: the whole suite runs it.
 def test_a_perturbed_plant_never_reaches_the_controllers_model():
   lqr, mpc = _prepared("lqr", _ARM), _prepared("mpc", _ARM)
   gain = lqr.controller._gain.copy()
@@ -283,7 +284,7 @@ def test_the_command_writes_scores_runs_and_plots(tmp_path):
   # Nominal 5 starts, then 3 values x 5 starts per criterion, per controller.
   assert len(runs) == 2 * (5 + 2 * 3 * 5)
   keys = {"controller", "problem", "criterion", "parameter", "value", "start", "seed",
-          "success", "return"}  # fmt: skip
+          "success", "return", "clipped_steps", "control_steps"}  # fmt: skip
   assert all(set(r) == keys for r in runs)
   lqr = [r for r in runs if r["controller"] == "lqr" and r["criterion"] == "delay"]
   assert sorted({r["value"] for r in lqr}) == [0.0, 10.0, 20.0]

@@ -55,10 +55,9 @@ if TYPE_CHECKING:  # What the lazy names below are, for type checkers and editor
   from fqi_mujoco.studies.scoring import score
   from fqi_mujoco.tasks import load as load_task
 
-try:
-  __version__ = importlib.metadata.version("fqi-mujoco")  # The one home: pyproject.toml.
-except importlib.metadata.PackageNotFoundError:  # Imported from a tree that is not installed.
-  __version__ = "0+unknown"
+from fqi_mujoco.storage.provenance import project_version  # noqa: E402  # Light: metadata.
+
+__version__ = project_version()  # The one home: pyproject.toml.
 
 # name -> the module that defines it.
 _FACE = {

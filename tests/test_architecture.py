@@ -29,6 +29,7 @@ _RANKS = {
   "controllers": 6,  # The learned entry trains through the Gymnasium environments.
   "studies": 7,
   "cli": 8,
+  "face": 9,  # fqi_mujoco/__init__.py: imports every part (lazily); none imports it.
 }
 _SOURCES = {
   **{part: _PACKAGE / part for part in _RANKS if (_PACKAGE / part).is_dir()},
@@ -60,7 +61,9 @@ def _part_of(module: str) -> str | None:
   names = module.split(".")
   if names[0] != "fqi_mujoco":
     return None
-  if len(names) == 1 or names[1] == "errors":
+  if len(names) == 1:
+    return "face"  # `from fqi_mujoco import X` of a name that is not a module of ours.
+  if names[1] == "errors":
     return "errors"
   return names[1] if names[1] in _RANKS else None
 
@@ -103,6 +106,17 @@ def test_every_source_folder_is_ranked():
   parts = {p.name for p in _PACKAGE.iterdir() if p.is_dir() and p.name != "__pycache__"}
   assert parts == set(_SOURCES) - {"tasks", "models"}
   assert parts <= set(_RANKS)
+
+
+def test_no_part_imports_the_face(tmp_path, monkeypatch):
+  # The face is above every part: a module that imported a name from it would close a
+  # circle through the lazy face (this check can fail: a module of the test's own).
+  assert [why for part, target, why in _edges() if target == "face"] == []
+  bad = tmp_path / "controllers"
+  bad.mkdir()
+  (bad / "oops.py").write_text("from fqi_mujoco import __version__\n")
+  monkeypatch.setitem(_SOURCES, "controllers", bad)
+  assert any("oops.py imports fqi_mujoco" in why for _, t, why in _edges() if t == "face")
 
 
 def test_imports_point_down_only():

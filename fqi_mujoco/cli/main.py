@@ -20,11 +20,11 @@ import pathlib
 import re
 import sys
 
-from fqi_mujoco import __version__
 from fqi_mujoco.cli import startup
 from fqi_mujoco.cli.reporter import Reporter
 from fqi_mujoco.cli.subcommands import SUBCOMMANDS, subcommand
 from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.storage.provenance import project_version
 
 __all__ = ["main", "build_parser"]
 
@@ -37,7 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     prog="fqi-mujoco",
     description="Fuzzy Q-iteration (Busoniu et al., 2007) on MuJoCo.",
   )
-  parser.add_argument("--version", action="version", version=f"fqi-mujoco {__version__}")
+  parser.add_argument("--version", action="version", version=f"fqi-mujoco {project_version()}")
   sub = parser.add_subparsers(
     dest="command", required=True, metavar="COMMAND", parser_class=options.Parser
   )

@@ -34,6 +34,7 @@ from typing import Any
 from fqi_mujoco.controllers import code_identity, contract
 from fqi_mujoco.controllers.interface import EntryOptions
 from fqi_mujoco.errors import EntryError, ValidationError
+from fqi_mujoco.storage import provenance
 
 __all__ = [
   "Entry",
@@ -213,9 +214,7 @@ def _registered_entry(name: str, point: importlib.metadata.EntryPoint) -> Entry:
     raise contract.raised(name, f"importing {point.value}", e) from None
   identity: dict[str, Any] = {"name": name}
   if own:
-    from fqi_mujoco import __version__  # noqa: PLC0415  # The package's face: lazy.
-
-    identity["version"] = __version__
+    identity["version"] = provenance.project_version()
   else:
     identity["distribution"] = _distribution(point)
     identity["source"] = code_identity.user_sources(point.module)

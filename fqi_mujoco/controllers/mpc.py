@@ -3,8 +3,9 @@
 Howell, Gileadi, Tunyasuvunakool, Zakka, Erez, Tassa, "Predictive Sampling: Real-time
 Behaviour Synthesis with MuJoCo" (2022), the simplest planner of MuJoCo MPC
 (`algorithm/predictive_sampling.py`), with MPPI's weighting as a setting. Its settings
-per problem are the problem's preset for `mpc`, chosen by the sweep on the tuning seeds
-(`studies/tuning.py`); any can be given on the command line, `mpc[horizon_s=2,noise=0.25]`.
+per problem are the problem's preset for `mpc`, chosen by the planners' sweep on the tuning
+seeds (`studies/planner_tuning.py`); any can be given on the command line,
+`mpc[horizon_s=2,noise=0.25]`.
 """
 
 from typing import Any

@@ -3,7 +3,7 @@
 LQR needs the equilibrium to regulate to, which of the state's entries are angles (their
 error wraps around the circle), and its weights; a sampling planner needs a cost to rank
 rollouts by. Both are the baselines' own choices, documented here and chosen by the
-tuning sweep in the README, never the task's reward read from the plant: every entry is
+tuning sweeps (the site's tuning page), never the task's reward read from the plant: every entry is
 scored by the task's own reward. Keyed by the MJCF model's name, so an entry finds its
 task's spec from the model it copies in `prepare`.
 """

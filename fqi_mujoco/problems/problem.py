@@ -57,7 +57,7 @@ class Problem:
     action_repeat: the model's control period, in the environment's control steps.
     gamma: discount of the model (per model period).
     algorithm, eps, max_iterations: the solver and its stop rule.
-    task_kwargs: passed to the task (as a tuple of pairs, so the problem stays hashable).
+    task_kwargs: passed to the task, as (name, value) pairs.
     target: the mean return over 10 episodes the defaults are meant to reach.
     budget_s: the time the defaults should build and solve in on 2 cores.
     success: what a successful run is (`success.Success`), written before any result:

@@ -19,6 +19,14 @@ __all__: list[str] = []  # Internal to the package: its public face is fqi_mujoc
 _PACKAGES = ("fqi-mujoco", "mujoco", "dm-control", "numpy", "numba", "scipy")
 
 
+def project_version() -> str:
+  """This project's version, from its installed metadata (its one home: pyproject.toml)."""
+  try:
+    return importlib.metadata.version("fqi-mujoco")
+  except importlib.metadata.PackageNotFoundError:  # Imported from a tree not installed.
+    return "0+unknown"
+
+
 def versions() -> dict[str, str]:
   """The Python version and the installed versions of the packages a result depends on."""
   out = {"python": platform.python_version()}

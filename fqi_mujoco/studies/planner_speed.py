@@ -8,7 +8,6 @@ one run, side by side.
 """
 
 import os
-import time
 from typing import Any
 
 import mujoco
@@ -19,20 +18,11 @@ from fqi_mujoco.algorithm import state
 from fqi_mujoco.controllers.interface import own_model
 from fqi_mujoco.controllers.mpc import SamplingMPC
 from fqi_mujoco.problems import registry
+from fqi_mujoco.studies.timing import median_seconds
 
 __all__ = ["planner_section"]
 
 TARGET_OVERHEAD_MAX = 1.2  # A plan within 20% of its raw roll-outs.
-
-
-def _median(fn: Any, repeats: int) -> float:
-  fn()  # Warm: the first call builds the thread pool's work.
-  times = []
-  for _ in range(repeats):
-    start = time.perf_counter()
-    fn()
-    times.append(time.perf_counter() - start)
-  return float(np.median(times))
 
 
 def planner_section(quick: bool, log: Any) -> dict[str, Any]:
@@ -46,7 +36,7 @@ def planner_section(quick: bool, log: Any) -> dict[str, Any]:
   controller = SamplingMPC(samples=samples, horizon_s=horizon_s, noise=0.1, goal=problem.goal)
   prepared = controller.prepare(env)
   planner = controller._planner
-  plan_s = _median(lambda: planner.plan(x), repeats)
+  plan_s = median_seconds(lambda: planner.plan(x), repeats, warm=True)
   model, _ = own_model(env)
   threads = len(os.sched_getaffinity(0))
   datas = [mujoco.MjData(model) for _ in range(threads)]
@@ -56,12 +46,13 @@ def planner_section(quick: bool, log: Any) -> dict[str, Any]:
   out = np.empty((samples, nstep, initial.shape[1]))
   sensors = np.empty((samples, nstep, model.nsensordata))
   with rollout.Rollout(nthread=threads) as pool:
-    raw_s = _median(
+    raw_s = median_seconds(
       lambda: pool.rollout(
         [model] * samples, datas, initial, controls, nstep=nstep, skip_checks=True,
         state=out, sensordata=sensors,
       ),
       repeats,
+      warm=True,
     )  # fmt: skip
   controller._planner.close()
   return {

@@ -29,6 +29,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import paper_setup
 from fqi_mujoco.storage import provenance
 from fqi_mujoco.studies import planner_speed
+from fqi_mujoco.studies.timing import median_seconds
 
 __all__ = ["run"]
 
@@ -49,15 +50,6 @@ _DEFAULT_SIZES = "paper,20:11,28:15,36:27"  # 7056 up to 944,784 sets.
 _QUICK_SIZES = "6:3,8:5"
 _QUICK_ANGLES = "-180,-90,-5,0,5,90"  # 6 x 6 x 3 x 3 = 324 sets.
 _QUICK_VELOCITIES = "-360,0,360"
-
-
-def _median(fn: Callable[[], object], repeats: int) -> float:
-  times = []
-  for _ in range(repeats):
-    start = time.perf_counter()
-    fn()
-    times.append(time.perf_counter() - start)
-  return float(np.median(times))
 
 
 def _child(args: list[str]) -> tuple[float, float, str]:
@@ -111,7 +103,7 @@ def _step_cost(env: control.Environment, n: int) -> float:
   data = mujoco.MjData(model)
   data.qvel[:] = 1.0
   mujoco.mj_step(model, data, 1000)
-  return _median(lambda: mujoco.mj_step(model, data, n), 3) / n
+  return median_seconds(lambda: mujoco.mj_step(model, data, n), 3) / n
 
 
 def _build_section(
@@ -120,11 +112,11 @@ def _build_section(
   log(f"model building: {partition.n_sets} sets x {len(acts)} actions")
   n_threads = len(os.sched_getaffinity(0))
   model = builder.build_model(env, partition, acts)  # Warm-up.
-  build = _median(lambda: builder.build_model(env, partition, acts), repeats)
+  build = median_seconds(lambda: builder.build_model(env, partition, acts), repeats)
   substeps = durations.n_substeps(env)
   step = _step_cost(env, 200_000 if repeats > 1 else 20_000)
   floor = model.n_transitions * substeps * step / n_threads
-  loop = _median(lambda: _python_loop(env, partition, acts), 1)
+  loop = median_seconds(lambda: _python_loop(env, partition, acts), 1)
   return {
     "transitions": model.n_transitions,
     "substeps": substeps,
@@ -154,9 +146,9 @@ def _sweep_section(model: fuzzy_model.FuzzyModel, repeats: int, log: Log) -> dic
   if not np.allclose(scipy_out, compiled_out, rtol=0, atol=1e-12):
     raise RuntimeError("the scipy baseline does not compute the parallel sweep")
   work = theta.copy()
-  scipy_s = _median(lambda: (r + gamma * (f @ theta).max(axis=1)).reshape(n, m), repeats)
-  serial_s = _median(lambda: serial(work, *args), repeats)
-  parallel_s = _median(lambda: parallel(theta, compiled_out, *args), repeats)
+  scipy_s = median_seconds(lambda: (r + gamma * (f @ theta).max(axis=1)).reshape(n, m), repeats)
+  serial_s = median_seconds(lambda: serial(work, *args), repeats)
+  parallel_s = median_seconds(lambda: parallel(theta, compiled_out, *args), repeats)
   return {
     "scipy_ms": scipy_s * 1e3,
     "serial_ms": serial_s * 1e3,
@@ -202,16 +194,16 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   theta = np.zeros((model.n_sets, model.n_actions))
   args = (model.rewards, paper_setup.GAMMA, model.indptr, model.indices, model.degrees)
   out = np.empty_like(theta)
-  parallel_s = _median(lambda: parallel(theta, out, *args), 3)
+  parallel_s = median_seconds(lambda: parallel(theta, out, *args), 3)
   result = q_iteration.serial_q_iteration(model, gamma=paper_setup.GAMMA, eps=eps)
   # The same transitions in the factored layout, its sweeps timed beside the CSR ones (a
   # median of 3 sweeps from zero each, one after the other, in this process).
-  csr_serial = _median(lambda: serial(np.zeros_like(theta), *args), 3)
+  csr_serial = median_seconds(lambda: serial(np.zeros_like(theta), *args), 3)
   compact = fuzzy_model.factored(model)
   serial_f, parallel_f = sweeps.kernels(len(acts), "factored", partition.ndim)
   args_f = (model.rewards, paper_setup.GAMMA, *compact.sweep_arrays())
-  factored_serial = _median(lambda: serial_f(np.zeros_like(theta), *args_f), 3)
-  factored_parallel = _median(lambda: parallel_f(theta, out, *args_f), 3)
+  factored_serial = median_seconds(lambda: serial_f(np.zeros_like(theta), *args_f), 3)
+  factored_parallel = median_seconds(lambda: parallel_f(theta, out, *args_f), 3)
   return {
     "size": size,
     "sets": model.n_sets,
@@ -265,7 +257,9 @@ def _suite_build_section(quick: bool, log: Log) -> dict[str, Any]:
   threads = len(os.sched_getaffinity(0))
   datas = [mujoco.MjData(model) for _ in range(threads)]
   with rollout.Rollout(nthread=threads) as pool:
-    rollout_s = _median(lambda: pool.rollout(model, datas, initial, controls, nstep=nstep), 1)
+    rollout_s = median_seconds(
+      lambda: pool.rollout(model, datas, initial, controls, nstep=nstep), 1
+    )
   rewards = suite_rewards.batch_rewards(problem.domain, problem.task, env)
 
   def build(batch: bool) -> None:
@@ -279,8 +273,8 @@ def _suite_build_section(quick: bool, log: Log) -> dict[str, Any]:
         rewards=rewards if batch else None,
       )
 
-  batch_s = _median(lambda: build(True), 1)
-  generic_s = _median(lambda: build(False), 1)
+  batch_s = median_seconds(lambda: build(True), 1)
+  generic_s = median_seconds(lambda: build(False), 1)
   return {
     "problem": problem.name,
     "transitions": n,
@@ -307,7 +301,7 @@ def _render_section(frames: int, width: int, height: int, log: Log) -> dict[str,
         renderer.render()
 
     render_all()
-    seconds = _median(render_all, 3)
+    seconds = median_seconds(render_all, 3)
   return {
     "backend": os.environ.get("MUJOCO_GL", ""),
     "width": width,

@@ -4,9 +4,10 @@ The benchmark scores on seeds 100 onwards (the arm: x0 and the study's 30 rest s
 the sweeps here use seeds 0..2 (the arm: 5 rest starts off the study's grid, its
 protocol's `tuning_starts`), so no default is chosen on the seeds or starts it is scored
 on.
-Each sweep prints one markdown row per (setting, problem) with the mean return; the README
-shows the tables and the defaults they chose (each entry's class defaults, and SAC's
-`sac.PRESETS` per problem).
+Each sweep prints one markdown row per (setting, problem) with the mean return (and keeps
+them with `--out FILE.json`, which the site's tuning page, docs/results/tuning.md, renders);
+what they chose is each entry's class defaults and, per problem, the presets of its
+registration (`problems/presets.py`: SAC's and the planners').
 
   fqi-mujoco tune lqr
   fqi-mujoco tune mpc   (and cem, ilqg: `planner_tuning`, one setting at a time)

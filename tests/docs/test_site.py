@@ -7,7 +7,6 @@ import json
 import os
 import pathlib
 import re
-import shutil
 import subprocess
 import sys
 
@@ -15,14 +14,10 @@ from PIL import Image
 import pytest
 
 from fqi_mujoco.studies import results_pages
+from support import browser
 
 _ROOT = pathlib.Path(__file__).resolve().parents[2]
 _DATA = _ROOT / "docs" / "results" / "data"
-_CHROMIUM_FLAGS = [  # As root in a closed network: no sandbox, no background connections.
-  "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-  "--allow-file-access-from-files",
-]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -131,22 +126,13 @@ def test_the_readme_links_every_page_of_the_site():
   assert [p for p in pages if f"]({p})" not in readme] == []
 
 
-def _chromium() -> str:
-  path = shutil.which("chromium")
-  if path is None:
-    if os.environ.get("CI"):
-      pytest.fail("Debian's chromium is not installed on this CI machine (.ci/run installs it)")
-    pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
-  return path
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize(
   "page", ["index.html", "results/benchmark/index.html", "results/planners/index.html"]
 )
 def test_a_page_renders_in_chromium_with_its_navigation_tables_and_images(site, page, tmp_path):
   dom = subprocess.run(
-    [_chromium(), *_CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+    [browser.chromium(), *browser.FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
      "--virtual-time-budget=5000", "--dump-dom", (site / page).as_uri()],
     capture_output=True, text=True, timeout=120,
   ).stdout  # fmt: skip

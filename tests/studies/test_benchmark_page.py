@@ -2,40 +2,19 @@
 
 import os
 import re
-import shutil
 import subprocess
 import sys
 
 import pytest
 
+from support import browser
 from support.cli import require_gl
-
-_CHROMIUM_FLAGS = [  # As root in a closed network: no sandbox, no background connections.
-  "--headless",
-  "--no-sandbox",
-  "--disable-gpu",
-  "--disable-quic",
-  "--no-first-run",
-  "--disable-background-networking",
-  "--disable-component-update",
-  "--disable-sync",
-  "--allow-file-access-from-files",
-]
-
-
-def _chromium() -> str:
-  path = shutil.which("chromium")
-  if path is None:
-    if os.environ.get("CI"):
-      pytest.fail("Debian's chromium is not installed on this CI machine (.ci/run installs it)")
-    pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
-  return path
 
 
 @pytest.mark.slow
 def test_index_page_shows_every_row_and_loads_every_video(tmp_path):
   require_gl()
-  chromium = _chromium()
+  chromium = browser.chromium()
   out = tmp_path / "board"
   result = subprocess.run(
     [
@@ -49,7 +28,7 @@ def test_index_page_shows_every_row_and_loads_every_video(tmp_path):
   assert result.returncode == 0, result.stderr
   page = subprocess.run(
     [
-      chromium, *_CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+      chromium, *browser.FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
       "--virtual-time-budget=10000", "--dump-dom", (out / "index.html").as_uri(),
     ],
     capture_output=True, text=True, timeout=120,

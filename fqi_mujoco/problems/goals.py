@@ -42,11 +42,17 @@ class Goal:
   description: str
 
 
+def wrap_angle(angle: np.ndarray) -> np.ndarray:
+  """Angles (rad, any shape) wrapped to [-pi, pi): the one way every cost and rule here
+  wraps them."""
+  return (angle + np.pi) % (2 * np.pi) - np.pi
+
+
 def wrapped_error(states: np.ndarray, goal: Goal) -> np.ndarray:
   """(..., D) states - goal, with angle entries wrapped to [-pi, pi)."""
   error = np.asarray(states, dtype=float) - np.asarray(goal.state)
   for i in goal.angles:
-    error[..., i] = (error[..., i] + np.pi) % (2 * np.pi) - np.pi
+    error[..., i] = wrap_angle(error[..., i])
   return error
 
 
@@ -61,7 +67,7 @@ def _quadratic(
   def cost(states: np.ndarray, controls: np.ndarray) -> np.ndarray:
     error = np.asarray(states, dtype=float) - np.asarray(goal_state)
     for i in angles:
-      error[:, i] = (error[:, i] + np.pi) % (2 * np.pi) - np.pi
+      error[:, i] = wrap_angle(error[:, i])
     return (error**2 * w).sum(axis=1) + control_weight * (controls**2).sum(axis=1)
 
   return cost
@@ -116,7 +122,7 @@ def _arm_box_cost(states: np.ndarray, controls: np.ndarray) -> np.ndarray:
   (a / 5 deg)^2 + (a' / 0.1 rad/s)^2 summed over the joints, + 0.001 |u|^2, angles wrapped.
   A cost in the box's own units keeps a planner inside it, where the study's quadratic
   weighs a velocity of 0.1 rad/s (the box's edge) at nothing."""
-  angles = (states[:, :2] + np.pi) % (2 * np.pi) - np.pi
+  angles = wrap_angle(states[:, :2])
   scaled = np.concatenate([angles / np.deg2rad(5.0), states[:, 2:] / 0.1], axis=1)
   return (scaled**2).sum(axis=1) + 0.001 * (controls**2).sum(axis=1)
 

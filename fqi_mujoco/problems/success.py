@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.problems.goals import wrap_angle
 
 __all__ = ["Success"]
 
@@ -133,7 +134,7 @@ class Success:
     bound = np.deg2rad(self.angle_deg)
     if self.kind == "upright":
       return np.cos(pole) >= np.cos(bound)
-    wrapped = (pole + np.pi) % (2 * np.pi) - np.pi
+    wrapped = wrap_angle(pole)
     cart = model.joint(self.cart).id
     low, high = model.jnt_range[cart]
     x = states[:, model.jnt_qposadr[cart]]

@@ -75,6 +75,7 @@ class _Watcher:
     self.warned: _Call | None = None
     self.ended: _Call | None = None
     self.started = False
+    self.handler = False  # Whether the signal's handler is ours (only then is it sent).
     self.main_ident = threading.main_thread().ident
     os.register_at_fork(after_in_child=self._forked)
 
@@ -85,8 +86,11 @@ class _Watcher:
   def start(self) -> None:
     self.started = True
     threading.Thread(target=self._watch, name="fqi-mujoco call watch", daemon=True).start()
-    if threading.get_ident() == self.main_ident:
-      signal.signal(_SIGNAL, self._on_signal)
+
+  def install_handler(self) -> None:
+    """From the main thread only (Python's rule), before its first watched call."""
+    signal.signal(_SIGNAL, self._on_signal)
+    self.handler = True
 
   def _on_signal(self, signum: int, frame: FrameType | None) -> None:
     del signum, frame
@@ -106,7 +110,7 @@ class _Watcher:
         continue
       running = time.monotonic() - call.began
       if call.timeout_s is not None and running > call.timeout_s and call.main:
-        if self.ended is not call:
+        if self.ended is not call and self.handler:
           self.ended = call
           signal.pthread_kill(self.main_ident or 0, _SIGNAL)
       elif running > WARN_AFTER_S and self.warned is not call:
@@ -138,8 +142,10 @@ def begin(name: str, call: str, step: int, timeout_s: float | None) -> None:
   A few hundred nanoseconds: it only fills the watcher's slot."""
   if not _WATCHER.started:
     _WATCHER.start()
-  place = _WATCHER.where[-1] if _WATCHER.where else ""
   on_main = threading.get_ident() == _WATCHER.main_ident
+  if on_main and not _WATCHER.handler:
+    _WATCHER.install_handler()
+  place = _WATCHER.where[-1] if _WATCHER.where else ""
   _WATCHER.current = _Call(time.monotonic(), name, call, step, place, timeout_s, on_main)
 
 

@@ -13,7 +13,7 @@ takes its runs from `runs`, starts each with `begin` and scores it with `score`,
 protocol is written once.
 """
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 import dataclasses
 from typing import Any
 
@@ -23,7 +23,7 @@ from fqi_mujoco.algorithm import closed_loop, state
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["Protocol", "Run", "begin"]
+__all__ = ["Protocol", "Run", "begin", "play"]
 
 Starts = tuple[tuple[float, ...], ...]
 
@@ -134,3 +134,30 @@ def begin(env: Any, protocol: Protocol, run: Run) -> tuple[Any, int | None]:
   state.set_physics_state(env.physics, x0)
   assert protocol.seconds is not None
   return None, closed_loop.check_trajectory_fits(env, protocol.seconds)
+
+
+def play(
+  env: Any,
+  protocol: Protocol,
+  run: Run,
+  act: Callable[[Any], np.ndarray],
+  *,
+  real_time: Any = None,
+) -> closed_loop.Trajectory:
+  """One run of the protocol on env, the one way every study plays one: reset and start it
+  (`begin`), then the control loop (`closed_loop.run_steps`) for the run's steps, its
+  return discounted by the protocol's gamma; `protocol.score` scores the trajectory.
+
+  Args:
+    act: the controller, called with the current TimeStep (None before a fixed start's
+      first step).
+    real_time: None, or the real-time mode's clock (`algorithm.real_time.RealTime`).
+
+  Raises:
+    ValidationError: a start that is not a finite state of env's shape.
+    BadAction: an action the control loop refuses, with its control step.
+  """
+  time_step, steps = begin(env, protocol, run)
+  return closed_loop.run_steps(
+    env, act, time_step=time_step, steps=steps, gamma=protocol.gamma, real_time=real_time
+  )

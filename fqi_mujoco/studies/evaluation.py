@@ -14,11 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.algorithm.policy import PolicyKind
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import environments
-from fqi_mujoco.problems.protocol import Protocol, begin
+from fqi_mujoco.problems.protocol import Protocol, play
 from fqi_mujoco.storage.saved_model import SavedModel
 
 __all__ = ["Evaluation", "PolicyScore", "evaluate"]
@@ -129,8 +128,7 @@ def evaluate(
         saved.domain, saved.task, task_kwargs={**saved.task_kwargs, "random": run.random}
       )
       saved.check_matches(env)
-      time_step, _ = begin(env, _EPISODES, run)
-      trajectory = closed_loop.run_steps(env, policy.bound_to(env), time_step=time_step)
+      trajectory = play(env, _EPISODES, run, policy.bound_to(env))
       returns.append(_EPISODES.score(trajectory))
     scores[kind.value] = PolicyScore.of(kind.value, returns)
   return Evaluation(saved.domain, saved.task, episodes, seed, scores)

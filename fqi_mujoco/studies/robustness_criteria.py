@@ -26,7 +26,7 @@ from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.controllers.contract import Checked
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, model_parameters
-from fqi_mujoco.problems.protocol import Run, begin
+from fqi_mujoco.problems.protocol import Run, play
 from fqi_mujoco.studies import perturbations
 
 __all__ = ["CRITERIA", "values", "Perturbation", "run_one"]
@@ -118,13 +118,6 @@ def run_one(
   plant = perturbation.plant(problem, run)
   env = perturbation.wrap(plant, noise_seed)
   controller.reset()
-  time_step, steps = begin(env, problem.protocol, run)
-  trajectory = closed_loop.run_steps(
-    env,
-    lambda _: controller(env.observed_state()),
-    time_step=time_step,
-    steps=steps,
-    gamma=problem.protocol.gamma,
-  )
+  trajectory = play(env, problem.protocol, run, lambda _: controller(env.observed_state()))
   applied = np.array(env.applied).reshape(trajectory.actions.shape)  # Measured's record.
   return dataclasses.replace(trajectory, actions=applied), plant

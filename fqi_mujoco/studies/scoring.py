@@ -40,7 +40,7 @@ from fqi_mujoco.controllers.contract import Checked, in_context
 from fqi_mujoco.controllers.entries import Entry, as_entry
 from fqi_mujoco.controllers.interface import EntryOptions, Preparation
 from fqi_mujoco.problems import Problem
-from fqi_mujoco.problems.protocol import Run, begin
+from fqi_mujoco.problems.protocol import Run, play
 
 __all__ = ["score", "score_controller", "iqm_interval", "torque_criteria"]
 
@@ -140,11 +140,7 @@ def _runs(
     with in_context(timed.controller.name, f"{problem.name}, {run.label()}"):
       env = problem.run_environment(run)
       timed.controller.reset()
-      time_step, steps = begin(env, protocol, run)
-      sensor = _Sensor(env.physics, timed)
-      trajectory = closed_loop.run_steps(
-        env, sensor, time_step=time_step, steps=steps, gamma=protocol.gamma, real_time=real_time
-      )
+      trajectory = play(env, protocol, run, _Sensor(env.physics, timed), real_time=real_time)
     returns.append(protocol.score(trajectory))
     clipped += trajectory.clipped_steps
     total_steps += len(trajectory.actions)

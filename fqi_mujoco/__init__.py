@@ -14,24 +14,18 @@ and what a user needs to write and score a benchmark entry of their own:
   # make() -> a fqi.Controller, whose prepare(env) returns a fqi.Preparation (or None)
 
 Each name is imported on first use (PEP 562), so `import fqi_mujoco` stays cheap for the
-command line, which needs only a few of them. It also makes `gymnasium.make` know the
-package's ids ("fqi_mujoco/TwoLinkArm-v0", ...; `fqi_mujoco.gymnasium_envs.ids`).
+command line, which needs only a few of them. Importing it changes nothing outside the
+package: no environment variable (the command line chooses its OpenGL backend itself; a
+program of yours on a machine without a display sets MUJOCO_GL=egl, as for dm_control),
+and no import hook. Where Gymnasium is loaded already, as
+`gymnasium.make("fqi_mujoco:fqi_mujoco/TwoLinkArm-v0")` loads it before it imports this
+package, the tasks' Gymnasium ids are registered (`fqi_mujoco.gymnasium_envs`).
 """
 
 import importlib
 import importlib.metadata
-import os
 import sys
 from typing import TYPE_CHECKING, Any
-
-# Headless, with no backend named: EGL, before dm_control or mujoco is first imported.
-# Left alone, dm_control tries GLFW first, which warns without a display (the command line
-# chooses its own backend first: `rendering.gl_backend`).
-_DEFAULTED_GL = (
-  "MUJOCO_GL" not in os.environ and "DISPLAY" not in os.environ and "mujoco" not in sys.modules
-)
-if _DEFAULTED_GL:
-  os.environ["MUJOCO_GL"] = "egl"
 
 if TYPE_CHECKING:  # What the lazy names below are, for type checkers and editors.
   from fqi_mujoco.algorithm.actions import action_grid, bound_levels
@@ -55,7 +49,7 @@ if TYPE_CHECKING:  # What the lazy names below are, for type checkers and editor
   from fqi_mujoco.studies.scoring import score
   from fqi_mujoco.tasks import load as load_task
 
-from fqi_mujoco.storage.provenance import project_version  # noqa: E402  # Light: metadata.
+from fqi_mujoco.storage.provenance import project_version  # Light: metadata.
 
 __version__ = project_version()  # The one home: pyproject.toml.
 
@@ -134,10 +128,5 @@ def __dir__() -> list[str]:
   return sorted([*globals(), *_FACE])
 
 
-def _install_gymnasium_ids() -> None:
-  from fqi_mujoco.gymnasium_envs import ids  # noqa: PLC0415  # Light: imports no Gymnasium.
-
-  ids.install()
-
-
-_install_gymnasium_ids()
+if "gymnasium" in sys.modules:  # `gymnasium.make("fqi_mujoco:ID")` imports us to register ID.
+  importlib.import_module("fqi_mujoco.gymnasium_envs")

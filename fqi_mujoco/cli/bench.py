@@ -10,7 +10,6 @@ from fqi_mujoco.storage import json_file
 
 MANIFEST = None
 OPTION_NAMES = {"sizes": "--growth"}  # The library's parameters this command names otherwise.
-RENDERS = "always"  # When it renders: "never", "always", unless "no-video", with "video".
 
 
 def add(sub: Any) -> None:

@@ -9,7 +9,6 @@ from fqi_mujoco.cli.reporter import Reporter
 from fqi_mujoco.studies import evaluation
 
 MANIFEST = "benchmark.json"
-RENDERS = "no-video"  # When it renders: "never", "always", unless "no-video", with "video".
 
 
 def add(sub: Any) -> None:

@@ -13,7 +13,6 @@ from fqi_mujoco.studies import evaluation
 from fqi_mujoco.studies.reproduce import Settings
 
 MANIFEST = None
-RENDERS = "video"  # When it renders: "never", "always", unless "no-video", with "video".
 
 
 def add(sub: Any) -> None:

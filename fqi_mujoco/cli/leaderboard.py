@@ -10,7 +10,6 @@ from fqi_mujoco.studies import evaluation
 from fqi_mujoco.studies import leaderboard as leaderboard_lib
 
 MANIFEST = "leaderboard.json"
-RENDERS = "no-video"  # When it renders: "never", "always", unless "no-video", with "video".
 
 
 def add(sub: Any) -> None:

@@ -2,7 +2,8 @@
 benchmark | robustness | tune | specs | bench`.
 
 Each subcommand is one module of this package (`SUBCOMMANDS`): its options (`add`), its run
-(`run`), when it renders (`RENDERS`) and the manifest of the folder it writes (`MANIFEST`).
+(`run`) and the manifest of the folder it writes (`MANIFEST`); when it renders is data
+beside that list (`subcommands.RENDERS`), read before anything imports MuJoCo.
 Their option defaults and choices come from the layers below (their settings dataclasses,
 enums and constants: their one home), and the library's errors name its own parameters,
 which `_as_options` turns into the options typed. No option can be abbreviated, in any
@@ -22,7 +23,7 @@ import sys
 
 from fqi_mujoco.cli import startup
 from fqi_mujoco.cli.reporter import Reporter
-from fqi_mujoco.cli.subcommands import SUBCOMMANDS, subcommand
+from fqi_mujoco.cli.subcommands import SUBCOMMANDS, renders, subcommand
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage.provenance import project_version
 
@@ -46,25 +47,6 @@ def build_parser() -> argparse.ArgumentParser:
   return parser
 
 
-def _renders(command: str, argv: list[str]) -> bool:
-  """Whether the command line asks for rendering, read before parsing: the GL backend must
-  be chosen before the modules that the parser's defaults come from import mujoco (the
-  parser allows no abbreviated options, so the names here are exact). Each subcommand's
-  RENDERS says when; it is read from its source, which imports nothing yet."""
-  if command not in SUBCOMMANDS:
-    return False
-  source = pathlib.Path(__file__).with_name(f"{SUBCOMMANDS[command]}.py").read_text()
-  kind = next(line for line in source.splitlines() if line.startswith("RENDERS = "))
-  kind = kind.split("=", 1)[1].split("#", 1)[0].strip().strip("'\"")
-  video = any(a == "--video" or a.startswith("--video=") for a in argv)
-  return {
-    "always": True,
-    "never": False,
-    "no-video": "--no-video" not in argv,
-    "video": video,
-  }[kind]
-
-
 def _current_directory_importable() -> None:
   """Puts the current directory first on the module path, as `python -m` does, so that
   `--controllers myctl:make` finds myctl.py here; and on PYTHONPATH, for Ray's workers."""
@@ -83,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
   command = next((a for a in argv if not a.startswith("-")), "")
   reporter = Reporter(quiet="--quiet" in argv)
   try:
-    startup.prepare(command=command, rendering=_renders(command, argv), log=reporter.log)
+    startup.prepare(command=command, rendering=renders(command, argv), log=reporter.log)
   except ValidationError as e:
     print(f"fqi-mujoco {command}: error: {e}", file=sys.stderr)
     return 2

@@ -13,7 +13,6 @@ from fqi_mujoco.tasks import two_link_arm
 
 MANIFEST = "results.json"
 OPTION_NAMES = {"angle_cores_deg": "--angle-cores", "velocity_cores_deg": "--velocity-cores"}
-RENDERS = "no-video"  # When it renders: "never", "always", unless "no-video", with "video".
 
 
 def add(sub: Any) -> None:

@@ -19,7 +19,6 @@ from fqi_mujoco.storage import json_file, saved_model
 from fqi_mujoco.studies.reproduce import Settings
 
 MANIFEST = None
-RENDERS = "video"  # When it renders: "never", "always", unless "no-video", with "video".
 
 
 def add(sub: Any) -> None:

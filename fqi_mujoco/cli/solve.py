@@ -13,7 +13,6 @@ from fqi_mujoco.tasks import two_link_arm
 
 MANIFEST = None
 OPTION_NAMES = {"angle_cores_deg": "--angle-cores", "velocity_cores_deg": "--velocity-cores"}
-RENDERS = "never"  # When it renders: "never", "always", unless "no-video", with "video".
 
 
 def add(sub: Any) -> None:

@@ -13,7 +13,6 @@ from fqi_mujoco.problems import paper_setup
 from fqi_mujoco.tasks import two_link_arm
 
 MANIFEST = None
-RENDERS = "never"  # When it renders: "never", "always", unless "no-video", with "video".
 
 
 def add(sub: Any) -> None:

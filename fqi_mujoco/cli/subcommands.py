@@ -1,9 +1,10 @@
 """The subcommands: each one a module of this package, found by its command's name."""
 
+import argparse
 import importlib
 from types import ModuleType
 
-__all__ = ["SUBCOMMANDS", "subcommand"]
+__all__ = ["RENDERS", "SUBCOMMANDS", "renders", "subcommand"]
 
 # command -> its module, in the order `--help` lists them.
 SUBCOMMANDS = {
@@ -19,6 +20,41 @@ SUBCOMMANDS = {
   "specs": "specs",
   "bench": "bench",
 }
+
+
+# command -> when it renders, read before anything imports MuJoCo (which reads MUJOCO_GL
+# once): "always", "never", "no-video" (unless --no-video) or "video" (with --video).
+RENDERS = {
+  "reproduce": "no-video",
+  "solve": "never",
+  "evaluate": "video",
+  "leaderboard": "no-video",
+  "rollout": "video",
+  "study": "never",
+  "benchmark": "no-video",
+  "robustness": "no-video",
+  "tune": "never",
+  "specs": "never",
+  "bench": "always",
+}
+
+
+def renders(command: str, argv: list[str]) -> bool:
+  """Whether `fqi-mujoco COMMAND ARGV` renders: its RENDERS and its --video/--no-video,
+  read by a parser of those two options alone (the full parser's defaults import MuJoCo).
+  No option can be abbreviated, so the names are exact."""
+  if command not in RENDERS:
+    return False
+  flags = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+  flags.add_argument("--video", nargs="?", const=True, default=None)
+  flags.add_argument("--no-video", action="store_true")
+  given, _ = flags.parse_known_args(argv)
+  return {
+    "always": True,
+    "never": False,
+    "no-video": not given.no_video,
+    "video": given.video is not None,
+  }[RENDERS[command]]
 
 
 def subcommand(command: str) -> ModuleType:

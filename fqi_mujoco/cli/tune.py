@@ -8,7 +8,6 @@ from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
 
 MANIFEST = None
-RENDERS = "never"  # When it renders: "never", "always", unless "no-video", with "video".
 
 
 def add(sub: Any) -> None:

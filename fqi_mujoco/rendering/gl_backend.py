@@ -63,8 +63,6 @@ def select(*, rendering: bool, log: Callable[[str], object] = print) -> str:
       user's backend, or else both EGL and OSMesa, cannot make a context.
   """
   chosen = os.environ.get("MUJOCO_GL", "")
-  if getattr(sys.modules.get("fqi_mujoco"), "_DEFAULTED_GL", False) and chosen == "egl":
-    chosen = ""  # The package's own headless default, not the user's choice: choose here.
   if chosen and chosen.lower() not in (*BACKENDS, "disable"):
     raise NoGLBackendError(
       f"MUJOCO_GL={chosen!r} is not an OpenGL backend MuJoCo knows; "

@@ -293,7 +293,7 @@ def test_an_installed_packages_problem_is_known_to_every_command(tmp_path):
   _install(site, "hard_tasks", "fqi_mujoco.problems", "hard = hard_tasks:problem", _HARD_POINT_MASS)
   listed = _child(
     site,
-    code="import fqi_mujoco, gymnasium\nfrom fqi_mujoco import problems\n"
+    code="import gymnasium, fqi_mujoco.gymnasium_envs\nfrom fqi_mujoco import problems\n"
     "print(problems.names()[-1], 'fqi_mujoco/PointMassHard-v0' in gymnasium.envs.registry)",
   )
   assert listed.stdout.split() == ["point_mass/hard", "True"], listed.stderr

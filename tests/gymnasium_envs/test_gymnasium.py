@@ -22,20 +22,23 @@ def _gymnasium():
   return gymnasium
 
 
-def test_import_fqi_mujoco_registers_the_ids_without_importing_gymnasium():
+def test_import_fqi_mujoco_changes_nothing_outside_the_package():
+  # No environment variable, no import hook, no Gymnasium; the ids once asked for.
   code = (
-    "import sys, fqi_mujoco\n"
-    "print('gymnasium' in sys.modules)\n"
-    "import gymnasium\n"
+    "import os, sys\n"
+    "environ, hooks = dict(os.environ), list(sys.meta_path)\n"
+    "import fqi_mujoco\n"
+    "print(dict(os.environ) == environ, sys.meta_path == hooks, 'gymnasium' in sys.modules)\n"
+    "import gymnasium, fqi_mujoco.gymnasium_envs\n"
     "print(sorted(i for i in gymnasium.envs.registry if i.startswith('fqi_mujoco/')))\n"
-    "print(type(gymnasium.__loader__).__name__, type(gymnasium.__spec__.loader).__name__)\n"
   )
   _gymnasium()
-  result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+  env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+  result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+  assert result.returncode == 0, result.stderr
   lines = result.stdout.strip().splitlines()
-  assert lines[0] == "False"  # The command line never pays for Gymnasium.
+  assert lines[0] == "True True False"
   assert lines[1] == str(sorted(gymnasium_ids.ids()))
-  assert "_RegisteringLoader" not in lines[2]  # Gymnasium keeps its own loader.
 
 
 @pytest.mark.parametrize("env_id", sorted(gymnasium_ids.ids()))
@@ -43,7 +46,7 @@ def test_every_id_passes_gymnasiums_checker(env_id):
   gymnasium = _gymnasium()
   from gymnasium.utils.env_checker import check_env
 
-  import fqi_mujoco  # noqa: F401  # Registers the ids.
+  import fqi_mujoco.gymnasium_envs  # noqa: F401  # Registers the ids.
 
   env = gymnasium.make(env_id)
   check_env(env.unwrapped, skip_render_check=True)
@@ -61,7 +64,7 @@ def test_every_id_passes_gymnasiums_checker(env_id):
 def test_rgb_array_renders_off_screen():
   require_gl()
   gymnasium = _gymnasium()
-  import fqi_mujoco  # noqa: F401
+  import fqi_mujoco.gymnasium_envs  # noqa: F401
 
   env = gymnasium.make("fqi_mujoco/TwoLinkArm-v0", render_mode="rgb_array")
   env.reset(seed=0)
@@ -74,7 +77,7 @@ def test_rgb_array_renders_off_screen():
 @pytest.mark.parametrize("env_id", ["fqi_mujoco/TwoLinkArm-v0", "fqi_mujoco/CartpoleBalance-v0"])
 def test_actions_are_checked_as_the_benchmark_checks_them(env_id):
   gymnasium = _gymnasium()
-  import fqi_mujoco  # noqa: F401
+  import fqi_mujoco.gymnasium_envs  # noqa: F401
 
   env = gymnasium.make(env_id).unwrapped
   env.reset(seed=0)
@@ -94,7 +97,7 @@ def test_actions_are_checked_as_the_benchmark_checks_them(env_id):
 
 def test_step_after_the_episode_ended_is_a_clear_error():
   gymnasium = _gymnasium()
-  import fqi_mujoco  # noqa: F401
+  import fqi_mujoco.gymnasium_envs  # noqa: F401
 
   env = gymnasium.make("fqi_mujoco/CartpoleBalance-v0").unwrapped
   with pytest.raises(ValueError, match=r"call reset\(\) first"):
@@ -109,10 +112,12 @@ def test_step_after_the_episode_ended_is_a_clear_error():
   env.step(np.zeros(1))  # A reset starts a new one.
 
 
-def test_making_an_env_headless_prints_no_glfw_warning():
+def test_making_an_env_headless_as_documented_prints_no_glfw_warning():
+  # The environments page: on a machine without a display, MUJOCO_GL=egl, as for dm_control.
   _gymnasium()
-  code = "import gymnasium, fqi_mujoco; gymnasium.make('fqi_mujoco/TwoLinkArm-v0').reset(seed=0)"
-  env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+  code = "import gymnasium; gymnasium.make('fqi_mujoco:fqi_mujoco/TwoLinkArm-v0').reset(seed=0)"
+  env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+  env["MUJOCO_GL"] = "egl"
   result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
   assert result.returncode == 0, result.stderr
   assert "GLFW" not in result.stderr, result.stderr
@@ -145,7 +150,7 @@ def test_the_module_colon_id_form_needs_no_import_of_ours():
 def test_an_out_of_range_action_is_refused_and_clip_action_clips_it():
   # The one documented behaviour: refused by the environment, clipped by ClipAction.
   gymnasium = _gymnasium()
-  import fqi_mujoco  # noqa: F401
+  import fqi_mujoco.gymnasium_envs  # noqa: F401
 
   env = gymnasium.make("fqi_mujoco/CartpoleBalance-v0")
   env.reset(seed=0)

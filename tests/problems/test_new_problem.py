@@ -58,7 +58,7 @@ def test_a_registered_task_gets_a_gymnasium_id(registered):
   import gymnasium  # The gym extra, which the README's test command installs.
   from gymnasium.utils.env_checker import check_env
 
-  import fqi_mujoco  # noqa: F401  # Registers the ids, and any registered later.
+  import fqi_mujoco.gymnasium_envs  # noqa: F401  # Registers the ids, and any registered later.
 
   env = gymnasium.make(_GYM_ID)
   check_env(env.unwrapped, skip_render_check=True)

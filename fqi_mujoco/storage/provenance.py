@@ -78,6 +78,12 @@ def own_source() -> str:
   return digest.hexdigest()
 
 
+@functools.cache
+def _code() -> tuple[tuple[str, str], ...]:
+  return (*versions().items(), ("fqi_mujoco_source", own_source()))
+
+
 def code() -> dict[str, str]:
-  """What computed a result besides its settings: `versions()` and this project's source."""
-  return {**versions(), "fqi_mujoco_source": own_source()}
+  """What computed a result besides its settings: `versions()` and this project's source
+  (read once a process: a cell's check asks for it at every cell)."""
+  return dict(_code())

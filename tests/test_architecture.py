@@ -211,28 +211,26 @@ def test_solver_and_files_know_no_domain(module):
   assert edges == []
 
 
+def _heavy_loaded(setup: str, heavy: list[str]) -> list[str]:
+  """Which of the heavy modules a fresh interpreter holds after running `setup`."""
+  code = f"import sys\n{setup}\nprint(sorted(m for m in {heavy!r} if m in sys.modules))\n"
+  result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+  return ast.literal_eval(result.stdout.strip())
+
+
 def test_lazy_imports_are_lazy():
   # The command line's start-up imports no renderer, plotting, scipy or suite domain: each
   # is imported where it is used (filming, figures, the bench, a suite task).
-  code = (
-    "import sys, fqi_mujoco.cli.subcommands as m, fqi_mujoco.tasks\n"
-    "[m.subcommand(c) for c in m.SUBCOMMANDS]\n"
-    "heavy = ['mediapy', 'matplotlib', 'scipy', 'dm_control.suite', 'ray']\n"
-    "print(sorted(m for m in heavy if m in sys.modules))\n"
+  setup = (
+    "import fqi_mujoco.cli.subcommands as m, fqi_mujoco.tasks\n"
+    "[m.subcommand(c) for c in m.SUBCOMMANDS]"
   )
-  result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-  assert result.stdout.strip() == "[]"
+  heavy = ["mediapy", "matplotlib", "scipy", "dm_control.suite", "ray"]
+  assert _heavy_loaded(setup, heavy) == []
 
 
 def test_the_parser_imports_no_statistics():
   # Building every subcommand's parser (what `reproduce`, `--help` and `--version` do)
   # imports no statistics: scipy.stats alone took about a second of each command's start.
-  code = (
-    "import sys\n"
-    "from fqi_mujoco.cli import main\n"
-    "main.build_parser()\n"
-    "heavy = ['scipy.stats', 'rliable', 'pandas', 'matplotlib']\n"
-    "print(sorted(m for m in heavy if m in sys.modules))\n"
-  )
-  result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-  assert result.stdout.strip() == "[]"
+  setup = "from fqi_mujoco.cli import main\nmain.build_parser()"
+  assert _heavy_loaded(setup, ["scipy.stats", "rliable", "pandas", "matplotlib"]) == []

@@ -6,7 +6,7 @@ for a domain that needs none of them. This base class keeps the contract a suite
 randomness only through `self.random` (a seed, a RandomState or None), actions set as the
 actuators' controls, `initialize_episode` ending in `after_step` (so a subclass calls
 `super().initialize_episode(physics)` last), and a boolean `visualize_reward`.
-`tests/test_suite_invariants.py` checks the arm's task against the suite's own invariants.
+`tests/problems/test_suite_invariants.py` checks the arm's task against the suite's own invariants.
 """
 
 from typing import Any

@@ -4,8 +4,9 @@ The dynamics are linearised by central differences of whole control periods (the
 steps one control step runs), on a model the caller owns. MuJoCo's own `mjd_transitionFD`
 refuses the RK4 integrator that cartpole, acrobot and the arm use (MuJoCo 4.0.1), and
 differences of full periods are what the controller acts on anyway. The gain comes from
-`scipy.linalg.solve_discrete_are`; `tests/test_lqr.py` checks it against the Riccati
-recursion iterated to its fixed point and against a closed-form scalar case.
+`scipy.linalg.solve_discrete_are`; `tests/controllers/test_controllers.py` checks it
+against the Riccati recursion iterated to its fixed point and against a closed-form scalar
+case.
 """
 
 from typing import Any

@@ -4,10 +4,10 @@ Without them, the model builder calls each task's get_reward once per transition
 costs several times the physics. Each function here computes the same reward for a batch:
 the position-dependent quantities come from MuJoCo itself (`algorithm.kinematics`), and the
 formula is the task's, written for arrays with dm_control's own `rewards.tolerance`.
-`tests/test_suite_problems.py` asserts them bit-equal to get_reward after `env.step`.
+`tests/problems/test_suite_problems.py` asserts them bit-equal to get_reward after `env.step`.
 
 dm_control keeps the tasks' constants private (`pendulum._COSINE_BOUND`, cartpole's
-`_CART_RANGE`), so they are copied here with their source; `tests/test_suite_problems.py`
+`_CART_RANGE`), so they are copied here with their source; `tests/problems/test_suite_problems.py`
 pins each copy to dm_control's value, so a change there fails loudly instead of silently
 giving another reward.
 """

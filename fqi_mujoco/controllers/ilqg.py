@@ -11,8 +11,7 @@ import numpy as np
 from fqi_mujoco.algorithm.ilqg import ILQG
 from fqi_mujoco.algorithm.planning import Cost
 from fqi_mujoco.controllers.interface import EntryOptions
-from fqi_mujoco.controllers.planner_entry import PlannerEntry, made
-from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.controllers.planner_entry import InfeasibleBudget, PlannerEntry, made
 from fqi_mujoco.problems import Problem
 from fqi_mujoco.problems.goals import Goal
 
@@ -57,7 +56,7 @@ class ILQGMPC(PlannerEntry):
       one.close()
       iterations = (self.budget - nominal) // per_iteration
       if iterations < 1:
-        raise ValidationError(
+        raise InfeasibleBudget(
           f"budget {self.budget} is below one iLQG iteration of {per_iteration + nominal} "
           f"physics steps at horizon_s {self.horizon_s:g}; give a larger budget or a "
           f"shorter horizon_s"

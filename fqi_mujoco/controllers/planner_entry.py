@@ -32,7 +32,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, goals, suite_rewards
 from fqi_mujoco.problems.goals import Goal
 
-__all__ = ["PlannerEntry", "made", "rollouts_for_budget"]
+__all__ = ["InfeasibleBudget", "PlannerEntry", "made", "rollouts_for_budget"]
 
 COSTS = ("goal", "reward", "lqr")
 # The tuned LQR's scales of the goal's weights (`controllers.lqr.LQR`'s defaults).
@@ -73,17 +73,23 @@ def reward_cost(problem: Problem) -> Cost:
   return cost
 
 
+class InfeasibleBudget(ValidationError):
+  """A budget of physics steps that holds no plan of the planner's (`benchmark --budgets`
+  lists such an entry as not run, with this message, instead of failing)."""
+
+
 def rollouts_for_budget(budget: int, steps_per_rollout: int, *, least: int = 2) -> int:
   """How many roll-outs of `steps_per_rollout` physics steps a budget holds.
 
   Raises:
-    ValidationError: it holds fewer than `least`.
+    ValidationError: a budget that is not a positive integer.
+    InfeasibleBudget: it holds fewer than `least`.
   """
   if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
     raise ValidationError(f"budget must be a positive integer (physics steps), got {budget!r}")
   count = budget // steps_per_rollout
   if count < least:
-    raise ValidationError(
+    raise InfeasibleBudget(
       f"budget {budget} holds {count} roll-outs of {steps_per_rollout} physics steps; this "
       f"planner needs at least {least} (at least {least * steps_per_rollout} steps), or a "
       f"shorter horizon_s"
@@ -161,6 +167,17 @@ class PlannerEntry:
         "budget": self.budget,
       },
     )
+
+  @property
+  def planner(self) -> Any:
+    """The planner `prepare` made (None before it), for a bench that times it alone."""
+    return self._planner
+
+  def close(self) -> None:
+    """Ends the planner's thread pool, if `prepare` made one (its roll-outs' threads)."""
+    if self._planner is not None:
+      self._planner.close()
+      self._planner = None
 
   def reset(self) -> None:
     if self._planner is not None:

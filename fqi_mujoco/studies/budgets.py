@@ -9,6 +9,7 @@ from collections.abc import Sequence
 
 from fqi_mujoco.controllers import entry as find_entry
 from fqi_mujoco.controllers import split_settings
+from fqi_mujoco.controllers.planner_entry import InfeasibleBudget, PlannerEntry
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem
 
@@ -51,15 +52,12 @@ def infeasible_budgets(
     if "budget" not in dict(split_settings(name)[1]):
       continue
     for problem in problems:
-      made = find_entry(name).make(problem)
+      made = find_entry(name).make(problem).controller
       try:
-        made.controller.prepare(problem.environment())
-      except ValidationError as e:
-        if not str(e).startswith("budget "):
-          raise
+        made.prepare(problem.environment())
+      except InfeasibleBudget as e:
         out.append({"controller": name, "problem": problem.name, "why": str(e)})
       finally:
-        planner = getattr(made.controller, "_planner", None)
-        if planner is not None:
-          planner.close()
+        if isinstance(made, PlannerEntry):
+          made.close()  # Its roll-outs' thread pool; the runs make their own.
   return out

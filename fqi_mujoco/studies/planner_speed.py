@@ -35,7 +35,7 @@ def planner_section(quick: bool, log: Any) -> dict[str, Any]:
   x = state.physics_state(env.physics)
   controller = SamplingMPC(samples=samples, horizon_s=horizon_s, noise=0.1, goal=problem.goal)
   prepared = controller.prepare(env)
-  planner = controller._planner
+  planner = controller.planner
   plan_s = median_seconds(lambda: planner.plan(x), repeats, warm=True)
   model, _ = own_model(env)
   threads = len(os.sched_getaffinity(0))
@@ -54,7 +54,7 @@ def planner_section(quick: bool, log: Any) -> dict[str, Any]:
       repeats,
       warm=True,
     )  # fmt: skip
-  controller._planner.close()
+  controller.close()
   return {
     "problem": problem.name,
     "samples": samples,

@@ -83,9 +83,9 @@ def prepare(*, command: str, rendering: bool, log: Callable[[str], object]) -> N
     warnings.showwarning = _one_line_warning
     from fqi_mujoco.cli import subcommands  # noqa: PLC0415
 
-    for command in subcommands.SUBCOMMANDS:
-      subcommands.subcommand(command)
-    warm_up = _WARM_UPS.get(command)
+    for name in subcommands.SUBCOMMANDS:
+      subcommands.subcommand(name)
+    warm_up = _WARM_UPS.get(command)  # The command's own (the loop above had shadowed it).
     if warm_up is not None:
       # A daemon: a usage error then exits at once instead of waiting for it.
       threading.Thread(target=warm_up, name="fqi-warm-up", daemon=True).start()

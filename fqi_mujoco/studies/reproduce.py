@@ -1,9 +1,9 @@
 """The paper's experiment end to end: model, both solvers, theta*, closed loop, figures, video."""
 
 from collections.abc import Callable
-import concurrent.futures
 import dataclasses
 import pathlib
+import threading
 import time
 from typing import Any
 
@@ -11,7 +11,7 @@ import numpy as np
 
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import actions as actions_lib
-from fqi_mujoco.algorithm import builder, closed_loop, fixed_point, memory, q_iteration
+from fqi_mujoco.algorithm import builder, closed_loop, fixed_point, memory, q_iteration, sweeps
 from fqi_mujoco.algorithm.policy import InterpolatedPolicy
 from fqi_mujoco.problems import paper_setup
 from fqi_mujoco.rendering.video_settings import VideoSettings
@@ -165,6 +165,31 @@ def _checked_setup(settings: Settings) -> tuple[Any, Any, np.ndarray]:
   return env, partition, acts
 
 
+class _Background:
+  """A call on a daemon thread: an interrupted run exits without waiting for it (a pool's
+  worker would be joined at exit, however long its solve has left)."""
+
+  def __init__(self, call: Callable[[], Any]):
+    self._call = call
+    self._value: Any = None
+    self._error: BaseException | None = None
+    self._thread = threading.Thread(target=self._run, name="fqi-parallel", daemon=True)
+    self._thread.start()
+
+  def _run(self) -> None:
+    try:
+      self._value = self._call()
+    except BaseException as e:  # Raised again on the caller's thread, by result().
+      self._error = e
+
+  def result(self) -> Any:
+    """The call's value, once it returns (its exception, raised here)."""
+    self._thread.join()
+    if self._error is not None:
+      raise self._error
+    return self._value
+
+
 def _solve_both(
   model: Any,
   settings: Settings,
@@ -185,23 +210,24 @@ def _solve_both(
   )
   zeros = np.zeros((model.n_sets, model.n_actions))
   steps = {name: convergence.StepRecorder(zeros) for name in ("serial", "parallel")}
-  with concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="fqi-parallel") as pool:
-    pending = pool.submit(
-      q_iteration.parallel_q_iteration,
-      model,
-      callback=_recording(steps["parallel"], "parallel", progress),
-      n_threads=1,
-      **solve,
+  # The kernels' machine code is loaded here, on this thread, before the second starts:
+  # two threads importing numba's modules at once can be left waiting on an import lock
+  # for good when Ctrl-C interrupts one of them mid-import (seen: a run that never ended).
+  sweeps.kernels(model.n_actions, model.layout, model.partition.ndim)
+  parallel_run = _Background(
+    lambda: q_iteration.parallel_q_iteration(
+      model, callback=_recording(steps["parallel"], "parallel", progress), n_threads=1, **solve
     )
-    serial = q_iteration.serial_q_iteration(
-      model, callback=_recording(steps["serial"], "serial", progress), **solve
-    )
-    log(f"serial: {_outcome(serial)}")
-    start = time.perf_counter()
-    star = fixed_point.fixed_point(model, gamma=settings.gamma, theta0=serial.theta)
-    star_seconds = time.perf_counter() - start
-    log(f"theta*: Bellman residual {star.residual:.1e} after {star.sweeps} more serial sweeps")
-    parallel = pending.result()
+  )
+  serial = q_iteration.serial_q_iteration(
+    model, callback=_recording(steps["serial"], "serial", progress), **solve
+  )
+  log(f"serial: {_outcome(serial)}")
+  start = time.perf_counter()
+  star = fixed_point.fixed_point(model, gamma=settings.gamma, theta0=serial.theta)
+  star_seconds = time.perf_counter() - start
+  log(f"theta*: Bellman residual {star.residual:.1e} after {star.sweeps} more serial sweeps")
+  parallel = parallel_run.result()
   log(f"parallel: {_outcome(parallel)}")
   distances = {name: recorder.distances_to(star.theta) for name, recorder in steps.items()}
   return _Solved(serial, parallel, star, star_seconds, distances)

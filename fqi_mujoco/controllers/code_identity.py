@@ -140,10 +140,10 @@ def user_sources(module: str) -> dict[str, str]:
     if name in seen:
       continue
     seen.add(name)
-    path = _origin(name)
-    if path is None or _installed(path) or _is_own(path) or name.split(".")[0] == _OWN_PACKAGE:
-      continue
     top = name.split(".")[0]
+    path = None if top == _OWN_PACKAGE else _origin(name)
+    if path is None or _installed(path) or _is_own(path):
+      continue
     top_path = path if "." not in name else _origin(top)
     modules = {name: path}
     if top_path is not None and top_path.name == "__init__.py":

@@ -33,6 +33,7 @@ from typing import Any
 
 from fqi_mujoco.controllers import code_identity, contract
 from fqi_mujoco.controllers.interface import EntryOptions
+from fqi_mujoco.controllers.maker import Maker
 from fqi_mujoco.errors import EntryError, ValidationError
 from fqi_mujoco.storage import provenance
 
@@ -83,9 +84,14 @@ class Entry:
 
   @property
   def planner(self) -> bool:
-    """Whether it takes a `budget` setting (`make.planner`): scored at each budget by
+    """Whether it takes a `budget` setting (`Maker.planner`): scored at each budget by
     `benchmark --budgets`."""
-    return getattr(self.factory, "planner", False) is True
+    return isinstance(self.factory, Maker) and self.factory.planner
+
+  @property
+  def given(self) -> dict[str, Any]:
+    """The settings given in brackets, by name."""
+    return dict(self.settings)
 
   def make(
     self,
@@ -222,6 +228,10 @@ def _registered_entry(name: str, point: importlib.metadata.EntryPoint) -> Entry:
 
 
 def _learned(factory: Any) -> bool:
+  """A built-in's declared field (`Maker.learned`); a user's function says it by the
+  attribute `make.learned = True` (the contract of `interface`)."""
+  if isinstance(factory, Maker):
+    return factory.learned
   return getattr(factory, "learned", False) is True
 
 
@@ -275,7 +285,7 @@ def split_settings(name: str) -> tuple[str, tuple[tuple[str, Any], ...]]:
       f"controllers: {name!r} is not NAME[key=value,...] (one pair of brackets, at the end)"
     )
   pairs: dict[str, Any] = {}
-  for item in found["settings"].split(","):
+  for item in _top_level_items(found["settings"]):
     key, equals, text = (part.strip() for part in item.partition("="))
     if not equals or not key.isidentifier():
       raise ValidationError(f"controllers: {name!r} has {item!r}, which is not key=value")
@@ -286,6 +296,20 @@ def split_settings(name: str) -> tuple[str, tuple[tuple[str, Any], ...]]:
     except (ValueError, SyntaxError):
       pairs[key] = text  # A bare word: a string (cost=reward).
   return found["base"], tuple(pairs.items())
+
+
+def _top_level_items(text: str) -> list[str]:
+  """The comma-separated items of text, a comma inside parentheses not splitting one:
+  "sizes=(41,41),gamma=0.99" -> ["sizes=(41,41)", "gamma=0.99"]."""
+  items, depth, current = [], 0, ""
+  for char in text:
+    depth += {"(": 1, ")": -1}.get(char, 0)
+    if char == "," and depth == 0:
+      items.append(current)
+      current = ""
+    else:
+      current += char
+  return [*items, current]
 
 
 def split_names(text: str) -> list[str]:
@@ -307,6 +331,10 @@ def _with_settings(base: Entry, name: str, settings: tuple[tuple[str, Any], ...]
   """The entry `base` with settings, refused where its factory cannot take them."""
   if base.no_arguments:
     raise EntryError(f"{name}: {_short(base.name)}() takes no settings")
+  if isinstance(base.factory, Maker):
+    base.factory.check(dict(settings))  # Refused by the settings type, naming its keys.
+    identity = {**base.identity, "name": name, "settings": dict(settings)}
+    return dataclasses.replace(base, name=name, identity=identity, settings=settings)
   try:
     inspect.signature(base.factory).bind(None, None, **dict(settings))
   except TypeError as e:

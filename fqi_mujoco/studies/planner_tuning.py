@@ -43,7 +43,8 @@ _PROBLEMS = [
 ]
 _HORIZONS = [0.5, 1.0, 2.0, 3.0]
 # entry -> (the base setting, the coordinates in the order they are searched, problems).
-SWEEPS: dict[str, tuple[dict[str, Any], list[tuple[str, list[Any]]], list[str]]] = {
+Values = list[Any] | dict[str, list[Any]]
+SWEEPS: dict[str, tuple[dict[str, Any], list[tuple[str, Values]], list[str]]] = {
   "mpc": (
     {"horizon_s": 1.0, "noise": 0.05, "knots": 4, "samples": 32},
     [
@@ -71,18 +72,56 @@ SWEEPS: dict[str, tuple[dict[str, Any], list[tuple[str, list[Any]]], list[str]]]
 }
 
 
+# Fuzzy Q-iteration's partition and model, on acrobot (its weakest task): spacing and actions
+# first, then the discount and the velocity bounds (the registered ones clip 14-16% of the
+# next velocities), the period, and last the grid, which multiplies the compute.
+SWEEPS["fqi"] = (
+  {},
+  [
+    ("spacing", ["even", "packed"]),
+    ("action_levels", [3, 5]),
+    ("gamma", [0.98, 0.99]),
+    (
+      "velocity_bounds",
+      {
+        "acrobot/swingup": [(12.0, 24.0), (16.0, 32.0), (20.0, 40.0)],
+        "cartpole/swingup": [(5.0, 15.0), (7.0, 20.0), (10.0, 25.0)],
+      },
+    ),
+    ("action_repeat", [3, 5, 10]),
+    (
+      "sizes",
+      {
+        "acrobot/swingup": [(31, 31, 21, 21), (41, 41, 27, 27), (51, 51, 33, 33)],
+        "cartpole/swingup": [(11, 31, 11, 21), (15, 41, 15, 27), (21, 51, 21, 33)],
+      },
+    ),
+  ],
+  ["acrobot/swingup", "cartpole/swingup"],
+)
+# fqi solves offline in prepare: one controller, prepared once, is scored on this many
+# seeds from 0 in one call (a planner, which prepares nothing, is made afresh per seed).
+_ONE_PREPARATION = {"fqi": 10}
+
+
 def _name(entry: str, settings: dict[str, Any]) -> str:
   return f"{entry}[{','.join(f'{k}={v!r}' for k, v in settings.items())}]"
 
 
-def _tuning_return(name: str, problem: problems.Problem) -> float:
-  """The mean return of one episode of each tuning seed, or of the tuning starts."""
+def _tuning_return(name: str, problem: problems.Problem) -> tuple[float, dict[str, Any]]:
+  """The mean return of one episode of each tuning seed, or of the tuning starts; and,
+  for an entry prepared once, its minimum, offline seconds and settings' report."""
   found = entries.entry(name)
+  base = entries.split_settings(name)[0]
+  if base in _ONE_PREPARATION and not problem.protocol.fixed:
+    row, _ = scoring.score(found, problem, episodes=_ONE_PREPARATION[base], seed=0, tuning=True)
+    more = {k: row[k] for k in ("min", "offline_s", "offline_transitions", "settings")}
+    return float(np.mean(row["returns"])), more
   returns: list[float] = []
   for seed in [0] if problem.protocol.fixed else TUNING_SEEDS:
     row, _ = scoring.score(found, problem, episodes=1, seed=seed, tuning=True)
     returns += row["returns"]
-  return float(np.mean(returns))
+  return float(np.mean(returns)), {}
 
 
 TIE = 0.02  # On the last coordinate, the smallest value within 2% of the best mean.
@@ -124,19 +163,22 @@ def coordinate_sweep(
   for problem_name in problem_names or names:
     problem = problems.named(problem_name)
     best, tried = dict(base), {}
-    for key, values in coordinates:
+    for key, given in coordinates:
+      # A coordinate's values are one list for every problem, or a list per problem.
+      values = given[problem_name] if isinstance(given, dict) else given
       for value in values:
         settings = {**best, key: value}
         name = _name(entry, settings)
         if name not in tried:
           start = time.perf_counter()
-          tried[name] = _tuning_return(name, problem)
+          tried[name], more = _tuning_return(name, problem)
           rows.append(
             {
               "problem": problem_name,
               "settings": settings,
               "mean": tried[name],
               "seconds": time.perf_counter() - start,
+              **({"more": more} if more else {}),
             }
           )
           log(f"{problem_name} {name}: {tried[name]:.1f} ({rows[-1]['seconds']:.0f} s)")

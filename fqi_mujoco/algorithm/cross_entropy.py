@@ -12,6 +12,8 @@ step on for the next replan; the deviation is kept, so the search narrows where 
 is sure and widens again (up to its floor) where it is not.
 """
 
+import dataclasses
+
 import mujoco
 import numpy as np
 
@@ -20,7 +22,32 @@ from fqi_mujoco.algorithm.planning import Cost
 from fqi_mujoco.algorithm.rollouts import Rollouts
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["CrossEntropyPlanner"]
+__all__ = ["CrossEntropyPlanner", "CrossEntropySettings"]
+
+
+@dataclasses.dataclass(frozen=True)
+class CrossEntropySettings:
+  """The cross-entropy planner's settings, taken by the planner as they are.
+
+  Attributes:
+    samples: K, roll-outs per iteration (the mean plan itself is the first).
+    noise: the deviation a reset starts from, a fraction of each control's range.
+    min_noise: the deviation's floor, a fraction of each control's range.
+    elite_fraction: the fraction of the K roll-outs that are elites (at least 1).
+    knots: the noise spline's knots over the horizon (2 to H).
+    spline: the knots' interpolation, "zero", "linear" or "cubic".
+    iterations: updates of the mean and deviation per control step.
+    seed: the generator's seed (`reset` restarts it).
+  """
+
+  samples: int = 32
+  noise: float = 0.1
+  min_noise: float = 0.01
+  elite_fraction: float = 0.1
+  knots: int = 4
+  spline: str = "linear"
+  iterations: int = 1
+  seed: int = 0
 
 
 class CrossEntropyPlanner:
@@ -31,15 +58,8 @@ class CrossEntropyPlanner:
     cost: the running cost (`planning.Cost`).
     low, high: (nu,) the control bounds.
     n_substeps: physics steps per control step.
-    samples: K, roll-outs per iteration (the mean plan itself is the first).
     horizon: H, control steps per roll-out.
-    noise: the deviation a reset starts from, a fraction of each control's range.
-    min_noise: the deviation's floor, a fraction of each control's range.
-    elite_fraction: the fraction of the K roll-outs that are elites (at least 1).
-    knots: the noise spline's knots over the horizon (2 to H).
-    spline: the knots' interpolation, "zero", "linear" or "cubic".
-    iterations: updates of the mean and deviation per control step.
-    seed: the generator's seed (`reset` restarts it).
+    settings: the rest (`CrossEntropySettings`).
     threads: roll-out threads (default the usable cores).
   """
 
@@ -51,17 +71,13 @@ class CrossEntropyPlanner:
     high: np.ndarray,
     *,
     n_substeps: int,
-    samples: int,
     horizon: int,
-    noise: float,
-    min_noise: float = 0.01,
-    elite_fraction: float = 0.1,
-    knots: int = 4,
-    spline: str = "linear",
-    iterations: int = 1,
-    seed: int = 0,
+    settings: CrossEntropySettings = CrossEntropySettings(),
     threads: int | None = None,
   ):
+    samples, noise, min_noise = settings.samples, settings.noise, settings.min_noise
+    elite_fraction, knots, spline = settings.elite_fraction, settings.knots, settings.spline
+    iterations, seed = settings.iterations, settings.seed
     planning.check_positive(
       samples=samples, horizon=horizon, n_substeps=n_substeps, iterations=iterations
     )

@@ -31,6 +31,8 @@ control is applied in, cost(x_t, u_t, x_t), as DDP writes it, with cost(x_H, 0, 
 the horizon's end.
 """
 
+import dataclasses
+
 import mujoco
 import numpy as np
 
@@ -39,7 +41,7 @@ from fqi_mujoco.algorithm.planning import Cost
 from fqi_mujoco.algorithm.rollouts import Rollouts
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["ILQG", "backward_pass"]
+__all__ = ["ILQG", "ILQGSettings", "backward_pass"]
 
 MU_MIN, MU_MAX, MU_FACTOR = 1e-6, 1e10, 10.0
 
@@ -108,6 +110,21 @@ def convex_part(
   return joint[:, :d, :d], joint[:, d:, d:], joint[:, d:, :d]
 
 
+@dataclasses.dataclass(frozen=True)
+class ILQGSettings:
+  """iLQG's settings, taken by the planner as they are.
+
+  Attributes:
+    iterations: iLQG iterations per replan.
+    replan_every: control steps between replans; the feedback gains act in between.
+    step_sizes: the line search's alphas, all tried at once.
+  """
+
+  iterations: int = 1
+  replan_every: int = 1
+  step_sizes: tuple[float, ...] = (1.0, 0.5, 0.25, 0.1, 0.03, 0.01, 0.001, 0.0)
+
+
 class ILQG:
   """A receding-horizon iLQG planner.
 
@@ -117,9 +134,7 @@ class ILQG:
     low, high: (nu,) the control bounds.
     n_substeps: physics steps per control step.
     horizon: H, control steps.
-    iterations: iLQG iterations per replan.
-    step_sizes: the line search's alphas, all tried at once.
-    replan_every: control steps between replans; the feedback gains act in between.
+    settings: the rest (`ILQGSettings`).
     threads: roll-out threads (default the usable cores).
   """
 
@@ -132,11 +147,11 @@ class ILQG:
     *,
     n_substeps: int,
     horizon: int,
-    iterations: int = 1,
-    step_sizes: tuple[float, ...] = (1.0, 0.5, 0.25, 0.1, 0.03, 0.01, 0.001, 0.0),
-    replan_every: int = 1,
+    settings: ILQGSettings = ILQGSettings(),
     threads: int | None = None,
   ):
+    iterations, replan_every = settings.iterations, settings.replan_every
+    step_sizes = settings.step_sizes
     planning.check_positive(
       horizon=horizon, n_substeps=n_substeps, iterations=iterations, replan_every=replan_every
     )

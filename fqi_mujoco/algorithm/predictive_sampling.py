@@ -13,6 +13,8 @@ replans. The noise's standard deviation is a fraction of each actuator's range, 
 from the planner's own seeded generator, so the same seed plans the same controls.
 """
 
+import dataclasses
+
 import mujoco
 import numpy as np
 
@@ -21,7 +23,31 @@ from fqi_mujoco.algorithm.planning import Cost
 from fqi_mujoco.algorithm.rollouts import Rollouts
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["PredictiveSampler"]
+__all__ = ["PredictiveSampler", "SamplingSettings"]
+
+
+@dataclasses.dataclass(frozen=True)
+class SamplingSettings:
+  """Predictive sampling's settings, taken by the planner as they are.
+
+  Attributes:
+    samples: K, roll-outs per plan (the plan itself is one of them with keep_nominal).
+    noise: the noise's standard deviation, a fraction of each control's range.
+    knots: the noise spline's knots over the horizon (2 to H).
+    spline: the knots' interpolation, "zero", "linear" or "cubic".
+    keep_nominal: whether the plan itself is a candidate (else K noisy variants).
+    temperature: 0 keeps the cheapest candidate; above 0, MPPI's average of the candidates
+      weighted by exp(-(cost - least) / (temperature x (largest - least finite cost))).
+    seed: the generator's seed (`reset` restarts it).
+  """
+
+  samples: int = 32
+  noise: float = 0.05
+  knots: int = 4
+  spline: str = "linear"
+  keep_nominal: bool = True
+  temperature: float = 0.0
+  seed: int = 0
 
 
 class PredictiveSampler:
@@ -32,15 +58,8 @@ class PredictiveSampler:
     cost: the running cost (`planning.Cost`).
     low, high: (nu,) the control bounds.
     n_substeps: physics steps per control step.
-    samples: K, roll-outs per plan (the plan itself is one of them with keep_nominal).
     horizon: H, control steps per roll-out.
-    noise: the noise's standard deviation, a fraction of each control's range.
-    knots: the noise spline's knots over the horizon (2 to H).
-    spline: the knots' interpolation, "zero", "linear" or "cubic".
-    keep_nominal: whether the plan itself is a candidate (else K noisy variants).
-    temperature: 0 keeps the cheapest candidate; above 0, MPPI's average of the candidates
-      weighted by exp(-(cost - least) / (temperature x (largest - least finite cost))).
-    seed: the generator's seed (`reset` restarts it).
+    settings: the rest (`SamplingSettings`).
     threads: roll-out threads (default the usable cores).
   """
 
@@ -52,16 +71,17 @@ class PredictiveSampler:
     high: np.ndarray,
     *,
     n_substeps: int,
-    samples: int,
     horizon: int,
-    noise: float,
-    knots: int = 4,
-    spline: str = "linear",
-    keep_nominal: bool = True,
-    temperature: float = 0.0,
-    seed: int = 0,
+    settings: SamplingSettings = SamplingSettings(),
     threads: int | None = None,
   ):
+    samples, noise, knots, spline = (
+      settings.samples,
+      settings.noise,
+      settings.knots,
+      settings.spline,
+    )
+    keep_nominal, temperature, seed = settings.keep_nominal, settings.temperature, settings.seed
     planning.check_positive(samples=samples, horizon=horizon, n_substeps=n_substeps)
     planning.check_fraction("noise", noise)
     planning.check_fraction("temperature", temperature)

@@ -69,7 +69,7 @@ class Entry:
     factory: its maker.
     no_arguments: whether the factory is called with no arguments.
     own: whether it is this project's (its exceptions are our bugs, kept whole).
-    learned: whether its results depend on the training options (`make.learned`).
+    learned: whether its results depend on the training options (`Maker.learned`).
     identity: what decides its results besides the problem and protocol (JSON-able).
     settings: (name, value) pairs given in brackets, passed to the factory as keywords.
   """
@@ -299,11 +299,12 @@ def split_settings(name: str) -> tuple[str, tuple[tuple[str, Any], ...]]:
 
 
 def _top_level_items(text: str) -> list[str]:
-  """The comma-separated items of text, a comma inside parentheses not splitting one:
+  """The comma-separated items of text, a comma inside parentheses or braces not splitting
+  one:
   "sizes=(41,41),gamma=0.99" -> ["sizes=(41,41)", "gamma=0.99"]."""
   items, depth, current = [], 0, ""
   for char in text:
-    depth += {"(": 1, ")": -1}.get(char, 0)
+    depth += {"(": 1, ")": -1, "{": 1, "}": -1}.get(char, 0)
     if char == "," and depth == 0:
       items.append(current)
       current = ""

@@ -4,53 +4,40 @@ own model (`algorithm/ilqg.py`), its derivatives by batched finite differences t
 given, `ilqg[horizon_s=1,iterations=2]`.
 """
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 
-from fqi_mujoco.algorithm.ilqg import ILQG
+from fqi_mujoco.algorithm.ilqg import ILQG, ILQGSettings
 from fqi_mujoco.algorithm.planning import Cost
 from fqi_mujoco.controllers.interface import EntryOptions
-from fqi_mujoco.controllers.planner_entry import InfeasibleBudget, PlannerEntry, made
+from fqi_mujoco.controllers.maker import Maker
+from fqi_mujoco.controllers.planner_entry import InfeasibleBudget, PlannerEntry, PlanSettings
 from fqi_mujoco.problems import Problem
-from fqi_mujoco.problems.goals import Goal
 
-__all__ = ["ILQGMPC", "make"]
+__all__ = ["ILQGMPC", "Settings", "make"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Settings(ILQGSettings, PlanSettings):
+  """The entry's settings: the horizon, cost and budget (`PlanSettings`), then iLQG's own
+  (`ILQGSettings`; a budget sets `iterations` instead)."""
 
 
 class ILQGMPC(PlannerEntry):
-  """iLQG over H control steps, warm-started from the shifted previous plan.
-
-  Args:
-    horizon_s: the horizon, s. iterations: iLQG iterations per replan (a budget sets
-      them instead). replan_every: control steps between replans, the feedback gains
-      acting in between.
-    cost: "goal", "reward" or "lqr" (`planner_entry`). budget: physics steps per control step.
-    goal, problem: the planning cost's goal and problem (`planner_entry.PlannerEntry`).
-  """
-
-  entry_name = "ilqg"
-
-  def __init__(
-    self,
-    *,
-    horizon_s: float = 1.0,
-    iterations: int = 1,
-    replan_every: int = 1,
-    cost: str = "goal",
-    budget: int | None = None,
-    goal: Goal | None = None,
-    problem: Problem | None = None,
-  ):
-    super().__init__(horizon_s=horizon_s, cost=cost, budget=budget, goal=goal, problem=problem)
-    self.iterations, self.replan_every = iterations, replan_every
+  """iLQG over H control steps, warm-started from the shifted previous plan (`Settings`;
+  goal and problem: `planner_entry.PlannerEntry`)."""
 
   def _build(
     self, model: Any, cost: Cost, low: np.ndarray, high: np.ndarray, n_substeps: int, horizon: int
   ) -> tuple[ILQG, dict[str, Any]]:
-    iterations = self.iterations
+    settings = self.settings
     if self.budget is not None:
-      one = ILQG(model, cost, low, high, n_substeps=n_substeps, horizon=horizon, threads=1)
+      single = dataclasses.replace(settings, iterations=1)
+      one = ILQG(
+        model, cost, low, high, n_substeps=n_substeps, horizon=horizon, settings=single, threads=1
+      )
       nominal = horizon * n_substeps
       per_iteration = one.physics_steps_per_plan - nominal
       one.close()
@@ -61,24 +48,17 @@ class ILQGMPC(PlannerEntry):
           f"physics steps at horizon_s {self.horizon_s:g}; give a larger budget or a "
           f"shorter horizon_s"
         )
+      settings = dataclasses.replace(settings, iterations=iterations)
     planner = ILQG(
-      model,
-      cost,
-      low,
-      high,
-      n_substeps=n_substeps,
-      horizon=horizon,
-      iterations=iterations,
-      replan_every=self.replan_every,
+      model, cost, low, high, n_substeps=n_substeps, horizon=horizon, settings=settings
     )
-    settings = {"iterations": iterations, "replan_every": self.replan_every}
-    return planner, settings
+    return planner, {"iterations": settings.iterations}
 
 
-def make(problem: Problem, options: EntryOptions, **settings: Any) -> ILQGMPC:
-  """The entry `ilqg`: iLQG with the problem's preset and these settings."""
+def _make(problem: Problem, options: EntryOptions, settings: Settings) -> ILQGMPC:
   del options
-  return made(ILQGMPC, "ilqg", problem, settings)
+  return ILQGMPC(settings, goal=problem.goal, problem=problem)
 
 
-make.planner = True  # type: ignore[attr-defined]  # Scored at each budget by --budgets.
+# The entry `ilqg`: iLQG with the problem's preset and the settings given.
+make = Maker("ilqg", _make, Settings, planner=True)

@@ -10,7 +10,8 @@
 arguments is called so; otherwise it is called with the problem it is scored on
 (`problems.Problem`: its task, its protocol's success rule, its name for per-problem
 settings) and the run's `EntryOptions` (a learned entry's budget, seed and models folder).
-A maker whose cells depend on that budget says so with `make.learned = True`.
+A maker whose cells depend on that budget says so: a built-in is a `maker.Maker` with
+`learned=True`; a user's function may carry the attribute `make.learned = True`.
 
 `state` is the observed (qpos, qvel), a float array in MuJoCo's order: what a real
 controller's sensors give, never the plant itself. A model-based controller keeps its own

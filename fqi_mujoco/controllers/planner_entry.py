@@ -19,7 +19,7 @@ A `budget` fixes the physics steps the planner simulates per control step (`benc
 planners compare at equal compute, independent of the machine.
 """
 
-import inspect
+import dataclasses
 from typing import Any
 
 from dm_control.rl import control
@@ -32,7 +32,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, goals, suite_rewards
 from fqi_mujoco.problems.goals import Goal
 
-__all__ = ["InfeasibleBudget", "PlannerEntry", "made", "rollouts_for_budget"]
+__all__ = ["InfeasibleBudget", "PlanSettings", "PlannerEntry", "rollouts_for_budget"]
 
 COSTS = ("goal", "reward", "lqr")
 # The tuned LQR's scales of the goal's weights (`controllers.lqr.LQR`'s defaults).
@@ -97,40 +97,48 @@ def rollouts_for_budget(budget: int, steps_per_rollout: int, *, least: int = 2) 
   return count
 
 
-class PlannerEntry:
-  """The contract's methods around a planner made in `prepare` (`_planner`).
+@dataclasses.dataclass(frozen=True)
+class PlanSettings:
+  """What every planner entry takes besides its algorithm's settings.
 
-  Args:
+  Attributes:
     horizon_s: the horizon, s (H = horizon_s / the control timestep).
     cost: "goal", "reward" or "lqr" (the module docstring).
     budget: physics steps per control step, None for the entry's own count.
+  """
+
+  horizon_s: float = 1.0
+  cost: str = "goal"
+  budget: int | None = None
+
+
+class PlannerEntry:
+  """The contract's methods around a planner made in `prepare`.
+
+  Args:
+    settings: the entry's settings: a `PlanSettings` and its algorithm's, in one frozen
+      dataclass (`mpc.Settings`), which `_build` hands to the algorithm as it is.
     goal: the goal of cost "goal"; None: the one written for the environment's model.
     problem: the problem of cost "reward" (the entry's maker passes it).
   """
 
-  entry_name = "planner"
-
-  def __init__(
-    self,
-    *,
-    horizon_s: float,
-    cost: str = "goal",
-    budget: int | None = None,
-    goal: Goal | None = None,
-    problem: Problem | None = None,
-  ):
-    if cost not in COSTS:
-      raise ValidationError(f"cost must be one of {list(COSTS)}, got {cost!r}")
-    if cost == "reward" and problem is None:
+  def __init__(self, settings: Any, *, goal: Goal | None = None, problem: Problem | None = None):
+    if not isinstance(settings, PlanSettings):
+      raise ValidationError(f"settings must be a planner's settings, got {settings!r:.60}")
+    if settings.cost not in COSTS:
+      raise ValidationError(f"cost must be one of {list(COSTS)}, got {settings.cost!r}")
+    if settings.cost == "reward" and problem is None:
       raise ValidationError("cost 'reward' needs the problem whose task's reward it is")
-    self.horizon_s, self.cost, self.budget = horizon_s, cost, budget
+    self.settings: Any = settings  # The entry's own type (`mpc.Settings`).
+    self.horizon_s, self.cost, self.budget = settings.horizon_s, settings.cost, settings.budget
     self.goal, self.problem = goal, problem
     self._planner: Any = None
 
   def _build(
     self, model: Any, cost: Cost, low: np.ndarray, high: np.ndarray, n_substeps: int, horizon: int
   ) -> tuple[Any, dict[str, Any]]:
-    """(the planner, its settings for the report); each entry writes its own."""
+    """(the planner, what its budget changed of the settings: {"samples": 128}); each
+    entry writes its own."""
     raise NotImplementedError
 
   def prepare(self, env: control.Environment) -> Preparation:
@@ -151,22 +159,13 @@ class PlannerEntry:
     n_substeps = durations.n_substeps(env)
     if self._planner is not None:
       self._planner.close()
-    self._planner, settings = self._build(
+    self._planner, derived = self._build(
       model, cost, spec.minimum, spec.maximum, n_substeps, horizon
     )
     steps = self._planner.physics_steps_per_plan
-    return Preparation(
-      offline_transitions=0,
-      online_steps_per_control_step=steps,
-      settings={
-        **settings,
-        "horizon_s": self.horizon_s,
-        "horizon_steps": horizon,
-        "cost": self.cost,
-        "planning_cost": description,
-        "budget": self.budget,
-      },
-    )
+    report = {**dataclasses.asdict(self.settings), **derived}
+    report |= {"horizon_steps": horizon, "planning_cost": description}
+    return Preparation(offline_transitions=0, online_steps_per_control_step=steps, settings=report)
 
   @property
   def planner(self) -> Any:
@@ -187,21 +186,3 @@ class PlannerEntry:
     if self._planner is None:
       raise RuntimeError("prepare(env) must run before the controller acts")
     return self._planner.plan(state)
-
-
-def made(cls: type, entry: str, problem: Problem, settings: dict[str, Any]) -> Any:
-  """An entry's planner for `problem`: its class's defaults, then the problem's preset for
-  the entry, then the settings given (`mpc[horizon_s=2]`).
-
-  Raises:
-    ValidationError: a setting the class does not take (the message lists those it does).
-  """
-  known = [
-    name
-    for name, p in inspect.signature(cls).parameters.items()
-    if p.kind is p.KEYWORD_ONLY and name not in ("goal", "problem")
-  ]
-  unknown = sorted(set(settings) - set(known))
-  if unknown:
-    raise ValidationError(f"{entry} takes no setting {unknown[0]!r}; its settings: {known}")
-  return cls(**{**problem.preset(entry), **settings}, goal=problem.goal, problem=problem)

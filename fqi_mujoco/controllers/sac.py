@@ -20,6 +20,7 @@ again, and reports the training's recorded cost.
 """
 
 from collections.abc import Callable
+import dataclasses
 import importlib.util
 import pathlib
 import sys
@@ -34,6 +35,7 @@ from fqi_mujoco.controllers.interface import (
   EntryOptions,
   Preparation,
 )
+from fqi_mujoco.controllers.maker import Maker
 from fqi_mujoco.controllers.sac_models import Curve, ModelStore, task_of
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem
@@ -44,6 +46,7 @@ __all__ = [
   "check_hyperparameters",
   "DEFAULT_TRAIN_STEPS",
   "HYPERPARAMETERS",
+  "Settings",
   "make",
 ]
 
@@ -301,19 +304,25 @@ class SoftActorCritic:
     return np.clip(np.asarray(action, dtype=np.float64), spec.minimum, spec.maximum)
 
 
-def make(problem: Problem, options: EntryOptions) -> SoftActorCritic:
-  """The entry `sac`: trained with the problem's preset hyperparameters (`problem.preset`,
-  the library's defaults where it has none) and the options' budget.
+@dataclasses.dataclass(frozen=True)
+class Settings:
+  """The entry's settings.
 
-  Raises:
-    ValidationError: the optional extra is missing, or bad options.
+  Attributes:
+    hyperparameters: Stable-Baselines3's SAC keywords (`HYPERPARAMETERS`) over the
+      library's defaults; the problem's preset gives them where it has one.
   """
+
+  hyperparameters: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+
+def _make(problem: Problem, options: EntryOptions, settings: Settings) -> SoftActorCritic:
   check_available()
   return SoftActorCritic(
     problem,
     train_steps=options.train_steps,
     seed=options.train_seed,
-    hyperparameters=dict(problem.preset("sac").get("hyperparameters", {})),
+    hyperparameters=dict(settings.hyperparameters),
     model_path=options.model_path("sac", problem),
     train=options.train,
     log=options.log,
@@ -321,4 +330,6 @@ def make(problem: Problem, options: EntryOptions) -> SoftActorCritic:
   )
 
 
-make.learned = True  # type: ignore[attr-defined]  # Its cells depend on the training options.
+# The entry `sac`: trained with the problem's preset hyperparameters (the library's defaults
+# where it has none) and the options' budget; refused in one line without the extra.
+make = Maker("sac", _make, Settings, learned=True)

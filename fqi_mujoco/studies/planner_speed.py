@@ -16,7 +16,7 @@ import numpy as np
 
 from fqi_mujoco.algorithm import state
 from fqi_mujoco.controllers.interface import own_model
-from fqi_mujoco.controllers.mpc import SamplingMPC
+from fqi_mujoco.controllers.mpc import SamplingMPC, Settings
 from fqi_mujoco.problems import registry
 from fqi_mujoco.studies.timing import median_seconds
 
@@ -33,7 +33,9 @@ def planner_section(quick: bool, log: Any) -> dict[str, Any]:
   env = problem.environment(random=0)
   env.reset()
   x = state.physics_state(env.physics)
-  controller = SamplingMPC(samples=samples, horizon_s=horizon_s, noise=0.1, goal=problem.goal)
+  controller = SamplingMPC(
+    Settings(samples=samples, horizon_s=horizon_s, noise=0.1), goal=problem.goal
+  )
   prepared = controller.prepare(env)
   planner = controller.planner
   plan_s = median_seconds(lambda: planner.plan(x), repeats, warm=True)

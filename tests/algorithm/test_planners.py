@@ -9,9 +9,11 @@ from scipy import linalg
 
 from fqi_mujoco import problems, tasks
 from fqi_mujoco.algorithm import control_spline, durations, finite_differences, ilqg, lqr
-from fqi_mujoco.algorithm.cross_entropy import CrossEntropyPlanner
-from fqi_mujoco.algorithm.predictive_sampling import PredictiveSampler
+from fqi_mujoco.algorithm.cross_entropy import CrossEntropyPlanner, CrossEntropySettings
+from fqi_mujoco.algorithm.predictive_sampling import PredictiveSampler, SamplingSettings
 from fqi_mujoco.algorithm.rollouts import Rollouts
+from fqi_mujoco.controllers import cem, mpc
+from fqi_mujoco.controllers import ilqg as ilqg_entry
 from fqi_mujoco.controllers.cem import CrossEntropyMPC
 from fqi_mujoco.controllers.ilqg import ILQGMPC
 from fqi_mujoco.controllers.interface import own_model
@@ -75,9 +77,9 @@ def test_splines_pass_through_their_knots():
 
 def _sampler(seed=0, **kw):
   _, model, _, spec, n = _arm()
-  settings = dict(samples=8, horizon=6, noise=0.05, knots=3, seed=seed)
+  settings = SamplingSettings(**{**dict(samples=8, noise=0.05, knots=3, seed=seed), **kw})
   return PredictiveSampler(
-    model, _cost(), spec.minimum, spec.maximum, n_substeps=n, **{**settings, **kw}
+    model, _cost(), spec.minimum, spec.maximum, n_substeps=n, horizon=6, settings=settings
   )
 
 
@@ -122,13 +124,10 @@ def _cem(seed=0):
     spec.minimum,
     spec.maximum,
     n_substeps=n,
-    samples=10,
     horizon=6,
-    noise=0.3,
-    min_noise=0.05,
-    elite_fraction=0.3,
-    knots=3,
-    seed=seed,
+    settings=CrossEntropySettings(
+      samples=10, noise=0.3, min_noise=0.05, elite_fraction=0.3, knots=3, seed=seed
+    ),
   )
 
 
@@ -216,7 +215,10 @@ def test_the_convex_part_drops_only_negative_curvature():
 
 def _ilqg(**kw):
   _, model, _, spec, n = _arm()
-  return ilqg.ILQG(model, _cost(), spec.minimum, spec.maximum, n_substeps=n, horizon=8, **kw)
+  settings = ilqg.ILQGSettings(**kw)
+  return ilqg.ILQG(
+    model, _cost(), spec.minimum, spec.maximum, n_substeps=n, horizon=8, settings=settings
+  )
 
 
 def test_ilqg_takes_the_cheapest_line_searched_step_that_improves():
@@ -272,9 +274,9 @@ def test_ilqg_applies_its_feedback_between_replans():
 @pytest.mark.parametrize(
   "make, budget",
   [
-    (lambda p, b: SamplingMPC(horizon_s=0.5, budget=b, goal=p.goal), 5_000),
-    (lambda p, b: CrossEntropyMPC(horizon_s=0.5, budget=b, goal=p.goal), 5_000),
-    (lambda p, b: ILQGMPC(horizon_s=0.5, budget=b, goal=p.goal), 60_000),
+    (lambda p, b: SamplingMPC(mpc.Settings(horizon_s=0.5, budget=b), goal=p.goal), 5_000),
+    (lambda p, b: CrossEntropyMPC(cem.Settings(horizon_s=0.5, budget=b), goal=p.goal), 5_000),
+    (lambda p, b: ILQGMPC(ilqg_entry.Settings(horizon_s=0.5, budget=b), goal=p.goal), 60_000),
   ],
   ids=["mpc", "cem", "ilqg"],
 )
@@ -298,9 +300,11 @@ def test_a_budget_is_the_physics_steps_a_planner_simulates(make, budget):
 def test_a_budget_below_two_rollouts_is_refused_with_what_it_needs():
   arm = problems.get("two_link_arm", "stabilize")
   with pytest.raises(ValidationError, match="budget 60 holds 1 roll-outs of 50 physics"):
-    SamplingMPC(horizon_s=0.5, budget=60, goal=arm.goal).prepare(arm.environment())
+    SamplingMPC(mpc.Settings(horizon_s=0.5, budget=60), goal=arm.goal).prepare(arm.environment())
   with pytest.raises(ValidationError, match="below one iLQG iteration"):
-    ILQGMPC(horizon_s=0.5, budget=600, goal=arm.goal).prepare(arm.environment())
+    ILQGMPC(ilqg_entry.Settings(horizon_s=0.5, budget=600), goal=arm.goal).prepare(
+      arm.environment()
+    )
 
 
 def test_the_lqr_cost_is_the_tuned_lqrs_quadratic_and_acrobots_is_its_reward():

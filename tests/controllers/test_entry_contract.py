@@ -256,12 +256,30 @@ def test_every_entry_is_made_one_way():
     assert isinstance(entry.make(arm).controller, fqi.Controller)
   lqr = controllers.entry("lqr").make(arm).controller
   assert (lqr.q_scale, lqr.r_scale) == (10.0, 0.1)
-  mpc = controllers.entry("mpc").make(arm).controller
+  mpc = controllers.entry("mpc").make(arm).controller.settings
   assert (mpc.samples, mpc.horizon_s, mpc.noise, mpc.knots) == (128, 1.0, 0.01, 4)  # Preset.
-  given = controllers.entry("mpc[samples=8]").make(arm).controller
+  assert (mpc.spline, mpc.temperature) == ("linear", 0.0)  # The class's defaults otherwise.
+  given = controllers.entry("mpc[samples=8]").make(arm).controller.settings
   assert (given.samples, given.noise) == (8, 0.01)  # A setting given overrides the preset.
   balance = controllers.entry("mpc").make(problems.named("cartpole/balance")).controller
-  assert balance.samples == 16
+  assert balance.settings.samples == 16
+
+
+def test_a_settings_type_refuses_an_unknown_key_and_declares_the_capabilities():
+  with pytest.raises(fqi.ValidationError, match=r"mpc takes no setting 'sample'; its settings"):
+    controllers.entry("mpc[sample=8]")
+  assert controllers.entry("mpc").planner and controllers.entry("ilqg[iterations=2]").planner
+  assert not controllers.entry("fqi").planner and not controllers.entry("lqr").planner
+  assert controllers.entry("sac").learned and not controllers.entry("mpc").learned
+  # Parentheses and braces keep their commas: a tuple and a dict are one setting each.
+  found = controllers.entry("fqi[sizes=(5,5,3,3),velocity_bounds=(16.0,32.0)]")
+  assert found.given == {"sizes": (5, 5, 3, 3), "velocity_bounds": (16.0, 32.0)}
+  made = found.make(problems.named("acrobot/swingup")).controller
+  assert (made.problem.sizes, made.problem.velocity_bounds) == ((5, 5, 3, 3), (16.0, 32.0))
+  with pytest.raises(fqi.ValidationError, match="sizes of acrobot/swingup must have 4"):
+    controllers.entry("fqi[sizes=(5,5)]").make(problems.named("acrobot/swingup"))
+  hyper = controllers.entry("sac[hyperparameters={'gamma': 0.9, 'tau': 0.01}]").given
+  assert hyper == {"hyperparameters": {"gamma": 0.9, "tau": 0.01}}
 
 
 def test_a_python_factory_scores_through_the_face():

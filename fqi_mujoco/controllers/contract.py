@@ -94,6 +94,8 @@ def checked_preparation(prepared: Any) -> Preparation:
       f"prepare(env) returned {type(prepared).__name__} {prepared!r:.60}; it returns a "
       f"Preparation, or None for no offline work"
     )
+  if not all(isinstance(f, (str, pathlib.Path)) for f in prepared.files):
+    raise ValidationError(f"Preparation.files must be paths, got {prepared.files!r:.60}")
   if not isinstance(prepared.settings, dict):
     raise ValidationError(f"Preparation.settings must be a dict, got {prepared.settings!r:.60}")
   earlier = prepared.earlier_offline_s
@@ -107,6 +109,7 @@ def checked_preparation(prepared: Any) -> Preparation:
     ),
     settings=json_safe(prepared.settings, "Preparation.settings"),
     earlier_offline_s=float(earlier),
+    files=tuple(pathlib.Path(f) for f in prepared.files),
   )
 
 
@@ -125,6 +128,7 @@ class Checked:
     self.controller, self.name, self.own = controller, name, own
     self.call_timeout_s = watchdog.check_timeout(call_timeout_s)
     self.step = 0  # The control step of the episode's next call.
+    self.preparation: Preparation | None = None  # What `prepare` returned, checked.
 
   def _call(
     self, call: str, method: Callable[..., Any], *args: Any, step: int | None = None
@@ -145,9 +149,10 @@ class Checked:
   def prepare(self, env: control.Environment) -> Preparation:
     prepared = self._call("prepare(env)", self.controller.prepare, env)
     try:
-      return checked_preparation(prepared)
+      self.preparation = checked_preparation(prepared)
     except ValidationError as e:
       raise EntryError(f"{self.name}: {e}") from None
+    return self.preparation
 
   def reset(self) -> None:
     self.step = 0

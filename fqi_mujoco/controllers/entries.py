@@ -22,16 +22,15 @@ A registered name that is also another distribution's entry point is refused: wh
 the two would run is not the user's choice to guess.
 """
 
-import ast
 from collections.abc import Callable, Sequence
 import dataclasses
 import importlib
 import importlib.metadata
 import inspect
-import re
 from typing import Any
 
 from fqi_mujoco.controllers import code_identity, contract
+from fqi_mujoco.controllers.entry_text import file_name, split_names, split_settings
 from fqi_mujoco.controllers.interface import EntryOptions
 from fqi_mujoco.controllers.maker import Maker
 from fqi_mujoco.errors import EntryError, ValidationError
@@ -52,12 +51,6 @@ __all__ = [
 GROUP = "fqi_mujoco.controllers"
 _OLD_LAYOUT = "fqi_mujoco.experiments"  # 0.4's package of the contract, gone since 0.5.
 _OWN_DISTRIBUTION = "fqi-mujoco"
-
-
-def file_name(name: str) -> str:
-  """The entry's name as a file name: runs of other than [A-Za-z0-9_.-] become one "_"
-  (a user's `package.module:factory` has a colon)."""
-  return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,6 +85,26 @@ class Entry:
   def given(self) -> dict[str, Any]:
     """The settings given in brackets, by name."""
     return dict(self.settings)
+
+  @property
+  def base_name(self) -> str:
+    """Its name without the settings: "mpc" of "mpc[budget=1000]"."""
+    return split_settings(self.name)[0]
+
+  def with_settings(self, **more: Any) -> "Entry":
+    """The same entry with more settings, named as the command line writes it
+    ("mpc[noise=0.1]" with budget=1000 -> "mpc[noise=0.1,budget=1000]").
+
+    Raises:
+      ValidationError: a setting given already, or one its maker does not take.
+      EntryError: its factory takes no settings.
+    """
+    twice = sorted(set(more) & set(self.given))
+    if twice:
+      raise ValidationError(f"{self.name} has a {twice[0]} already")
+    settings = (*self.settings, *more.items())
+    text = ",".join(f"{k}={v!r}" for k, v in settings)
+    return _with_settings(self, f"{self.base_name}[{text}]", settings)
 
   def make(
     self,
@@ -266,68 +279,6 @@ def _user_identity(name: str, module_name: str) -> dict[str, Any]:
   return {"name": name, "source": code_identity.user_sources(module_name)}
 
 
-_SETTINGS = re.compile(r"^(?P<base>[^\[\]]+)\[(?P<settings>[^\[\]]*)\]$")
-
-
-def split_settings(name: str) -> tuple[str, tuple[tuple[str, Any], ...]]:
-  """("mpc", (("horizon_s", 2), ("noise", 0.25))) of "mpc[horizon_s=2,noise=0.25]"; a
-  name without brackets has no settings.
-
-  Raises:
-    ValidationError: brackets that are not one trailing [key=value,...], a key that is
-      not a Python name, or a key given twice.
-  """
-  if "[" not in name and "]" not in name:
-    return name, ()
-  found = _SETTINGS.match(name)
-  if found is None:
-    raise ValidationError(
-      f"controllers: {name!r} is not NAME[key=value,...] (one pair of brackets, at the end)"
-    )
-  pairs: dict[str, Any] = {}
-  for item in _top_level_items(found["settings"]):
-    key, equals, text = (part.strip() for part in item.partition("="))
-    if not equals or not key.isidentifier():
-      raise ValidationError(f"controllers: {name!r} has {item!r}, which is not key=value")
-    if key in pairs:
-      raise ValidationError(f"controllers: {name!r} gives {key!r} twice")
-    try:
-      pairs[key] = ast.literal_eval(text)
-    except (ValueError, SyntaxError):
-      pairs[key] = text  # A bare word: a string (cost=reward).
-  return found["base"], tuple(pairs.items())
-
-
-def _top_level_items(text: str) -> list[str]:
-  """The comma-separated items of text, a comma inside parentheses or braces not splitting
-  one:
-  "sizes=(41,41),gamma=0.99" -> ["sizes=(41,41)", "gamma=0.99"]."""
-  items, depth, current = [], 0, ""
-  for char in text:
-    depth += {"(": 1, ")": -1, "{": 1, "}": -1}.get(char, 0)
-    if char == "," and depth == 0:
-      items.append(current)
-      current = ""
-    else:
-      current += char
-  return [*items, current]
-
-
-def split_names(text: str) -> list[str]:
-  """The entries of a comma-separated list whose settings hold commas of their own:
-  "lqr,mpc[horizon_s=2,noise=0.25]" -> ["lqr", "mpc[horizon_s=2,noise=0.25]"]."""
-  names, depth, current = [], 0, ""
-  for char in text:
-    depth += {"[": 1, "]": -1}.get(char, 0)
-    if char == "," and depth == 0:
-      names.append(current)
-      current = ""
-    else:
-      current += char
-  names.append(current)
-  return [name for name in names if name]
-
-
 def _with_settings(base: Entry, name: str, settings: tuple[tuple[str, Any], ...]) -> Entry:
   """The entry `base` with settings, refused where its factory cannot take them."""
   if base.no_arguments:
@@ -373,7 +324,7 @@ def as_entry(controller: "str | Callable[..., Any] | Entry") -> Entry:
 
 
 def check_entries(
-  names: Sequence[str], problems: Sequence[Any], options: EntryOptions = EntryOptions()
+  names: "Sequence[str | Entry]", problems: Sequence[Any], options: EntryOptions = EntryOptions()
 ) -> None:
   """Finds each entry and makes it for each problem, so that an unknown name, a module
   that does not import, a missing extra or a factory that breaks the contract is refused
@@ -383,7 +334,7 @@ def check_entries(
     ValidationError, EntryError: as `entry` and `Entry.make`.
   """
   for name in names:
-    found = entry(name)
+    found = as_entry(name)
     for problem in problems:
       with contract.in_context(found.name, problem.name):
         found.make(problem, options)

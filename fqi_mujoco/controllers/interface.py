@@ -66,12 +66,18 @@ class Preparation:
     earlier_offline_s: wall seconds of offline work done before prepare whose result it
       loaded (a saved model's recorded training time); the runner adds them to prepare's
       measured time, so a reused model reports what it cost.
+    files: the files it wrote or loaded that a results folder keeps with its row (a
+      learned entry's saved model and its record).
+    curve: a learned entry's learning curve (`sac_models.Curve`: its `thinned()` is
+      plotted), None for none.
   """
 
   offline_transitions: int = 0
   online_steps_per_control_step: int = 0
   settings: dict[str, Any] = dataclasses.field(default_factory=dict)
   earlier_offline_s: float = 0.0
+  files: tuple[pathlib.Path, ...] = ()
+  curve: Any = None
 
 
 @runtime_checkable

@@ -271,6 +271,8 @@ class SoftActorCritic:
     return Preparation(
       offline_transitions=self.train_steps,
       earlier_offline_s=self.train_seconds if loaded else 0.0,
+      files=tuple(self.files()),
+      curve=self.curve,
       settings={
         **{k: v for k, v in self.settings().items() if k != "problem"},
         "train_seconds": self.train_seconds,

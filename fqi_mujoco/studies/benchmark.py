@@ -21,13 +21,13 @@ from typing import Any
 
 from fqi_mujoco.controllers import (
   DEFAULT_TRAIN_STEPS,
+  Entry,
   EntryOptions,
+  as_entry,
   check_entries,
   file_name,
-  split_settings,
   watchdog,
 )
-from fqi_mujoco.controllers import entry as find_entry
 from fqi_mujoco.controllers.contract import in_context
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem
@@ -50,9 +50,10 @@ _VIDEO_SECONDS = 10.0
 
 @dataclasses.dataclass(frozen=True)
 class EntryCell:
-  """One entry on one problem."""
+  """One entry on one problem. The entry travels resolved (it pickles for Ray: its factory
+  by reference), so no cell finds it again by name."""
 
-  controller: str
+  entry: Entry
   problem: Problem
   episodes: int
   seed: int
@@ -69,14 +70,19 @@ class EntryCell:
   call_timeout_s: float | None = None
 
   @property
+  def controller(self) -> str:
+    """The entry's name, as the rows and tables write it."""
+    return self.entry.name
+
+  @property
   def key(self) -> str:
     # A learned entry has a cell per training seed; the others, whose results no seed
     # decides, one.
-    seed = f"-seed{self.train_seed}" if find_entry(self.controller).learned else ""
+    seed = f"-seed{self.train_seed}" if self.entry.learned else ""
     return f"{file_name(self.controller)}{seed}--{self.problem.domain}-{self.problem.task}"
 
   def settings(self) -> dict[str, Any]:
-    entry = find_entry(self.controller)
+    entry = self.entry
     return {
       "controller": self.controller,
       # What decides the entry's results: its code's version or source (`entries`).
@@ -100,7 +106,7 @@ class EntryCell:
       log=log,
       reuse=None if self.reuse is None else pathlib.Path(self.reuse),
     )
-    entry = find_entry(self.controller)
+    entry = self.entry
     with in_context(entry.name, self.problem.name):
       made = entry.make(self.problem, options, call_timeout_s=self.call_timeout_s)
     row, first = scoring.score_controller(
@@ -111,18 +117,18 @@ class EntryCell:
       starts=self.starts,
       real_time=self.real_time,
     )
-    base, settings = split_settings(self.controller)
-    if "budget" in dict(settings):
-      row["planner"], row["budget"] = base, dict(settings)["budget"]
+    if "budget" in entry.given:
+      row["planner"], row["budget"] = entry.base_name, entry.given["budget"]
     trajectory_file = f"trajectories/{self.key}.npz"
     path = root / trajectory_file
     path.parent.mkdir(parents=True, exist_ok=True)
     trajectory_files.save(path, first.head(_VIDEO_SECONDS))
     # A learned entry's saved model and its record, and its learning curve for the plot.
-    files = [str(f.relative_to(root)) for f in getattr(made.controller, "files", list)()]
-    curve = getattr(made.controller, "curve", None)
-    if curve is not None:
-      row["learning_curve"] = dataclasses.asdict(curve.thinned())
+    prepared = made.preparation
+    assert prepared is not None  # score_controller prepared it.
+    files = [str(pathlib.Path(f).relative_to(root)) for f in prepared.files]
+    if prepared.curve is not None:
+      row["learning_curve"] = dataclasses.asdict(prepared.curve.thinned())
     if entry.learned:
       row["train_seed"] = self.train_seed
     return {
@@ -191,7 +197,7 @@ def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
 
 
 def _check(
-  controllers: Sequence[str],
+  controllers: Sequence[Entry],
   problems: Sequence[Problem],
   episodes: int,
   seed: int,
@@ -201,7 +207,8 @@ def _check(
   models: pathlib.Path | None,
 ) -> None:
   """`run`'s refusals, before any work."""
-  for what, names in (("controllers", list(controllers)), ("problems", [p.name for p in problems])):
+  names_of = {"controllers": [e.name for e in controllers], "problems": [p.name for p in problems]}
+  for what, names in names_of.items():
     if not names:
       raise ValidationError(f"there must be at least one of the {what}")
     twice = sorted({n for n in names if names.count(n) > 1})
@@ -282,7 +289,7 @@ def _write_figures_and_page(
 def run(
   out: pathlib.Path,
   *,
-  controllers: Sequence[str] = DEFAULT_CONTROLLERS,
+  controllers: "Sequence[str | Entry]" = DEFAULT_CONTROLLERS,
   problems: Sequence[Problem],
   episodes: int = 10,
   seed: int = 100,
@@ -313,11 +320,12 @@ def run(
     ValidationError: an unknown entry, a problem or entry listed twice, bad counts, an
       engine that cannot run, or a folder another run is writing into.
   """
-  _check(controllers, problems, episodes, seed, starts, train_steps, train_seeds, models)
-  controllers = budgets_lib.with_budgets(controllers, budgets)
+  entries = [as_entry(c) for c in controllers]  # Resolved once: objects travel from here.
+  _check(entries, problems, episodes, seed, starts, train_steps, train_seeds, models)
+  entries = budgets_lib.with_budgets(entries, budgets)
   if budgets:
-    check_entries(controllers, problems)
-  infeasible = budgets_lib.infeasible_budgets(controllers, problems)
+    check_entries(entries, problems)
+  infeasible = budgets_lib.infeasible_budgets(entries, problems)
   skip = {(x["controller"], x["problem"]) for x in infeasible}
   runner.check()
   with ResultsDirectory(out, manifest=BENCHMARK_JSON, resumable=True) as results:
@@ -337,9 +345,9 @@ def run(
         watchdog.check_timeout(call_timeout_s),
       )
       for p in problems
-      for e in controllers
-      if (e, p.name) not in skip
-      for train_seed in (train_seeds if find_entry(e).learned else (0,))
+      for e in entries
+      if (e.name, p.name) not in skip
+      for train_seed in (train_seeds if e.learned else (0,))
     ]
     outcome = runner.run(grid, store=root / "cells", root=root)
     rows = [result["row"] for result in outcome]

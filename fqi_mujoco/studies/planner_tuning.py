@@ -112,7 +112,7 @@ def _tuning_return(name: str, problem: problems.Problem) -> tuple[float, dict[st
   """The mean return of one episode of each tuning seed, or of the tuning starts; and,
   for an entry prepared once, its minimum, offline seconds and settings' report."""
   found = entries.entry(name)
-  base = entries.split_settings(name)[0]
+  base = found.base_name
   if base in _ONE_PREPARATION and not problem.protocol.fixed:
     row, _ = scoring.score(found, problem, episodes=_ONE_PREPARATION[base], seed=0, tuning=True)
     more = {k: row[k] for k in ("min", "offline_s", "offline_transitions", "settings")}

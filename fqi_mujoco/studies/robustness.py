@@ -26,8 +26,7 @@ from typing import Any
 
 from fqi_mujoco import problems as problem_registry
 from fqi_mujoco.algorithm import closed_loop
-from fqi_mujoco.controllers import EntryOptions, check_entries, file_name, watchdog
-from fqi_mujoco.controllers import entry as find_entry
+from fqi_mujoco.controllers import Entry, EntryOptions, as_entry, check_entries, file_name, watchdog
 from fqi_mujoco.controllers.contract import in_context
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, model_parameters
@@ -53,9 +52,10 @@ DEFAULT_CONTROLLERS = ("fqi", "fqi-greedy", "lqr")
 
 @dataclasses.dataclass(frozen=True)
 class RobustnessCell:
-  """One controller on one problem under one criterion (or unperturbed: "nominal")."""
+  """One controller on one problem under one criterion (or unperturbed: "nominal"); the
+  entry travels resolved, as the benchmark's cells carry it."""
 
-  controller: str
+  entry: Entry
   problem: Problem
   criterion: str
   steps: int
@@ -66,6 +66,11 @@ class RobustnessCell:
   call_timeout_s: float | None = None  # Not a setting: it decides no result.
 
   @property
+  def controller(self) -> str:
+    """The entry's name, as the rows and tables write it."""
+    return self.entry.name
+
+  @property
   def key(self) -> str:
     name = file_name(self.controller)
     return f"{name}--{self.problem.domain}-{self.problem.task}--{self.criterion}"
@@ -74,7 +79,7 @@ class RobustnessCell:
     return {
       "controller": self.controller,
       # What decides the entry's results: its code's version or source (`entries`).
-      "entry": find_entry(self.controller).identity,
+      "entry": self.entry.identity,
       "problem": self.problem.settings(),
       "criterion": self.criterion,
       "steps": self.steps,
@@ -101,7 +106,7 @@ class RobustnessCell:
     options = EntryOptions(
       models=None if self.models is None else pathlib.Path(self.models), train=False, log=log
     )
-    entry = find_entry(self.controller)
+    entry = self.entry
     nominal = self.problem.environment()
     log(f"preparing {self.controller} on {self.problem.name}")
     with in_context(entry.name, self.problem.name):
@@ -163,14 +168,14 @@ class RobustnessCell:
 
 
 def _check(
-  controllers: Sequence[str],
+  controllers: Sequence[Entry],
   problems: Sequence[Problem],
   criteria: Sequence[str],
   steps: int,
   starts: int,
 ) -> None:
   for what, names in (
-    ("controllers", list(controllers)),
+    ("controllers", [e.name for e in controllers]),
     ("problems", [p.name for p in problems]),
     ("criteria", list(criteria)),
   ):
@@ -198,8 +203,7 @@ def _check(
     raise ValidationError(f"starts must be an integer from {MIN_STARTS} to {limit}, got {starts!r}")
 
 
-def _trained(name: str, problem: Problem, models: pathlib.Path | None) -> bool:
-  entry = find_entry(name)
+def _trained(entry: Entry, problem: Problem, models: pathlib.Path | None) -> bool:
   if not entry.learned:
     return True
   options = EntryOptions(models=models, train=False)
@@ -210,7 +214,7 @@ def _trained(name: str, problem: Problem, models: pathlib.Path | None) -> bool:
 def run(
   out: pathlib.Path,
   *,
-  controllers: Sequence[str] = DEFAULT_CONTROLLERS,
+  controllers: "Sequence[str | Entry]" = DEFAULT_CONTROLLERS,
   problems: Sequence[Problem],
   criteria: Sequence[str] = CRITERIA,
   steps: int = DEFAULT_STEPS,
@@ -233,9 +237,10 @@ def run(
     ValidationError: an unknown entry, criterion or problem, one listed twice, bad counts,
       an engine that cannot run, or a folder another run is writing into.
   """
-  _check(controllers, problems, criteria, steps, starts)
+  entries = [as_entry(c) for c in controllers]  # Resolved once: objects travel from here.
+  _check(entries, problems, criteria, steps, starts)
   call_timeout_s = watchdog.check_timeout(call_timeout_s)
-  learned = sorted(name for name in controllers if find_entry(name).learned)
+  learned = sorted(e.name for e in entries if e.learned)
   if learned and models is None:
     raise ValidationError(
       f"models must name a benchmark's models/ folder: {', '.join(learned)} is scored only "
@@ -243,7 +248,7 @@ def run(
     )
   evaluation.check_protocol(episodes=starts, seed=seed)
   runner.check()
-  scored, skipped = _scored(controllers, problems, models, runner.log)
+  scored, skipped = _scored(entries, problems, models, runner.log)
   with ResultsDirectory(out, manifest=ROBUSTNESS_JSON, resumable=True) as results:
     root = results.root
     grid = [
@@ -259,8 +264,8 @@ def run(
         call_timeout_s,
       )
       for p in problems
-      for e in controllers
-      if scored[(e, p.name)]
+      for e in entries
+      if scored[(e.name, p.name)]
       for c in (NOMINAL, *criteria)
     ]
     runner.log(_estimate(grid))
@@ -298,7 +303,7 @@ def run(
 
 
 def _scored(
-  controllers: Sequence[str],
+  controllers: Sequence[Entry],
   problems: Sequence[Problem],
   models: pathlib.Path | None,
   log: Callable[[str], object],
@@ -310,8 +315,10 @@ def _scored(
     ValidationError: none of them can be.
   """
   # Which (entry, problem) pairs can be scored: asked once, since it reads the model records.
-  scored = {(e, p.name): _trained(e, p, models) for p in problems for e in controllers}
-  skipped = [f"{e} on {p.name}" for p in problems for e in controllers if not scored[(e, p.name)]]
+  scored = {(e.name, p.name): _trained(e, p, models) for p in problems for e in controllers}
+  skipped = [
+    f"{e.name} on {p.name}" for p in problems for e in controllers if not scored[(e.name, p.name)]
+  ]
   for what in skipped:
     log(f"skipped (no trained model in --models): {what}")
   if len(skipped) == len(controllers) * len(problems):

@@ -32,7 +32,10 @@ def test_settings_in_brackets_are_parsed_as_literals():
     ("mpc[horizon_s]", "'horizon_s', which is not key=value"),
     ("mpc[noise=0.1,noise=0.2]", "gives 'noise' twice"),
     ("mpc[noise=0.1", "is not NAME[key=value,...]"),
-    ("mpc[horizon=2]", "mpc takes no setting 'horizon'; its settings: ['horizon_s', 'cost', 'budget', 'samples'"),
+    (
+      "mpc[horizon=2]",
+      "mpc takes no setting 'horizon'; its settings: ['horizon_s', 'cost', 'budget', 'samples'",
+    ),
   ],
 )
 def test_bad_settings_are_refused_naming_them(name, message):

@@ -338,7 +338,9 @@ def test_bad_input_is_refused_before_any_work(tmp_path, kwargs, match):
 
 def test_a_values_runs_are_the_same_in_a_coarser_grid(tmp_path):
   def runs(steps):
-    cell = robustness.RobustnessCell("lqr", _ARM, "torque_noise", steps, 5, 100, str(tmp_path))
+    cell = robustness.RobustnessCell(
+      controllers.entry("lqr"), _ARM, "torque_noise", steps, 5, 100, str(tmp_path)
+    )
     return {(round(r["value"], 9), r["start"]): r for r in cell.run()["runs"]}
 
   coarse, fine = runs(3), runs(5)

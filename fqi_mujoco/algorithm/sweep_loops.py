@@ -61,3 +61,22 @@ def parallel_sweep(theta, out, rewards, gamma, indptr, indices, degrees):
   for i in prange(n_sets):
     row_delta[i] = update_row(theta, out, rewards, gamma, indptr, indices, degrees, i)
   return row_delta.max()
+
+
+def block_sweep(theta, out, rewards, gamma, indptr, indices, degrees, first):
+  """Algorithm 1's sweep of the rows first..first + len(out) - 1 only: out = those rows of
+  T(theta). rewards and the memberships are the block's own (its transition r' = i' * M + j
+  is row first + i'), and each backup reads the whole theta, so the blocks of one
+  iteration, put side by side, are the full parallel sweep's out to the last bit."""
+  n_rows = out.shape[0]
+  row_delta = np.zeros(max(n_rows, 1))
+  for i in prange(n_rows):
+    change = 0.0
+    for j in range(theta.shape[1]):
+      new = backup(theta, rewards, gamma, indptr, indices, degrees, i, j)
+      d = abs(new - theta[first + i, j])
+      if d > change:
+        change = d
+      out[i, j] = new
+    row_delta[i] = change
+  return row_delta.max()

@@ -112,6 +112,7 @@ _DECORATORS = {
   "update_row": '@numba.njit(cache=True, nogil=True, boundscheck=False, inline="always")',
   "serial_sweep": "@numba.njit(cache=True, nogil=True, boundscheck=False)",
   "parallel_sweep": "@numba.njit(cache=True, parallel=True, nogil=True, boundscheck=False)",
+  "block_sweep": "@numba.njit(cache=True, parallel=True, nogil=True, boundscheck=False)",
 }
 
 
@@ -194,7 +195,26 @@ def _kernels(
   sys.modules[name] = module
   spec.loader.exec_module(module)
   _load_machine_code(module, n_actions, layout, n_dims)
+  _BLOCK_SWEEPS[(n_actions, layout, n_dims)] = module.block_sweep
   return module.serial_sweep, module.parallel_sweep
+
+
+_BLOCK_SWEEPS: dict[tuple[int, str, int], Callable[..., float]] = {}
+
+
+def block_kernel(n_actions: int, layout: str = "csr", n_dims: int = 0) -> Callable[..., float]:
+  """The compiled block sweep for M = n_actions and a layout (as `kernels`).
+
+  block_sweep(theta, out, rewards, gamma, a, b, c, first) -> delta
+    Algorithm 1's sweep of rows first..first + len(out) - 1 of theta (N, M) into out
+    (n, M): rewards (n, M) and (a, b, c) the block's own memberships (its transition
+    r' = i' * M + j is row first + i'). Returns the block's max |out - theta[rows]|.
+
+  Raises:
+    ValidationError: as `kernels`.
+  """
+  kernels(n_actions, layout, n_dims)
+  return _BLOCK_SWEEPS[(n_actions, layout, n_dims if layout == "factored" else 0)]
 
 
 def _load_machine_code(module: Any, n_actions: int, layout: str, n_dims: int) -> None:
@@ -215,6 +235,7 @@ def _load_machine_code(module: Any, n_actions: int, layout: str, n_dims: int) ->
     )
   module.serial_sweep(theta, rewards, 0.5, *arrays)
   module.parallel_sweep(theta, np.empty_like(theta), rewards, 0.5, *arrays)
+  module.block_sweep(theta, np.empty_like(theta), rewards, 0.5, *arrays, 0)
 
 
 def _write_once(name: str, source: str) -> pathlib.Path:

@@ -26,6 +26,14 @@ def add(sub: Any) -> None:
   p.add_argument(
     "--repeats", type=options.positive_int, default=None, help="repetitions per timing"
   )
+  p.add_argument(
+    "--ray-workers",
+    type=options.ints_where(lambda v: v >= 1, "integers >= 1"),
+    default=None,
+    metavar="N,...",
+    help="also time Algorithm 1 on a local Ray cluster of each many workers against the "
+    "local solve (the ray extra)",
+  )
   p.add_argument("--json", type=pathlib.Path, help="also write the figures as JSON")
   options.quiet(p)
 
@@ -34,7 +42,15 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
   from fqi_mujoco.studies import speed, speed_table  # noqa: PLC0415  # scipy: only here.
 
   sizes = None if args.growth is None else args.growth.split(",")
+  if args.ray_workers is not None:
+    from fqi_mujoco.runner import cells  # noqa: PLC0415
+
+    cells.check_engine("ray")  # Refused in one line before anything is timed.
   report = speed.run(quick=args.quick, sizes=sizes, repeats=args.repeats, log=reporter.log)
+  if args.ray_workers is not None:
+    from fqi_mujoco.studies import ray_speed  # noqa: PLC0415  # Ray: only here.
+
+    report["ray_solve"] = ray_speed.ray_section(args.ray_workers, args.quick, reporter.log)
   print(speed_table.format_table(report))
   if args.json is not None:
     json_file.write_json(args.json, report)

@@ -5,7 +5,7 @@ from typing import Any
 from fqi_mujoco.storage import markdown
 from fqi_mujoco.studies.speed import TARGETS
 
-__all__ = ["format_table"]
+__all__ = ["format_table", "ray_table"]
 
 
 def format_table(report: dict[str, Any]) -> str:
@@ -84,4 +84,26 @@ def format_table(report: dict[str, Any]) -> str:
   ]
   r = report["render"]
   lines.append(f"rendering ({r['backend']}): {r['fps']:.1f} frames/s at {r['width']}x{r['height']}")
+  if "ray_solve" in report:
+    lines.append(ray_table(report["ray_solve"]))
   return "\n".join(lines)
+
+
+def ray_table(section: dict[str, Any]) -> str:
+  """The Ray solve's section (`ray_speed`) as text: a line and a table per worker count."""
+  rows = [
+    (
+      w["workers"],
+      f"{w['iterations_per_s']:.1f}",
+      f"{w['bytes_per_iteration'] / 1e6:.2f}",
+      ", ".join(f"{b:.1f}" for b in w["block_mb"]),
+    )
+    for w in section["rows"]
+  ]
+  head = (
+    f"Algorithm 1 on Ray ({section['sets']:,} sets x {section['actions']} actions; theta "
+    f"equal to the local solve's bit for bit): local parallel "
+    f"{section['local_iterations_per_s']:.1f} iterations/s"
+  )
+  table = markdown.table("workers | iterations/s | MB moved / iteration | block MB", rows)
+  return f"{head}\n{table.rstrip()}"

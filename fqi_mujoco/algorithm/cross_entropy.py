@@ -59,6 +59,7 @@ class CrossEntropyPlanner:
     low, high: (nu,) the control bounds.
     n_substeps: physics steps per control step.
     horizon: H, control steps per roll-out.
+    terminal: a cost of each roll-out's last state (`planning.Terminal`), None for none.
     settings: the rest (`CrossEntropySettings`).
     threads: roll-out threads (default the usable cores).
   """
@@ -73,6 +74,7 @@ class CrossEntropyPlanner:
     n_substeps: int,
     horizon: int,
     settings: CrossEntropySettings = CrossEntropySettings(),
+    terminal: planning.Terminal | None = None,
     threads: int | None = None,
   ):
     samples, noise, min_noise = settings.samples, settings.noise, settings.min_noise
@@ -90,7 +92,7 @@ class CrossEntropyPlanner:
       raise ValidationError(f"knots must be an integer from 2 to the horizon, got {knots!r}")
     if spline not in control_spline.ORDERS:
       raise ValidationError(f"spline must be one of {list(control_spline.ORDERS)}, got {spline!r}")
-    self.cost = cost
+    self.cost, self.terminal = cost, terminal
     self.low, self.high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     self.samples, self.horizon, self.knots, self.spline = samples, horizon, knots, spline
     self.noise, self.min_noise, self.iterations, self.seed = noise, min_noise, iterations, seed
@@ -120,7 +122,9 @@ class CrossEntropyPlanner:
       self.high,
     )
     x = np.asarray(x, dtype=float)
-    costs = planning.plan_costs(self.cost, x, candidates, self.rollouts.run(x, candidates))
+    costs = planning.plan_costs(
+      self.cost, x, candidates, self.rollouts.run(x, candidates), self.terminal
+    )
     elites = np.argsort(costs, kind="stable")[: self.elites]
     self.mean = candidates[elites].mean(axis=0)
     floor = self.min_noise * (self.high - self.low)

@@ -18,21 +18,38 @@ __all__: list[str] = []  # Internal to the package: its public face is fqi_mujoc
 Cost = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
-def plan_costs(cost: Cost, x: np.ndarray, controls: np.ndarray, after: np.ndarray) -> np.ndarray:
-  """(K,) each plan's summed running cost; a plan whose cost is not finite costs inf.
+# terminal(states at the horizon's end (n, D)) -> (n,) a cost added to each plan's.
+Terminal = Callable[[np.ndarray], np.ndarray]
+
+
+def plan_costs(
+  cost: Cost,
+  x: np.ndarray,
+  controls: np.ndarray,
+  after: np.ndarray,
+  terminal: Terminal | None = None,
+) -> np.ndarray:
+  """(K,) each plan's summed running cost, plus its terminal cost at the state it ends in;
+  a plan whose cost is not finite costs inf.
 
   Args:
     cost: the running cost.
     x: (D,) the state the plans start from.
     controls: (K, H, nu) the plans.
     after: (K, H, D) the states after each of their control steps.
+    terminal: a cost of the last states (`terminal_value`: minus a weighted value), None
+      for none.
   """
   k, h, nu = controls.shape
   before = np.concatenate([np.broadcast_to(x, (k, 1, len(x))), after[:, :-1]], axis=1)
   running = cost(
     before.reshape(k * h, -1), controls.reshape(k * h, nu), after.reshape(k * h, -1)
   ).reshape(k, h)
-  return np.where(np.isfinite(running), running, np.inf).sum(axis=1)
+  total = np.where(np.isfinite(running), running, np.inf).sum(axis=1)
+  if terminal is not None:
+    end = np.asarray(terminal(after[:, -1]), dtype=float)
+    total = total + np.where(np.isfinite(end), end, np.inf)
+  return total
 
 
 def check_positive(**values: object) -> None:

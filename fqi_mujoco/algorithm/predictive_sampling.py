@@ -59,6 +59,7 @@ class PredictiveSampler:
     low, high: (nu,) the control bounds.
     n_substeps: physics steps per control step.
     horizon: H, control steps per roll-out.
+    terminal: a cost of each roll-out's last state (`planning.Terminal`), None for none.
     settings: the rest (`SamplingSettings`).
     threads: roll-out threads (default the usable cores).
   """
@@ -73,6 +74,7 @@ class PredictiveSampler:
     n_substeps: int,
     horizon: int,
     settings: SamplingSettings = SamplingSettings(),
+    terminal: planning.Terminal | None = None,
     threads: int | None = None,
   ):
     samples, noise, knots, spline = (
@@ -91,7 +93,7 @@ class PredictiveSampler:
       raise ValidationError(f"spline must be one of {list(control_spline.ORDERS)}, got {spline!r}")
     if keep_nominal and samples < 2:
       raise ValidationError(f"samples must be at least 2 (the plan and a variant), got {samples}")
-    self.cost = cost
+    self.cost, self.terminal = cost, terminal
     self.low, self.high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     self.samples, self.horizon, self.noise, self.knots = samples, horizon, noise, knots
     self.spline, self.keep_nominal, self.temperature = spline, keep_nominal, temperature
@@ -122,7 +124,9 @@ class PredictiveSampler:
   def costs(self, x: np.ndarray, candidates: np.ndarray) -> np.ndarray:
     """(K,) the summed running cost of each candidate's roll-out from (D,) state x."""
     x = np.asarray(x, dtype=float)
-    return planning.plan_costs(self.cost, x, candidates, self.rollouts.run(x, candidates))
+    return planning.plan_costs(
+      self.cost, x, candidates, self.rollouts.run(x, candidates), self.terminal
+    )
 
   def chosen(self, candidates: np.ndarray, costs: np.ndarray) -> np.ndarray:
     """(H, nu) the new plan: the cheapest candidate, or MPPI's weighted average."""

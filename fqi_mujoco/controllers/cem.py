@@ -40,7 +40,14 @@ class CrossEntropyMPC(PlannerEntry):
         settings, samples=rollouts_for_budget(self.budget, per_rollout)
       )
     planner = CrossEntropyPlanner(
-      model, cost, low, high, n_substeps=n_substeps, horizon=horizon, settings=settings
+      model,
+      cost,
+      low,
+      high,
+      n_substeps=n_substeps,
+      horizon=horizon,
+      settings=settings,
+      terminal=self.terminal,
     )
     return planner, {"samples": settings.samples, "elites": planner.elites}
 

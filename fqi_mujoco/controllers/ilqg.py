@@ -29,6 +29,14 @@ class ILQGMPC(PlannerEntry):
   """iLQG over H control steps, warm-started from the shifted previous plan (`Settings`;
   goal and problem: `planner_entry.PlannerEntry`)."""
 
+  takes_terminal = False
+  why_no_terminal = (
+    "ilqg takes no terminal value: its backward pass needs the value's gradient and "
+    "Hessian at the horizon's end, and the interpolated V is piecewise multilinear (its "
+    "Hessian is zero inside every cell and undefined across them), so a finite-difference "
+    "quadratic of it carries no curvature; use mpc or cem"
+  )
+
   def _build(
     self, model: Any, cost: Cost, low: np.ndarray, high: np.ndarray, n_substeps: int, horizon: int
   ) -> tuple[ILQG, dict[str, Any]]:

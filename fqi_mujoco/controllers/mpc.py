@@ -41,7 +41,14 @@ class SamplingMPC(PlannerEntry):
       samples = rollouts_for_budget(self.budget, horizon * n_substeps)
       settings = dataclasses.replace(settings, samples=samples)
     planner = PredictiveSampler(
-      model, cost, low, high, n_substeps=n_substeps, horizon=horizon, settings=settings
+      model,
+      cost,
+      low,
+      high,
+      n_substeps=n_substeps,
+      horizon=horizon,
+      settings=settings,
+      terminal=self.terminal,
     )
     return planner, {"samples": settings.samples}
 

@@ -26,10 +26,11 @@ from dm_control.rl import control
 import numpy as np
 
 from fqi_mujoco.algorithm import durations, model_rewards
-from fqi_mujoco.algorithm.planning import Cost
+from fqi_mujoco.algorithm.planning import Cost, Terminal
+from fqi_mujoco.algorithm.terminal_value import FuzzyValue
 from fqi_mujoco.controllers.interface import Preparation, model_name, own_model
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.problems import Problem, goals, suite_rewards
+from fqi_mujoco.problems import Problem, goals, solving, suite_rewards
 from fqi_mujoco.problems.goals import Goal
 
 __all__ = ["InfeasibleBudget", "PlanSettings", "PlannerEntry", "rollouts_for_budget"]
@@ -105,11 +106,20 @@ class PlanSettings:
     horizon_s: the horizon, s (H = horizon_s / the control timestep).
     cost: "goal", "reward" or "lqr" (the module docstring).
     budget: physics steps per control step, None for the entry's own count.
+    terminal: "none", or "fqi": each roll-out also costs minus terminal_weight x the
+      problem's fuzzy Q-iteration value at its last state (`terminal_value`), theta* solved
+      once per process (`solving.fixed_point`).
+    terminal_weight: that value's weight against the running cost, >= 0.
   """
 
   horizon_s: float = 1.0
   cost: str = "goal"
   budget: int | None = None
+  terminal: str = "none"
+  terminal_weight: float = 1.0
+
+
+TERMINALS = ("none", "fqi")
 
 
 class PlannerEntry:
@@ -122,6 +132,9 @@ class PlannerEntry:
     problem: the problem of cost "reward" (the entry's maker passes it).
   """
 
+  takes_terminal = True  # Whether `_build` passes a terminal cost to its algorithm.
+  why_no_terminal = ""
+
   def __init__(self, settings: Any, *, goal: Goal | None = None, problem: Problem | None = None):
     if not isinstance(settings, PlanSettings):
       raise ValidationError(f"settings must be a planner's settings, got {settings!r:.60}")
@@ -129,10 +142,39 @@ class PlannerEntry:
       raise ValidationError(f"cost must be one of {list(COSTS)}, got {settings.cost!r}")
     if settings.cost == "reward" and problem is None:
       raise ValidationError("cost 'reward' needs the problem whose task's reward it is")
+    if settings.terminal not in TERMINALS:
+      raise ValidationError(f"terminal must be one of {list(TERMINALS)}, got {settings.terminal!r}")
+    if settings.terminal != "none" and not self.takes_terminal:
+      raise ValidationError(f"terminal: {self.why_no_terminal}")
+    if settings.terminal == "fqi" and problem is None:
+      raise ValidationError("terminal 'fqi' needs the problem whose fixed point it is")
+    weight = settings.terminal_weight
+    if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not weight >= 0:
+      raise ValidationError(f"terminal_weight must be a number >= 0, got {weight!r}")
     self.settings: Any = settings  # The entry's own type (`mpc.Settings`).
     self.horizon_s, self.cost, self.budget = settings.horizon_s, settings.cost, settings.budget
     self.goal, self.problem = goal, problem
     self._planner: Any = None
+    self.terminal: Terminal | None = None  # Set by `prepare`, passed by `_build`.
+
+  def _terminal(self) -> tuple[Terminal | None, dict[str, Any], Preparation]:
+    """The terminal cost (None for none), its report, and the offline work it took."""
+    if self.settings.terminal == "none":
+      return None, {}, Preparation()
+    assert self.problem is not None
+    solution, solved_now = solving.fixed_point(self.problem)
+    value = FuzzyValue(solution.partition, solution.theta)
+    weight = float(self.settings.terminal_weight)
+
+    def terminal(states: np.ndarray) -> np.ndarray:
+      return -weight * value(states)
+
+    report = {"terminal_sets": solution.partition.n_sets}
+    done = Preparation(
+      offline_transitions=solution.offline_transitions,
+      earlier_offline_s=0.0 if solved_now else solution.offline_s,
+    )
+    return terminal, report, done
 
   def _build(
     self, model: Any, cost: Cost, low: np.ndarray, high: np.ndarray, n_substeps: int, horizon: int
@@ -159,13 +201,19 @@ class PlannerEntry:
     n_substeps = durations.n_substeps(env)
     if self._planner is not None:
       self._planner.close()
+    self.terminal, terminal_report, terminal_work = self._terminal()
     self._planner, derived = self._build(
       model, cost, spec.minimum, spec.maximum, n_substeps, horizon
     )
     steps = self._planner.physics_steps_per_plan
-    report = {**dataclasses.asdict(self.settings), **derived}
+    report = {**dataclasses.asdict(self.settings), **derived, **terminal_report}
     report |= {"horizon_steps": horizon, "planning_cost": description}
-    return Preparation(offline_transitions=0, online_steps_per_control_step=steps, settings=report)
+    return Preparation(
+      offline_transitions=terminal_work.offline_transitions,
+      online_steps_per_control_step=steps,
+      settings=report,
+      earlier_offline_s=terminal_work.earlier_offline_s,
+    )
 
   @property
   def planner(self) -> Any:

@@ -7,17 +7,20 @@ fuzzy Q-iteration entries.
 
 from collections.abc import Callable
 import dataclasses
+import json
 import os
 import pathlib
 import time
 
 from dm_control.rl import control
+import numpy as np
 
 from fqi_mujoco.algorithm import builder, fuzzy_model, q_iteration, relabel
+from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.problems import Problem, suite_rewards
 from fqi_mujoco.storage import saved_model
 
-__all__ = ["Solved", "solve"]
+__all__ = ["Solved", "fixed_point", "solve"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -85,3 +88,45 @@ def solve(
     callback=lambda l, _: progress(problem.algorithm.value, l, None),
   )
   return Solved(problem, env, model, result, build, result.solve_seconds)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class FixedPoint:
+  """A problem's theta* on its partition, and what solving it took.
+
+  Attributes:
+    partition, theta, actions: the solution (`Solved.model`'s, `Solved.result.theta`).
+    offline_s: its build and solve, wall seconds.
+    offline_transitions: simulator transitions (control periods) its model simulated.
+  """
+
+  partition: ProductPartition
+  theta: np.ndarray
+  actions: np.ndarray
+  offline_s: float
+  offline_transitions: int
+
+
+_FIXED_POINTS: dict[str, FixedPoint] = {}
+
+
+def fixed_point(problem: Problem) -> tuple[FixedPoint, bool]:
+  """(the problem's theta*, whether it was solved by this call): solved once per process.
+
+  Keyed on every field of the problem (`Problem.settings`); within one process the code
+  and the libraries are fixed, so that is everything that decides it. Only the solution
+  is kept (theta, not the model's transitions).
+  """
+  key = json.dumps(problem.settings(), sort_keys=True, default=str)
+  found = _FIXED_POINTS.get(key)
+  if found is not None:
+    return found, False
+  solved = solve(problem)
+  _FIXED_POINTS[key] = FixedPoint(
+    partition=solved.model.partition,
+    theta=solved.result.theta,
+    actions=solved.model.actions,
+    offline_s=solved.build_seconds + solved.solve_seconds,
+    offline_transitions=solved.model.n_transitions * problem.action_repeat,
+  )
+  return _FIXED_POINTS[key], True

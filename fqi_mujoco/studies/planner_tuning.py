@@ -99,13 +99,41 @@ SWEEPS["fqi"] = (
   ],
   ["acrobot/swingup", "cartpole/swingup"],
 )
+# The sampling planners with fuzzy Q-iteration's value at the horizon's end
+# (`planner_entry.PlanSettings.terminal`): its weight first, then how short the horizon
+# can be with it, the noise and the samples. Swept as the entries `mpc` and `cem`.
+_TERMINAL_PROBLEMS = ["acrobot/swingup", "pendulum/swingup", "cartpole/swingup"]
+SWEEPS["mpc-terminal"] = (
+  {"terminal": "fqi", "horizon_s": 0.5, "noise": 0.1, "knots": 4, "samples": 32},
+  [
+    ("terminal_weight", [0.01, 0.1, 1.0, 10.0]),
+    ("horizon_s", [0.25, 0.5, 1.0]),
+    ("noise", [0.05, 0.1, 0.25]),
+    ("samples", [16, 32, 64]),
+  ],
+  _TERMINAL_PROBLEMS,
+)
+SWEEPS["cem-terminal"] = (
+  {"terminal": "fqi", "horizon_s": 0.5, "noise": 0.1, "elite_fraction": 0.1, "samples": 32},
+  [
+    ("terminal_weight", [0.01, 0.1, 1.0, 10.0]),
+    ("horizon_s", [0.25, 0.5, 1.0]),
+    ("elite_fraction", [0.05, 0.1, 0.25]),
+  ],
+  _TERMINAL_PROBLEMS,
+)
+# A sweep's key is its entry's name, except these, which sweep an entry under another key.
+_ENTRY_OF = {"mpc-terminal": "mpc", "cem-terminal": "cem"}
 # fqi solves offline in prepare: one controller, prepared once, is scored on this many
 # seeds from 0 in one call (a planner, which prepares nothing, is made afresh per seed).
 _ONE_PREPARATION = {"fqi": 10}
 
 
 def _name(entry: str, settings: dict[str, Any]) -> str:
-  return f"{entry}[{','.join(f'{k}={v!r}' for k, v in settings.items())}]"
+  """The entry's name with the settings, as the command line writes it (the sweep's key
+  mapped to its entry: "mpc-terminal" sweeps "mpc")."""
+  base = _ENTRY_OF.get(entry, entry)
+  return f"{base}[{','.join(f'{k}={v!r}' for k, v in settings.items())}]"
 
 
 def _tuning_return(name: str, problem: problems.Problem) -> tuple[float, dict[str, Any]]:

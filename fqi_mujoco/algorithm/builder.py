@@ -66,6 +66,19 @@ def check_build(
   return actions
 
 
+# The CSR layout's share of the available memory above which a solve builds the factored
+# one: the CSR sweep is faster (the serial one about 2x, `docs/performance.md`), the factored
+# layout 4x smaller, so it is chosen where the CSR model would crowd the machine.
+CSR_SHARE_MAX = 0.5
+
+
+def choose_layout(n_sets: int, n_actions: int, n_dims: int) -> str:
+  """ "csr" where its model takes at most CSR_SHARE_MAX of the available memory, else
+  "factored" (whose sweeps give the same bits)."""
+  needed = memory.model_bytes(n_sets, n_actions, n_dims, layout="csr")
+  return "csr" if needed <= CSR_SHARE_MAX * memory.available_bytes() else "factored"
+
+
 def build_model(
   env: control.Environment,
   partition: ProductPartition,

@@ -93,6 +93,7 @@ class FuzzyQIteration:
       "action_repeat": self.problem.action_repeat,
       "gamma": self.problem.gamma,
       "iterations": solved.result.iterations,
+      "model_layout": solved.model.layout,
       "model_mb": solved.model.nbytes / 1e6,
       "build_s": solved.build_seconds,
       "solve_s": solved.solve_seconds,

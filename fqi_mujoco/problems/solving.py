@@ -60,20 +60,26 @@ def solve(
     problem: what to solve.
     progress: called as progress(stage, done, total or None).
     model: a model built for the same physics, partition and action repeat (another task
-      of the same domain): its transitions are kept and only its rewards recomputed.
+      of the same domain): its transitions are kept and only its rewards recomputed (a
+      factored one, which keeps no next states, is built again instead).
     env: the problem's environment to build on (default a fresh `problem.environment()`),
       e.g. the nominal environment a benchmark entry is prepared on.
   """
   env = problem.environment() if env is None else env
   start = time.perf_counter()
   rewards = suite_rewards.batch_rewards(problem.domain, problem.task, env)
+  if model is not None and model.next_states is None:
+    model = None  # A factored model keeps no next states to relabel: this one is built.
   if model is None:
+    partition, actions = problem.partition(env), problem.actions(env)
     model = builder.build_model(
       env,
-      problem.partition(env),
-      problem.actions(env),
+      partition,
+      actions,
       action_repeat=problem.action_repeat,
       rewards=rewards,
+      # The factored layout where the CSR model would crowd this machine's memory.
+      layout=builder.choose_layout(partition.n_sets, len(actions), partition.ndim),
       progress=lambda d, n: progress("model", d, n),
     )
   else:

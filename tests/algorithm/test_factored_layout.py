@@ -97,3 +97,13 @@ def test_a_factored_model_refuses_relabelling_and_unknown_layouts_are_refused():
     builder.build_model(arm_env(), small_partition(), compact.actions, layout="coo")
   with pytest.raises(ValidationError, match="layout must be one of"):
     sweeps.kernels(9, "coo")
+
+
+def test_a_solve_builds_the_factored_layout_where_csr_would_crowd_the_memory(monkeypatch):
+  from fqi_mujoco.algorithm import builder, memory
+
+  csr = memory.model_bytes(10**6, 9, 4, layout="csr")
+  monkeypatch.setattr(memory, "available_bytes", lambda: int(csr / builder.CSR_SHARE_MAX))
+  assert builder.choose_layout(10**6, 9, 4) == "csr"  # Exactly at the share: CSR.
+  monkeypatch.setattr(memory, "available_bytes", lambda: int(csr / builder.CSR_SHARE_MAX) - 1)
+  assert builder.choose_layout(10**6, 9, 4) == "factored"

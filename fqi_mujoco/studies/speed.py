@@ -204,6 +204,11 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   args_f = (model.rewards, paper_setup.GAMMA, *compact.sweep_arrays())
   factored_serial = median_seconds(lambda: serial_f(np.zeros_like(theta), *args_f), 3)
   factored_parallel = median_seconds(lambda: parallel_f(theta, out, *args_f), 3)
+  bandwidth = _copy_bandwidth()
+  # What a factored sweep must move at least: its model streamed once, theta written once;
+  # and, if every corner's row of theta came from memory, 2**D rows of M floats a backup.
+  streamed = compact.nbytes + theta.nbytes
+  corner_rows = model.n_transitions * 2**partition.ndim * model.n_actions * 8
   return {
     "size": size,
     "sets": model.n_sets,
@@ -221,7 +226,21 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
     "csr_serial_sweep_ms": csr_serial * 1e3,
     "factored_serial_sweep_ms": factored_serial * 1e3,
     "factored_parallel_sweep_ms": factored_parallel * 1e3,
+    "parallel_backups_per_s": model.n_transitions / parallel_s,
+    "factored_parallel_backups_per_s": model.n_transitions / factored_parallel,
+    "copy_gb_s": bandwidth / 1e9,
+    "stream_floor_ms": streamed / bandwidth * 1e3,
+    "corner_rows_floor_ms": corner_rows / bandwidth * 1e3,
   }
+
+
+def _copy_bandwidth() -> float:
+  """This machine's memory bandwidth, bytes a second: a 256 MiB copy (read and write),
+  median of 3, measured in the growth point's own process beside its sweeps."""
+  source = np.ones(1 << 25)
+  target = np.empty_like(source)
+  seconds = median_seconds(lambda: np.copyto(target, source), 3)
+  return 2 * source.nbytes / seconds
 
 
 def _growth_section(sizes: list[str], eps: float, log: Log) -> list[dict[str, Any]]:

@@ -68,6 +68,26 @@ def format_table(report: dict[str, Any]) -> str:
       ],
     ).rstrip(),
   ]
+  lines += [
+    "what bounds a sweep (parallel, all cores): backups a second against the memory's floor",
+    markdown.table(
+      "sets | M backups/s csr | factored | copy GB/s | factored stream floor ms"
+      " | all corner rows from memory ms | factored parallel sweep ms",
+      [
+        (
+          f"{g['sets']:,}",
+          f"{g['parallel_backups_per_s'] / 1e6:.1f}",
+          f"{g['factored_parallel_backups_per_s'] / 1e6:.1f}",
+          f"{g['copy_gb_s']:.1f}",
+          f"{g['stream_floor_ms']:.2f}",
+          f"{g['corner_rows_floor_ms']:.1f}",
+          f"{g['factored_parallel_sweep_ms']:.2f}",
+        )
+        for g in report["growth"]
+        if "copy_gb_s" in g
+      ],
+    ).rstrip(),
+  ]
   u = report["suite_build"]
   lines += [
     f"suite model build: {u['problem']}, {u['transitions']} transitions",

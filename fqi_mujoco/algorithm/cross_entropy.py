@@ -134,11 +134,19 @@ class CrossEntropyPlanner:
   def plan(self, x: np.ndarray) -> np.ndarray:
     """The mean plan's first control after the iterations from state x; the mean moves
     one control step on."""
+    first = self.whole_plan(x).controls[0].copy()
+    self.advance(1)
+    return first
+
+  def whole_plan(self, x: np.ndarray) -> planning.Plan:
+    """The mean plan after the iterations from state x, whole."""
     for _ in range(self.iterations):
       self.iterate(x)
-    first = self.mean[0].copy()
-    self.mean = control_spline.shifted(self.mean)
-    return first
+    return planning.Plan(self.mean.copy(), self.low, self.high)
+
+  def advance(self, steps: int) -> None:
+    """The mean plan `steps` control steps on, as the next replan's warm start."""
+    self.mean = control_spline.shifted(self.mean, steps)
 
   def close(self) -> None:
     self.rollouts.close()

@@ -276,5 +276,18 @@ class ILQG:
       self.gains = control_spline.shifted(self.gains, self._since_replan)
     return u
 
+  def whole_plan(self, x: np.ndarray) -> planning.Plan:
+    """A replan from state x, whole: its controls, the nominal states and the gains."""
+    self.replan(np.asarray(x, dtype=float))
+    assert self.states is not None
+    return planning.Plan(
+      self.controls.copy(), self.low, self.high, self.states.copy(), self.gains.copy()
+    )
+
+  def advance(self, steps: int) -> None:
+    """The plan and its gains `steps` control steps on, as the next replan's warm start."""
+    self.controls = control_spline.shifted(self.controls, steps)
+    self.gains = control_spline.shifted(self.gains, steps)
+
   def close(self) -> None:
     self.rollouts.close()

@@ -1,12 +1,16 @@
-"""What the receding-horizon planners share: the running cost they rank plans by, and a
-plan's total cost from its roll-out.
+"""What the receding-horizon planners share: the running cost they rank plans by, a
+plan's total cost from its roll-out, and a plan as the real-time agent applies it.
 
 Each planner (`predictive_sampling`, `cross_entropy`, `ilqg`) keeps a whole plan of H
 control steps, simulates on its own model through `rollouts.Rollouts`, applies its plan's
 first control and shifts the plan one control step on for the next replan (the warm start).
+Each also gives its whole plan (`whole_plan`, a `Plan`) and moves it on by any number of
+steps (`advance`), which is how the real-time agent (`real_time_agent`) uses it: a plan
+made from the state of one control step is evaluated at a later one.
 """
 
 from collections.abc import Callable
+import dataclasses
 
 import numpy as np
 
@@ -20,6 +24,37 @@ Cost = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 # terminal(states at the horizon's end (n, D)) -> (n,) a cost added to each plan's.
 Terminal = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Plan:
+  """A planner's whole plan from the state it was made from, at the control steps after it.
+
+  Attributes:
+    controls: (H, nu) the controls of its H control steps.
+    low, high: (nu,) the control bounds the feedback's sum is clipped to.
+    states: (H + 1, D) the states it expects (iLQG's nominal), None without feedback.
+    gains: (H, nu, D) the feedback gains on the state's deviation from them, or None.
+  """
+
+  controls: np.ndarray
+  low: np.ndarray
+  high: np.ndarray
+  states: np.ndarray | None = None
+  gains: np.ndarray | None = None
+
+  def action(self, steps: int, x: np.ndarray) -> np.ndarray:
+    """(nu,) the control `steps` control steps after the plan's state, at state (D,) x:
+    its control there (its last one past the horizon), plus the feedback on x's deviation
+    from the state it expects, clipped to the bounds."""
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
+      raise ValidationError(f"steps must be an integer >= 0, got {steps!r}")
+    t = min(steps, len(self.controls) - 1)
+    u = self.controls[t]
+    if self.gains is None or self.states is None:
+      return u.copy()
+    deviation = np.asarray(x, dtype=float) - self.states[t]
+    return np.clip(u + self.gains[t] @ deviation, self.low, self.high)
 
 
 def plan_costs(

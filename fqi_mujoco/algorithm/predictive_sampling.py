@@ -110,6 +110,7 @@ class PredictiveSampler:
     """A zero plan (clipped to the bounds) and a restarted generator."""
     self.rng = np.random.default_rng(self.seed)
     self.nominal = np.clip(np.zeros((self.horizon, len(self.low))), self.low, self.high)
+    self._chosen = self.nominal
 
   def candidates(self) -> np.ndarray:
     """(K, H, nu): the plan first (with keep_nominal), then noisy variants, clipped."""
@@ -142,10 +143,19 @@ class PredictiveSampler:
 
   def plan(self, x: np.ndarray) -> np.ndarray:
     """The first control of the new plan from state x; the plan moves one step on."""
+    made = self.whole_plan(x)
+    self.advance(1)
+    return made.controls[0].copy()
+
+  def whole_plan(self, x: np.ndarray) -> planning.Plan:
+    """The new plan from state x, whole; the next replan starts from it once `advance`d."""
     candidates = self.candidates()
-    plan = self.chosen(candidates, self.costs(x, candidates))
-    self.nominal = control_spline.shifted(plan)
-    return plan[0].copy()
+    self._chosen = self.chosen(candidates, self.costs(x, candidates))
+    return planning.Plan(self._chosen.copy(), self.low, self.high)
+
+  def advance(self, steps: int) -> None:
+    """The last plan `steps` control steps on, as the next replan's warm start."""
+    self.nominal = control_spline.shifted(self._chosen, steps)
 
   def close(self) -> None:
     self.rollouts.close()

@@ -77,10 +77,16 @@ def add(sub: Any) -> None:
   )
   p.add_argument(
     "--real-time",
-    action="store_true",
-    help="the plant does not wait: a control step that overruns its period leaves the "
-    "previous action applied for the periods it overran; rows report the real-time factor "
-    "and the missed deadlines, on this machine",
+    nargs="?",
+    const="hold",
+    default="off",
+    choices=["off", "hold", "agent"],
+    help="the plant does not wait, on this machine. hold (the default with no value): a "
+    "control step that overruns its period leaves the previous action applied for the "
+    "periods it overran; rows report the real-time factor and the missed deadlines. agent: "
+    "each planner replans continuously and every control step applies its newest plan at "
+    "that step, as MuJoCo MPC's agent; rows report the real-time factor, replans a second, "
+    "the plan's age and the steps without a plan",
   )
   p.add_argument("--no-video", action="store_true", help="skip the videos")
   options.call_timeout_option(p)
@@ -108,7 +114,7 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
     models=None if args.models is None else pathlib.Path(args.models),
     call_timeout_s=args.call_timeout,
     budgets=list(args.budgets),
-    real_time=args.real_time,
+    real_time={"off": False, "hold": True}.get(args.real_time, args.real_time),
     **options.grid_options(args, reporter),
   )
   reporter.end_line()

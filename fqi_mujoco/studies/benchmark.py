@@ -10,8 +10,9 @@ and the folder is committed whole (`storage.results_dir`: benchmark.json is the 
 With `budgets`, each planner entry (`mpc`, `cem`, `ilqg`: `Entry.planner`) is also scored
 at each budget of physics steps per control step (`mpc[budget=4000]`), and a plot draws
 return against budget. With `real_time`, the plant does not wait for the controller
-(`scoring`); the rows record the real-time factor and the missed deadlines, and the
-manifest names the machine they were measured on.
+(`scoring`); the rows record the real-time factor and the missed deadlines (or, for the
+real-time agent, the replans a second and the plan's age), and the manifest names the
+machine they were measured on.
 """
 
 from collections.abc import Callable, Sequence
@@ -64,7 +65,7 @@ class EntryCell:
   # Where trained models may be reused from: not a setting, since a reused model was
   # trained with the same settings (its record is checked) and training is seeded.
   reuse: str | None = None
-  real_time: bool = False
+  real_time: bool | str = False  # `scoring.real_time_mode`'s values.
   # A control step's call running longer is ended as the entry's error: not a setting,
   # since it decides no result (a cell that times out keeps none).
   call_timeout_s: float | None = None
@@ -93,7 +94,10 @@ class EntryCell:
       "starts": self.starts,
       # Only a learned entry's result depends on the budget; the others' cells are kept.
       **({"train_steps": self.train_steps, "train_seed": self.train_seed} if entry.learned else {}),
-      **({"real_time": True} if self.real_time else {}),
+      # The hold mode's key as it was before the agent (its cells are kept).
+      **{"off": {}, "hold": {"real_time": True}, "agent": {"real_time": "agent"}}[
+        scoring.real_time_mode(self.real_time)
+      ],
     }
 
   def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
@@ -159,12 +163,24 @@ def _table_cells(rows: Sequence[dict[str, Any]]) -> list[tuple[str, ...]]:
       f"{r['online_ms_median']:.2f} / {r['online_ms_p99']:.2f}",
       f"{r['online_steps_per_control_step']:,}",
       f"{r.get('clipped_steps', 0):,} / {r['control_steps']:,}",
-      f"{r['real_time']['factor']:.2f} ({r['real_time']['missed_deadlines']:,})"
-      if "real_time" in r
-      else "",
+      _real_time_cell(r),
     )
     for r in rows
   ]
+
+
+def _real_time_cell(row: dict[str, Any]) -> str:
+  """The real-time column: the factor with the missed deadlines, or the agent's factor with
+  the plan's age when applied (median / p99)."""
+  if "real_time" not in row:
+    return ""
+  rt = row["real_time"]
+  if rt.get("mode") == "agent":
+    return (
+      f"{rt['factor']:.2f} (agent; plan age {rt['plan_age_ms_median']:.0f} / "
+      f"{rt['plan_age_ms_p99']:.0f} ms)"
+    )
+  return f"{rt['factor']:.2f} ({rt['missed_deadlines']:,})"
 
 
 def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
@@ -299,7 +315,7 @@ def run(
   train_seeds: Sequence[int] = (0,),
   models: pathlib.Path | None = None,
   budgets: Sequence[int] = (),
-  real_time: bool = False,
+  real_time: bool | str = False,
   call_timeout_s: float | None = None,
   runner: cells.Runner = cells.Runner(),
 ) -> dict[str, Any]:
@@ -312,9 +328,10 @@ def run(
   models/): a learned entry with a model there trained with its settings copies it into
   OUT/models and loads it instead of training. `budgets` adds each planner entry at each
   budget of physics steps per control step; `real_time` runs the plant without waiting
-  for the controller (the module docstring). A control step's call still running after
-  `call_timeout_s` is ended as the entry's error (`controllers.watchdog`); the cells
-  finished before it are kept.
+  for the controller (the module docstring), True holding the previous action over an
+  overrun, "agent" running each planner entry as the real-time agent. A control step's
+  call still running after `call_timeout_s` is ended as the entry's error
+  (`controllers.watchdog`); the cells finished before it are kept.
 
   Raises:
     ValidationError: an unknown entry, a problem or entry listed twice, bad counts, an
@@ -322,6 +339,12 @@ def run(
   """
   entries = [as_entry(c) for c in controllers]  # Resolved once: objects travel from here.
   _check(entries, problems, episodes, seed, starts, train_steps, train_seeds, models)
+  if scoring.real_time_mode(real_time) == "agent":
+    others = [e.name for e in entries if not e.planner]
+    if others:
+      raise ValidationError(
+        f"real_time 'agent' runs planner entries only (mpc, cem, ilqg); not {others}"
+      )
   entries = budgets_lib.with_budgets(entries, budgets)
   if budgets:
     check_entries(entries, problems)

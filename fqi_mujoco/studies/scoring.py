@@ -15,6 +15,11 @@
   applied for the periods it overran (`algorithm.real_time`); the row records the missed
   deadlines, the steps held, and the real-time factor, the control period over the mean
   computation of a call (at least 1: it keeps up on average).
+- The real-time agent (`real_time="agent"`, `benchmark --real-time agent`), for a
+  planner entry: the planner replans continuously and each control step applies the
+  newest plan evaluated at that step (`algorithm.real_time_agent`); the row records the
+  real-time factor (the period over a plan's mean computation), the replans per second,
+  the plan's age when applied (median, 99th percentile) and the steps without a plan.
 - Compute: the preparation's wall seconds, its simulator transitions and the process's
   peak memory after it, and each control step's wall time (median, 99th percentile).
 - Every action is checked by the control loop (`algorithm.action_check`): one that is not
@@ -36,9 +41,11 @@ import numpy as np
 
 from fqi_mujoco.algorithm import closed_loop, state
 from fqi_mujoco.algorithm.real_time import RealTime
+from fqi_mujoco.algorithm.real_time_agent import AgentRecord, RealTimeAgent
 from fqi_mujoco.controllers.contract import Checked, in_context
 from fqi_mujoco.controllers.entries import Entry, as_entry
 from fqi_mujoco.controllers.interface import EntryOptions, Preparation
+from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem
 from fqi_mujoco.problems.protocol import Run, play
 
@@ -118,6 +125,25 @@ class _Sensor:
     return self.controller(state.physics_state(self.physics))
 
 
+REAL_TIME_MODES = ("off", "hold", "agent")
+
+
+def real_time_mode(real_time: "bool | str") -> str:
+  """ "off", "hold" or "agent" from a `real_time` argument (False, True for "hold", or a
+  mode's name).
+
+  Raises:
+    ValidationError: anything else.
+  """
+  if isinstance(real_time, bool):
+    return "hold" if real_time else "off"
+  if real_time not in REAL_TIME_MODES:
+    raise ValidationError(
+      f"real_time must be True, False or one of {list(REAL_TIME_MODES)}, got {real_time!r}"
+    )
+  return str(real_time)
+
+
 @dataclasses.dataclass(frozen=True)
 class _Runs:
   returns: list[float]
@@ -127,20 +153,54 @@ class _Runs:
   steps: int = 0
   held_steps: int = 0
   missed_deadlines: int = 0
+  agent: AgentRecord | None = None  # The agent's runs, pooled.
+
+
+def _agent_of(timed: _Timed, env: Any, clock: Callable[[], float]) -> RealTimeAgent:
+  """The real-time agent around the entry's planner, which `prepare` made.
+
+  Raises:
+    ValidationError: an entry that is not a planner entry.
+  """
+  planner = getattr(timed.controller.controller, "planner", None)
+  if not callable(getattr(planner, "whole_plan", None)):
+    raise ValidationError(
+      f"real_time 'agent' runs a planner entry (mpc, cem, ilqg, or a PlannerEntry of "
+      f"your own); {timed.controller.name} has no planner with whole_plan and advance"
+    )
+  spec = env.action_spec()
+  return RealTimeAgent(
+    planner, period=env.control_timestep(), low=spec.minimum, high=spec.maximum, clock=clock
+  )
 
 
 def _runs(
-  timed: _Timed, problem: Problem, runs: list[Run], real_time: RealTime | None = None
+  timed: _Timed,
+  problem: Problem,
+  runs: list[Run],
+  real_time: RealTime | None = None,
+  agent_clock: Callable[[], float] | None = None,
 ) -> _Runs:
-  """The protocol's runs of the controller; with fixed starts, a record of each."""
+  """The protocol's runs of the controller; with fixed starts, a record of each. With
+  `agent_clock`, each run is the real-time agent's (on that clock)."""
   protocol = problem.protocol
   returns, records, first, clipped = [], [], None, 0
   total_steps = held = missed = 0
+  pooled = None if agent_clock is None else AgentRecord()
   for run in runs:
     with in_context(timed.controller.name, f"{problem.name}, {run.label()}"):
       env = problem.run_environment(run)
       timed.controller.reset()
-      trajectory = play(env, protocol, run, _Sensor(env.physics, timed), real_time=real_time)
+      act: Callable[[Any], np.ndarray] = _Sensor(env.physics, timed)
+      if pooled is not None:
+        assert agent_clock is not None
+        agent = _agent_of(timed, env, agent_clock)
+        act = _Sensor(env.physics, agent)
+      trajectory = play(env, protocol, run, act, real_time=real_time)
+      if pooled is not None:
+        pooled.plan_s += agent.record.plan_s
+        pooled.ages += agent.record.ages
+        pooled.no_plan_steps += agent.record.no_plan_steps
     returns.append(protocol.score(trajectory))
     clipped += trajectory.clipped_steps
     total_steps += len(trajectory.actions)
@@ -150,7 +210,7 @@ def _runs(
     if run.start is not None:
       records.append(_start_record(problem, env, run, trajectory))
   assert first is not None
-  return _Runs(returns, first, records, clipped, total_steps, held, missed)
+  return _Runs(returns, first, records, clipped, total_steps, held, missed, pooled)
 
 
 def _start_record(
@@ -171,6 +231,24 @@ def _start_record(
   }
 
 
+def _agent_report(record: AgentRecord, period: float) -> dict[str, Any]:
+  """The agent's row: its real-time factor (the period over a plan's mean computation),
+  replans a second, the plan's age when applied (ms) and the steps without a plan."""
+  ages_ms = np.array(record.ages, dtype=float) * period * 1e3
+  mean_s = float(np.mean(record.plan_s))  # The agent makes its first plan at step 0.
+  return {
+    "mode": "agent",
+    "factor": period / mean_s,
+    "replans_per_s": 1.0 / mean_s,
+    "plans": len(record.plan_s),
+    "plan_age_ms_median": float(np.median(ages_ms)) if ages_ms.size else None,
+    "plan_age_ms_p99": float(np.percentile(ages_ms, 99)) if ages_ms.size else None,
+    "no_plan_steps": record.no_plan_steps,
+    "missed_deadlines": 0,
+    "held_steps": 0,
+  }
+
+
 def score(
   controller: "str | Callable[..., Any] | Entry",
   problem: Problem,
@@ -180,7 +258,7 @@ def score(
   starts: int | None = None,
   tuning: bool = False,
   options: EntryOptions = EntryOptions(),
-  real_time: bool = False,
+  real_time: bool | str = False,
   call_timeout_s: float | None = None,
 ) -> tuple[dict[str, Any], closed_loop.Trajectory]:
   """Makes a fresh controller, prepares it on the problem's nominal environment, scores it.
@@ -195,7 +273,9 @@ def score(
     tuning: run the protocol's tuning starts instead (none is among those it is scored
       on); on a suite task the seeds say what is tuned on.
     options: what a learned entry is told (its budget, seed, models folder).
-    real_time: the plant does not wait for a controller that overruns its period.
+    real_time: True (or "hold"): the plant does not wait for a controller that overruns
+      its period; "agent": a planner entry run as the real-time agent (the module
+      docstring); False (or "off"): the plant waits.
     call_timeout_s: a control step's call still running after this many seconds is ended
       as the entry's error (`controllers.watchdog`); None: never.
 
@@ -229,11 +309,12 @@ def score_controller(
   seed: int,
   starts: int | None = None,
   tuning: bool = False,
-  real_time: bool = False,
+  real_time: bool | str = False,
   clock: Callable[[], float] = time.perf_counter,
 ) -> tuple[dict[str, Any], closed_loop.Trajectory]:
   """`score` of a controller already made (`Entry.make`), not yet prepared; the real-time
-  mode's controller is timed on `clock`."""
+  modes' controller or planner is timed on `clock`."""
+  mode = real_time_mode(real_time)
   protocol = problem.protocol
   pool = protocol.tuning_starts if tuning else protocol.starts
   count = (len(pool) if starts is None else starts) if protocol.fixed else episodes
@@ -244,8 +325,17 @@ def score_controller(
   offline_s = time.perf_counter() - start + prepared.earlier_offline_s
   peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
   timed = _Timed(controller)
-  done = _runs(timed, problem, runs, RealTime(clock) if real_time else None)
+  done = _runs(
+    timed,
+    problem,
+    runs,
+    RealTime(clock) if mode == "hold" else None,
+    clock if mode == "agent" else None,
+  )
   iqm, interval = iqm_interval(np.array(done.returns))
+  # The agent's online cost is its plans' computation (a control step's call holds the
+  # plans that fell due in it, none or several).
+  online_ms = timed.ms if done.agent is None else [1e3 * s for s in done.agent.plan_s]
   row: dict[str, Any] = {
     "problem": problem.name,
     "seeds": [] if protocol.fixed else [run.random for run in runs],
@@ -256,23 +346,25 @@ def score_controller(
     "ci95": list(interval),
     "offline_s": offline_s,
     "offline_transitions": prepared.offline_transitions,
-    "online_ms_median": float(np.median(timed.ms)),
-    "online_ms_p99": float(np.percentile(timed.ms, 99)),
+    "online_ms_median": float(np.median(online_ms)),
+    "online_ms_p99": float(np.percentile(online_ms, 99)),
     "online_steps_per_control_step": prepared.online_steps_per_control_step,
-    "control_steps": len(timed.ms),
+    "control_steps": len(timed.ms) if done.agent is None else done.steps,
     "clipped_steps": done.clipped_steps,
     "peak_mb": peak_mb,
     "settings": prepared.settings,
   }
-  if real_time:
+  period = problem.environment().control_timestep() if mode != "off" else 0.0
+  if mode == "hold":
     # The control period over a call's mean computation: below 1, slower than real time
     # (the held steps are not calls, so they do not flatter it).
-    period = problem.environment().control_timestep()
     row["real_time"] = {
       "factor": len(timed.ms) * period / max(sum(timed.ms) / 1e3, 1e-12),
       "missed_deadlines": done.missed_deadlines,
       "held_steps": done.held_steps,
     }
+  if done.agent is not None:
+    row["real_time"] = _agent_report(done.agent, period)
   if protocol.fixed:
     row["starts"] = done.starts
     row["successes"] = sum(bool(s["success"]) for s in done.starts)

@@ -107,3 +107,31 @@ def test_the_real_time_mode_reports_its_factor_and_the_machine(tmp_path):
   for row in payload["rows"]:
     assert row["real_time"]["factor"] > 0 and row["real_time"]["missed_deadlines"] >= 0
   assert "real-time factor" in result.stdout
+
+
+@pytest.mark.slow  # The agent's episode takes its real duration: 10 s on the arm.
+def test_the_real_time_agent_reports_replans_and_plan_ages(tmp_path):
+  result = run(
+    "benchmark", "--out", str(tmp_path / "b"), "--controllers", "mpc[samples=4]",
+    "--problems", "two_link_arm/stabilize", "--starts", "1", "--no-video",
+    "--real-time", "agent",
+  )  # fmt: skip
+  assert result.returncode == 0, result.stderr
+  payload = json.loads((tmp_path / "b" / "benchmark.json").read_text())
+  assert payload["real_time"] == "agent" and payload["machine"]["cores"] >= 1
+  (row,) = payload["rows"]
+  rt = row["real_time"]
+  assert rt["mode"] == "agent" and rt["replans_per_s"] > 0 and rt["plans"] >= 1
+  assert 0 <= rt["plan_age_ms_median"] <= rt["plan_age_ms_p99"]
+  assert rt["no_plan_steps"] >= 1  # Step 0 comes before any plan is finished.
+  assert "agent; plan age" in result.stdout
+
+
+def test_the_real_time_agent_refuses_an_entry_that_is_not_a_planner(tmp_path):
+  result = run(
+    "benchmark", "--out", str(tmp_path / "b"), "--controllers", "lqr,mpc",
+    "--problems", "two_link_arm/stabilize", "--real-time", "agent", check=False,
+  )  # fmt: skip
+  assert result.returncode == 2
+  assert "--real-time 'agent' runs planner entries only" in result.stderr
+  assert "['lqr']" in result.stderr

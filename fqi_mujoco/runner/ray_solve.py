@@ -102,7 +102,8 @@ class _Block:
     # numba: compiled (or loaded from its cache) here, not inside the first timed sweep.
     warm = np.zeros((partition.n_sets, n_actions))
     warm.flags.writeable = False
-    self.kernel(warm, self.out, self.rewards, 0.5, *self.arrays, self.first)
+    with sweeps.vectorised():
+      self.kernel(warm, self.out, self.rewards, 0.5, *self.arrays, self.first)
 
   def facts(self) -> dict[str, Any]:
     """Its build's seconds, its bytes, and its next states outside the bounds."""

@@ -44,9 +44,9 @@ if TYPE_CHECKING:  # What the lazy names below are, for type checkers and editor
   from fqi_mujoco.problems import Problem
   from fqi_mujoco.problems import named as problem
   from fqi_mujoco.problems import names as problem_names
+  from fqi_mujoco.scoring.score import score
   from fqi_mujoco.storage.saved_model import load, save, save_result
   from fqi_mujoco.studies.evaluation import evaluate
-  from fqi_mujoco.studies.scoring import score
   from fqi_mujoco.tasks import load as load_task
 
 from fqi_mujoco.storage.provenance import project_version  # Light: metadata.
@@ -77,7 +77,7 @@ _FACE = {
   "Controller": "fqi_mujoco.controllers.interface",
   "Preparation": "fqi_mujoco.controllers.interface",
   "EntryOptions": "fqi_mujoco.controllers.interface",
-  "score": "fqi_mujoco.studies.scoring",
+  "score": "fqi_mujoco.scoring.score",
   "Problem": "fqi_mujoco.problems",
   "problem": "fqi_mujoco.problems",
   "problem_names": "fqi_mujoco.problems",

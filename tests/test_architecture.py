@@ -18,6 +18,7 @@ _PACKAGE = _ROOT / "fqi_mujoco"
 # Rank of each part; a module may import its own part or a part of strictly lower rank.
 _RANKS = {
   "errors": 0,
+  "deprecation": 0,  # The old paths of moved modules, for one release.
   "models": 0,
   "algorithm": 1,
   "tasks": 1,  # The domains: ordinary dm_control code, apart from the solver.
@@ -27,9 +28,10 @@ _RANKS = {
   "runner": 4,  # Grids of cells, local or on Ray: knows no task.
   "gymnasium_envs": 5,  # The tasks as Gymnasium environments.
   "controllers": 6,  # The learned entry trains through the Gymnasium environments.
-  "studies": 7,
-  "cli": 8,
-  "face": 9,  # fqi_mujoco/__init__.py: imports every part (lazily); none imports it.
+  "scoring": 7,  # A controller scored by a problem's protocol: what every study does.
+  "studies": 8,
+  "cli": 9,
+  "face": 10,  # fqi_mujoco/__init__.py: imports every part (lazily); none imports it.
 }
 _SOURCES = {
   **{part: _PACKAGE / part for part in _RANKS if (_PACKAGE / part).is_dir()},
@@ -63,8 +65,8 @@ def _part_of(module: str) -> str | None:
     return None
   if len(names) == 1:
     return "face"  # `from fqi_mujoco import X` of a name that is not a module of ours.
-  if names[1] == "errors":
-    return "errors"
+  if names[1] in ("errors", "deprecation"):  # The two modules at the package's top.
+    return names[1]
   return names[1] if names[1] in _RANKS else None
 
 

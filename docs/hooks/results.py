@@ -4,9 +4,12 @@ command line's reference from its parser, at build time (so neither can drift)."
 import contextlib
 import io
 import pathlib
+import sys
 
 from fqi_mujoco.cli import main as cli
-from fqi_mujoco.studies import results_pages
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))  # Its renderer, beside it.
+import results_pages
 
 _DATA = pathlib.Path(__file__).resolve().parents[1] / "results" / "data"
 

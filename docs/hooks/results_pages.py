@@ -7,8 +7,8 @@ numbers are its file's.
 
 - `benchmark`: a benchmark.json's table and its aggregate across tasks;
 - `headline`: the best entry per problem of a benchmark.json, short;
-- `targets`: the planners' held-out targets (issue 25's) against a benchmark.json's best
-  planner row per problem;
+- `targets`: the planners' held-out targets (`_TARGETS` here) against a benchmark.json's
+  best planner row per problem;
 - `sweep`: a planner sweep's rows (`fqi-mujoco tune mpc --out FILE.json`) and the setting
   it chose per problem;
 - `leaderboard`: a leaderboard.json's table;
@@ -16,7 +16,8 @@ numbers are its file's.
 - `consistency`: the consistency study's study.json, its table of cells.
 
 Each kind is the same function the study writes its own `.md` with, so a page shows what
-the run's folder shows.
+the run's folder shows. It lives beside the site, not in the package: it renders this
+repository's committed files and nothing a user's run needs.
 """
 
 import json
@@ -26,12 +27,9 @@ from typing import Any
 
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage import markdown
-from fqi_mujoco.studies import (
-  benchmark,
-  consistency,
-  leaderboard,
-  robustness_intervals,
-)
+from fqi_mujoco.studies import consistency, leaderboard
+from fqi_mujoco.studies.benchmark import study as benchmark
+from fqi_mujoco.studies.robustness import intervals as robustness_intervals
 
 __all__ = ["MARKER", "headline_block", "render", "replace_markers"]
 
@@ -153,7 +151,7 @@ def headline_block(readme: str, data: pathlib.Path) -> str:
 
 
 if __name__ == "__main__":
-  # python -m fqi_mujoco.studies.results_pages README.md: renders its headline table.
+  # python docs/hooks/results_pages.py README.md: renders its headline table.
   import sys
 
   readme_path = pathlib.Path(sys.argv[1])

@@ -236,12 +236,12 @@ def vectorised() -> Iterator[None]:
   it is held no longer than the compile."""
   from numba.core import config  # noqa: PLC0415  # Loaded by kernels() already.
 
-  previous = config.SLP_VECTORIZE
-  config.SLP_VECTORIZE = 1
+  previous = config.SLP_VECTORIZE  # type: ignore[attr-defined]  # Set from the environment.
+  config.SLP_VECTORIZE = 1  # type: ignore[attr-defined]
   try:
     yield
   finally:
-    config.SLP_VECTORIZE = previous
+    config.SLP_VECTORIZE = previous  # type: ignore[attr-defined]
 
 
 def _load_machine_code(module: Any, n_actions: int, layout: str, n_dims: int) -> None:

@@ -39,7 +39,8 @@ def add(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace, reporter: Reporter) -> int:
-  from fqi_mujoco.studies import speed, speed_table  # noqa: PLC0415  # scipy: only here.
+  from fqi_mujoco.studies.speed import bench as speed  # noqa: PLC0415  # scipy: only here.
+  from fqi_mujoco.studies.speed import table as speed_table  # noqa: PLC0415
 
   sizes = None if args.growth is None else args.growth.split(",")
   if args.ray_workers is not None:
@@ -48,7 +49,7 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
     cells.check_engine("ray")  # Refused in one line before anything is timed.
   report = speed.run(quick=args.quick, sizes=sizes, repeats=args.repeats, log=reporter.log)
   if args.ray_workers is not None:
-    from fqi_mujoco.studies import ray_speed  # noqa: PLC0415  # Ray: only here.
+    from fqi_mujoco.studies.speed import ray as ray_speed  # noqa: PLC0415  # Ray: only here.
 
     report["ray_solve"] = ray_speed.ray_section(args.ray_workers, args.quick, reporter.log)
   print(speed_table.format_table(report))

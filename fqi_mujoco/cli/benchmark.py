@@ -14,7 +14,7 @@ MANIFEST = "benchmark.json"
 def add(sub: Any) -> None:
   """The `benchmark` subcommand's options."""
   from fqi_mujoco import controllers  # noqa: PLC0415  # After start-up.
-  from fqi_mujoco.studies import benchmark  # noqa: PLC0415  # After start-up.
+  from fqi_mujoco.studies.benchmark import study as benchmark  # noqa: PLC0415  # After start-up.
 
   p = options.grid_parser(
     sub, "benchmark", "score controllers (fqi, lqr, mpc, yours) by one protocol"
@@ -97,7 +97,7 @@ def add(sub: Any) -> None:
 def run(args: argparse.Namespace, reporter: Reporter) -> int:
   # scipy.stats and the controllers: only for this command.
   from fqi_mujoco import controllers  # noqa: PLC0415
-  from fqi_mujoco.studies import benchmark as benchmark_lib  # noqa: PLC0415
+  from fqi_mujoco.studies.benchmark import study as benchmark_lib  # noqa: PLC0415
 
   chosen = options.problems_of(args)
   evaluation.check_protocol(episodes=args.episodes, seed=args.seed)

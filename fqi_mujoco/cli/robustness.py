@@ -12,7 +12,7 @@ MANIFEST = "robustness.json"
 
 def add(sub: Any) -> None:
   """The `robustness` subcommand's options."""
-  from fqi_mujoco.studies import robustness  # noqa: PLC0415  # After the start-up step.
+  from fqi_mujoco.studies.robustness import study as robustness  # noqa: PLC0415  # After the start-up step.
 
   p = options.grid_parser(
     sub, "robustness", "score controllers on perturbed plants (Real AI Gym's five)"
@@ -64,7 +64,7 @@ def add(sub: Any) -> None:
 def run(args: argparse.Namespace, reporter: Reporter) -> int:
   # scipy.stats and the controllers: only for this command.
   from fqi_mujoco import controllers  # noqa: PLC0415
-  from fqi_mujoco.studies import robustness as robustness_lib  # noqa: PLC0415
+  from fqi_mujoco.studies.robustness import study as robustness_lib  # noqa: PLC0415
 
   chosen = options.problems_of(args)
   criteria = [name for name in args.criteria.split(",") if name]

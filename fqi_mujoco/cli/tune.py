@@ -13,7 +13,8 @@ MANIFEST = None
 def add(sub: Any) -> None:
   """The `tune` subcommand's options."""
   from fqi_mujoco import controllers  # noqa: PLC0415  # After start-up.
-  from fqi_mujoco.studies import planner_tuning, tuning  # noqa: PLC0415  # After start-up.
+  from fqi_mujoco.studies.tuning import baselines as tuning  # noqa: PLC0415
+  from fqi_mujoco.studies.tuning import planners as planner_tuning  # noqa: PLC0415  # After start-up.
 
   p = sub.add_parser(
     "tune", help="a baseline's tuning sweep, scored on the tuning seeds and starts only"
@@ -63,7 +64,8 @@ def add(sub: Any) -> None:
 
 def run(args: argparse.Namespace, reporter: Reporter) -> int:
   from fqi_mujoco.errors import ValidationError  # noqa: PLC0415
-  from fqi_mujoco.studies import planner_tuning, tuning  # noqa: PLC0415  # scipy: here only.
+  from fqi_mujoco.studies.tuning import baselines as tuning  # noqa: PLC0415
+  from fqi_mujoco.studies.tuning import planners as planner_tuning  # noqa: PLC0415  # scipy: here only.
 
   if args.entry in planner_tuning.SWEEPS:
     given = [f"--{n}" for n in ("settings", "models", "train_steps") if getattr(args, n)]

@@ -1,6 +1,6 @@
 """The cross-entropy method as a benchmark entry, on the controller's own model.
 
-MuJoCo MPC's `cross_entropy` planner (`algorithm/cross_entropy.py`): elites of K
+MuJoCo MPC's `cross_entropy` planner (`algorithm/planners/cross_entropy.py`): elites of K
 roll-outs, their mean plan and their knots' deviation kept between replans. Its settings
 per problem are the problem's preset for `cem`; any can be given, `cem[elite_fraction=0.2]`.
 """
@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from fqi_mujoco.algorithm.cross_entropy import CrossEntropyPlanner, CrossEntropySettings
-from fqi_mujoco.algorithm.planning import Cost
+from fqi_mujoco.algorithm.planners.cross_entropy import CrossEntropyPlanner, CrossEntropySettings
+from fqi_mujoco.algorithm.planners.planning import Cost
 from fqi_mujoco.controllers.interface import EntryOptions
 from fqi_mujoco.controllers.maker import Maker
 from fqi_mujoco.controllers.planner_entry import PlannerEntry, PlanSettings, rollouts_for_budget

@@ -1,5 +1,5 @@
 """iLQG as a benchmark entry: MuJoCo MPC's gradient-based planner, on the controller's
-own model (`algorithm/ilqg.py`), its derivatives by batched finite differences through
+own model (`algorithm/planners/ilqg.py`), its derivatives by batched finite differences through
 `mujoco.rollout`. Its settings per problem are the problem's preset for `ilqg`; any can be
 given, `ilqg[horizon_s=1,iterations=2]`.
 """
@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from fqi_mujoco.algorithm.ilqg import ILQG, ILQGSettings
-from fqi_mujoco.algorithm.planning import Cost
+from fqi_mujoco.algorithm.planners.ilqg import ILQG, ILQGSettings
+from fqi_mujoco.algorithm.planners.planning import Cost
 from fqi_mujoco.controllers.interface import EntryOptions
 from fqi_mujoco.controllers.maker import Maker
 from fqi_mujoco.controllers.planner_entry import InfeasibleBudget, PlannerEntry, PlanSettings

@@ -28,7 +28,7 @@ class LQR:
   """u = clip(-K wrapped(x - x_goal)), K from the DARE of the linearised control period.
 
   The defaults are the tuned entry, chosen by its sweep on the tuning seeds
-  (`studies/tuning.py`): the gain depends only on the ratio of Q to R, and 100 times
+  (`studies/tuning/baselines.py`): the gain depends only on the ratio of Q to R, and 100 times
   the goal's own weights' ratio was best on the arm and as good as any on cartpole balance
   and point_mass easy.
 

@@ -2,9 +2,9 @@
 
 Howell, Gileadi, Tunyasuvunakool, Zakka, Erez, Tassa, "Predictive Sampling: Real-time
 Behaviour Synthesis with MuJoCo" (2022), the simplest planner of MuJoCo MPC
-(`algorithm/predictive_sampling.py`), with MPPI's weighting as a setting. Its settings
+(`algorithm/planners/predictive_sampling.py`), with MPPI's weighting as a setting. Its settings
 per problem are the problem's preset for `mpc`, chosen by the planners' sweep on the tuning
-seeds (`studies/planner_tuning.py`); any can be given on the command line,
+seeds (`studies/tuning/planners.py`); any can be given on the command line,
 `mpc[horizon_s=2,noise=0.25]`.
 """
 
@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from fqi_mujoco.algorithm.planning import Cost
-from fqi_mujoco.algorithm.predictive_sampling import PredictiveSampler, SamplingSettings
+from fqi_mujoco.algorithm.planners.planning import Cost
+from fqi_mujoco.algorithm.planners.predictive_sampling import PredictiveSampler, SamplingSettings
 from fqi_mujoco.controllers.interface import EntryOptions
 from fqi_mujoco.controllers.maker import Maker
 from fqi_mujoco.controllers.planner_entry import PlannerEntry, PlanSettings, rollouts_for_budget

@@ -26,8 +26,8 @@ from dm_control.rl import control
 import numpy as np
 
 from fqi_mujoco.algorithm import durations, model_rewards
-from fqi_mujoco.algorithm.planning import Cost, Terminal
-from fqi_mujoco.algorithm.terminal_value import FuzzyValue
+from fqi_mujoco.algorithm.planners.planning import Cost, Terminal
+from fqi_mujoco.algorithm.planners.terminal_value import FuzzyValue
 from fqi_mujoco.controllers.interface import Preparation, model_name, own_model
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, goals, solving, suite_rewards

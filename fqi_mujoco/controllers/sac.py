@@ -4,7 +4,7 @@ Haarnoja, Zhou, Abbeel, Levine, "Soft Actor-Critic: Off-Policy Maximum Entropy D
 Reinforcement Learning with a Stochastic Actor" (ICML 2018), as Stable-Baselines3 implements
 it (Raffin et al., JMLR 2021), with its default settings or the hyperparameters given
 (the benchmark's, per problem, are the problems' presets, chosen by a tuning sweep:
-`studies/tuning.py`),
+`studies/tuning/baselines.py`),
 trained through the task's Gymnasium environment (`fqi_mujoco.gymnasium_envs.wrapper`) for a
 budget counted in environment steps. It needs the optional extra
 `pip install -e '.[rl]'` (Stable-Baselines3 and torch); nothing imports them without it.

@@ -1,7 +1,7 @@
 """Named settings of the entries, which a registered problem chooses from (`presets`).
 
 Each is chosen per problem by its entry's tuning sweep on the tuning seeds
-(`studies/tuning.py`), and the sweep tries exactly these.
+(`studies/tuning/baselines.py`), and the sweep tries exactly these.
 
 SAC's: gSDE, state-dependent exploration noise held for the 64 steps between updates
 (Raffin, Kober, Stulp, CoRL 2021; RL Baselines3 Zoo tunes SAC so on MountainCarContinuous,
@@ -22,7 +22,7 @@ SAC_GSDE: dict[str, Any] = {
 SAC_WARM_UP: dict[str, Any] = {"hyperparameters": {"learning_starts": 10_000}}
 
 # The planners' presets, by their coordinate sweeps on the tuning seeds
-# (`studies/planner_tuning.py`; the rows are docs/results/data/tuning/{mpc,ilqg}.json).
+# (`studies/tuning/planners.py`; the rows are docs/results/data/tuning/{mpc,ilqg}.json).
 # Predictive sampling: the best mean at each coordinate; of the sample counts, the smallest
 # within 2% of the best (acrobot: 128 samples scored 662.9, 32 scored 652.0).
 MPC: dict[str, dict[str, Any]] = {

@@ -17,7 +17,7 @@
   computation of a call (at least 1: it keeps up on average).
 - The real-time agent (`real_time="agent"`, `benchmark --real-time agent`), for a
   planner entry: the planner replans continuously and each control step applies the
-  newest plan evaluated at that step (`algorithm.real_time_agent`); the row records the
+  newest plan evaluated at that step (`algorithm.planners.real_time_agent`); the row records the
   real-time factor (the period over a plan's mean computation), the replans per second,
   the plan's age when applied (median, 99th percentile) and the steps without a plan.
 - Compute: the preparation's wall seconds, its simulator transitions and the process's
@@ -40,8 +40,8 @@ from typing import Any
 import numpy as np
 
 from fqi_mujoco.algorithm import closed_loop, state
+from fqi_mujoco.algorithm.planners.real_time_agent import AgentRecord, RealTimeAgent
 from fqi_mujoco.algorithm.real_time import RealTime
-from fqi_mujoco.algorithm.real_time_agent import AgentRecord, RealTimeAgent
 from fqi_mujoco.controllers.contract import Checked, in_context
 from fqi_mujoco.controllers.entries import Entry, as_entry
 from fqi_mujoco.controllers.interface import EntryOptions, Preparation
@@ -162,7 +162,7 @@ def _agent_of(timed: _Timed, env: Any, clock: Callable[[], float]) -> RealTimeAg
   Raises:
     ValidationError: an entry that is not a planner entry.
   """
-  planner = getattr(timed.controller.controller, "planner", None)
+  planner: Any = getattr(timed.controller.controller, "planner", None)
   if not callable(getattr(planner, "whole_plan", None)):
     raise ValidationError(
       f"real_time 'agent' runs a planner entry (mpc, cem, ilqg, or a PlannerEntry of "

@@ -8,10 +8,11 @@ import pytest
 from scipy import linalg
 
 from fqi_mujoco import problems, tasks
-from fqi_mujoco.algorithm import control_spline, durations, finite_differences, ilqg, lqr
-from fqi_mujoco.algorithm.cross_entropy import CrossEntropyPlanner, CrossEntropySettings
-from fqi_mujoco.algorithm.predictive_sampling import PredictiveSampler, SamplingSettings
-from fqi_mujoco.algorithm.rollouts import Rollouts
+from fqi_mujoco.algorithm import durations, lqr
+from fqi_mujoco.algorithm.planners import control_spline, finite_differences, ilqg
+from fqi_mujoco.algorithm.planners.cross_entropy import CrossEntropyPlanner, CrossEntropySettings
+from fqi_mujoco.algorithm.planners.predictive_sampling import PredictiveSampler, SamplingSettings
+from fqi_mujoco.algorithm.planners.rollouts import Rollouts
 from fqi_mujoco.controllers import cem, mpc
 from fqi_mujoco.controllers import ilqg as ilqg_entry
 from fqi_mujoco.controllers.cem import CrossEntropyMPC

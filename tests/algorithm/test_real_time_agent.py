@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 from fqi_mujoco import problems
-from fqi_mujoco.algorithm import planning
-from fqi_mujoco.algorithm.real_time_agent import RealTimeAgent
+from fqi_mujoco.algorithm.planners import planning
+from fqi_mujoco.algorithm.planners.real_time_agent import RealTimeAgent
 from fqi_mujoco.controllers import mpc
 from fqi_mujoco.controllers.contract import Checked
 from fqi_mujoco.controllers.mpc import SamplingMPC
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.studies import scoring
+from fqi_mujoco.scoring import score as scoring
 
 _PERIOD = 0.01
 _LOW, _HIGH = np.array([-100.0]), np.array([100.0])

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from fqi_mujoco import controllers, problems
-from fqi_mujoco.algorithm import planning
+from fqi_mujoco.algorithm.planners import planning
+from fqi_mujoco.algorithm.planners.terminal_value import FuzzyValue
 from fqi_mujoco.algorithm.policy import GreedyPolicy
-from fqi_mujoco.algorithm.terminal_value import FuzzyValue
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import solving
 

@@ -8,8 +8,9 @@ from fqi_mujoco.algorithm import durations, lqr
 from fqi_mujoco.controllers.interface import Controller, model_name, own_model
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import goals
+from fqi_mujoco.scoring import score as scoring
 from fqi_mujoco.storage.results_dir import check_listed_files
-from fqi_mujoco.studies import benchmark, scoring
+from fqi_mujoco.studies.benchmark import study as benchmark
 
 
 def _riccati_by_iteration(a, b, q, r, sweeps=20_000):

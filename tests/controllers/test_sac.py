@@ -13,8 +13,9 @@ import pytest
 from fqi_mujoco import controllers, problems
 from fqi_mujoco.controllers import sac
 from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.scoring import score as scoring
 from fqi_mujoco.storage.results_dir import check_listed_files
-from fqi_mujoco.studies import benchmark, scoring
+from fqi_mujoco.studies.benchmark import study as benchmark
 
 # End-to-end runs of many seconds each: outside the fast loop, in CI.
 pytestmark = pytest.mark.slow

@@ -13,10 +13,12 @@ import sys
 from PIL import Image
 import pytest
 
-from fqi_mujoco.studies import results_pages
 from support import browser
 
 _ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(_ROOT / "docs" / "hooks"))  # The site's renderer lives beside it.
+import results_pages  # noqa: E402
+
 _DATA = _ROOT / "docs" / "results" / "data"
 
 

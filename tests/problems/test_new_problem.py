@@ -7,7 +7,8 @@ import pytest
 
 from fqi_mujoco import problems
 from fqi_mujoco.problems import Problem, Success
-from fqi_mujoco.studies import benchmark, robustness
+from fqi_mujoco.studies.benchmark import study as benchmark
+from fqi_mujoco.studies.robustness import study as robustness
 
 _GYM_ID = "fqi_mujoco/CartpoleBalanceSparse-v0"
 

@@ -104,7 +104,8 @@ def test_block_rows_are_whole_rows_on_chunk_boundaries():
 @pytest.mark.slow
 def test_the_benchs_ray_section_reports_each_worker_count():
   _require_ray()
-  from fqi_mujoco.studies import ray_speed, speed_table
+  from fqi_mujoco.studies.speed import ray as ray_speed
+  from fqi_mujoco.studies.speed import table as speed_table
 
   section = ray_speed.ray_section([2], quick=True, log=lambda _: None)
   (row,) = section["rows"]

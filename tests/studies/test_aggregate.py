@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from fqi_mujoco import problems
-from fqi_mujoco.studies import aggregate, benchmark
+from fqi_mujoco.studies.benchmark import aggregate
+from fqi_mujoco.studies.benchmark import study as benchmark
 
 _ARM = problems.get("two_link_arm", "stabilize")
 _BALANCE = problems.get("cartpole", "balance")

@@ -7,7 +7,7 @@ import pytest
 
 from fqi_mujoco import controllers, problems
 from fqi_mujoco.errors import EntryError, ValidationError
-from fqi_mujoco.studies import benchmark
+from fqi_mujoco.studies.benchmark import study as benchmark
 from support.cli import run
 
 _ARM = problems.get("two_link_arm", "stabilize")
@@ -34,7 +34,7 @@ def test_settings_in_brackets_are_parsed_as_literals():
     ("mpc[noise=0.1", "is not NAME[key=value,...]"),
     (
       "mpc[horizon=2]",
-      "mpc takes no setting 'horizon'; its settings: ['horizon_s', 'cost', 'budget', 'samples'",
+      "mpc takes no setting 'horizon'; its settings: ['horizon_s', 'cost', 'budget', 'terminal',",
     ),
   ],
 )

@@ -14,8 +14,10 @@ from fqi_mujoco.problems import model_parameters
 from fqi_mujoco.problems.protocol import Run
 from fqi_mujoco.runner import cells
 from fqi_mujoco.storage.results_dir import check_listed_files
-from fqi_mujoco.studies import perturbations, robustness, robustness_criteria
-from fqi_mujoco.studies.robustness_criteria import Perturbation, run_one
+from fqi_mujoco.studies.robustness import criteria as robustness_criteria
+from fqi_mujoco.studies.robustness import perturbations
+from fqi_mujoco.studies.robustness import study as robustness
+from fqi_mujoco.studies.robustness.criteria import Perturbation, run_one
 from fqi_mujoco.tasks import two_link_arm
 from support.cli import decode_mp4, require_gl, run
 

@@ -10,7 +10,7 @@ from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.controllers.lqr import LQR
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import paper_setup
-from fqi_mujoco.studies import tuning
+from fqi_mujoco.studies.tuning import baselines as tuning
 from support.cli import main_in_process
 
 

@@ -17,7 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from fqi_mujoco.algorithm.rollouts import Rollouts
+from fqi_mujoco.algorithm.planners.rollouts import Rollouts
 
 __all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 

@@ -18,9 +18,9 @@ import dataclasses
 import mujoco
 import numpy as np
 
-from fqi_mujoco.algorithm import control_spline, planning
-from fqi_mujoco.algorithm.planning import Cost
-from fqi_mujoco.algorithm.rollouts import Rollouts
+from fqi_mujoco.algorithm.planners import control_spline, planning
+from fqi_mujoco.algorithm.planners.planning import Cost
+from fqi_mujoco.algorithm.planners.rollouts import Rollouts
 from fqi_mujoco.errors import ValidationError
 
 __all__ = ["PredictiveSampler", "SamplingSettings"]

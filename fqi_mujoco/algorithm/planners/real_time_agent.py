@@ -29,7 +29,7 @@ from typing import Protocol
 
 import numpy as np
 
-from fqi_mujoco.algorithm.planning import Plan
+from fqi_mujoco.algorithm.planners.planning import Plan
 from fqi_mujoco.errors import ValidationError
 
 __all__ = ["AgentRecord", "RealTimeAgent"]

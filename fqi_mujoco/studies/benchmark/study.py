@@ -32,12 +32,14 @@ from fqi_mujoco.controllers import (
 from fqi_mujoco.controllers.contract import in_context
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem
-from fqi_mujoco.rendering.labels import row_label
 from fqi_mujoco.runner import cells
-from fqi_mujoco.storage import atomic, markdown, provenance, trajectory_files
+from fqi_mujoco.scoring import score as scoring
+from fqi_mujoco.storage import atomic, provenance, trajectory_files
 from fqi_mujoco.storage.results_dir import ResultsDirectory
-from fqi_mujoco.studies import aggregate, evaluation, scoring
-from fqi_mujoco.studies import budgets as budgets_lib
+from fqi_mujoco.studies import evaluation
+from fqi_mujoco.studies.benchmark import aggregate, tables
+from fqi_mujoco.studies.benchmark import budgets as budgets_lib
+from fqi_mujoco.studies.benchmark.tables import markdown_report, markdown_table
 
 __all__ = ["run", "markdown_report", "markdown_table", "BENCHMARK_JSON"]
 
@@ -47,6 +49,14 @@ DEFAULT_CONTROLLERS = ("fqi", "fqi-greedy", "lqr", "mpc")
 # Each cell's first episode is kept and filmed up to here: the arm's whole 10 s episode,
 # its final second (the success window) included.
 _VIDEO_SECONDS = 10.0
+
+
+# A cell's real-time setting: the hold mode's as it was before the agent (its cells kept).
+_REAL_TIME_KEYS: dict[str, dict[str, Any]] = {
+  "off": {},
+  "hold": {"real_time": True},
+  "agent": {"real_time": "agent"},
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,10 +104,7 @@ class EntryCell:
       "starts": self.starts,
       # Only a learned entry's result depends on the budget; the others' cells are kept.
       **({"train_steps": self.train_steps, "train_seed": self.train_seed} if entry.learned else {}),
-      # The hold mode's key as it was before the agent (its cells are kept).
-      **{"off": {}, "hold": {"real_time": True}, "agent": {"real_time": "agent"}}[
-        scoring.real_time_mode(self.real_time)
-      ],
+      **_REAL_TIME_KEYS[scoring.real_time_mode(self.real_time)],
     }
 
   def run(self, log: Callable[[str], object] = lambda _: None) -> dict[str, Any]:
@@ -139,65 +146,6 @@ class EntryCell:
       "row": {"controller": self.controller, **row},
       cells.OUTPUTS: [trajectory_file, *files],
     }
-
-
-_HEADER = (
-  "controller | problem | mean | min | IQM [95% CI] | success | offline s | offline transitions"
-  " | online ms (median / p99) | physics steps per control step | clipped steps"
-  " | real-time factor (missed deadlines)"
-)
-
-
-def _table_cells(rows: Sequence[dict[str, Any]]) -> list[tuple[str, ...]]:
-  """Each row's formatted cells, under _HEADER: the markdown table's and the page's."""
-  return [
-    (
-      row_label(r),
-      r["problem"],
-      f"{r['mean']:.1f}",
-      f"{r['min']:.1f}",
-      f"{r['iqm']:.1f} [{r['ci95'][0]:.1f}, {r['ci95'][1]:.1f}]",
-      f"{r['successes']}/{len(r['starts'])}" if "starts" in r else "",
-      f"{r['offline_s']:.1f}",
-      f"{r['offline_transitions']:,}",
-      f"{r['online_ms_median']:.2f} / {r['online_ms_p99']:.2f}",
-      f"{r['online_steps_per_control_step']:,}",
-      f"{r.get('clipped_steps', 0):,} / {r['control_steps']:,}",
-      _real_time_cell(r),
-    )
-    for r in rows
-  ]
-
-
-def _real_time_cell(row: dict[str, Any]) -> str:
-  """The real-time column: the factor with the missed deadlines, or the agent's factor with
-  the plan's age when applied (median / p99)."""
-  if "real_time" not in row:
-    return ""
-  rt = row["real_time"]
-  if rt.get("mode") == "agent":
-    return (
-      f"{rt['factor']:.2f} (agent; plan age {rt['plan_age_ms_median']:.0f} / "
-      f"{rt['plan_age_ms_p99']:.0f} ms)"
-    )
-  return f"{rt['factor']:.2f} ({rt['missed_deadlines']:,})"
-
-
-def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
-  """The benchmark as a markdown table, one row per (entry, problem)."""
-  return markdown.table(_HEADER, _table_cells(rows))
-
-
-def markdown_report(
-  rows: Sequence[dict[str, Any]], section: dict[str, Any], infeasible: Sequence[dict[str, str]]
-) -> str:
-  """benchmark.md, and its page: the table, the aggregate across tasks, the budgets not run."""
-  text = markdown_table(rows) + "\n".join(aggregate.markdown_lines(section)) + "\n"
-  if infeasible:
-    text += "\nNot run, their budget holds no plan:\n\n" + "".join(
-      f"- {x['controller']} on {x['problem']}: {x['why']}\n" for x in infeasible
-    )
-  return text
 
 
 def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
@@ -285,7 +233,7 @@ def _write_figures_and_page(
     results.add(
       "aggregate", aggregate_chart.aggregate_figure(section, results.path("aggregate.png"))
     )
-  atomic.write_text(results.path("benchmark.md"), markdown_report(rows, section, infeasible))
+  atomic.write_text(results.path("benchmark.md"), tables.markdown_report(rows, section, infeasible))
   results.add("table", results.path("benchmark.md"))
   clips: dict[str, str] = {}
   if videos:
@@ -295,7 +243,7 @@ def _write_figures_and_page(
       clips[f"{cell.controller} on {cell.problem.name}"] = f"videos/{cell.key}.mp4"
   protocol = page.protocol_line(episodes=episodes, seed=seed, rows=rows)
   text = page.page(
-    _HEADER.split(" | "), _table_cells(rows), clips, bool(learned), protocol,
+    tables.HEADER.split(" | "), tables.table_cells(rows), clips, bool(learned), protocol,
     aggregate.markdown_lines(section) if section.get("entries") else [],
   )  # fmt: skip
   atomic.write_text(results.path("index.html"), text)

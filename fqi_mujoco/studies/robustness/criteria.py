@@ -27,7 +27,7 @@ from fqi_mujoco.controllers.contract import Checked
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, model_parameters
 from fqi_mujoco.problems.protocol import Run, play
-from fqi_mujoco.studies import perturbations
+from fqi_mujoco.studies.robustness import perturbations
 
 __all__ = ["CRITERIA", "values", "Perturbation", "run_one"]
 

@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 
 from fqi_mujoco.storage import markdown
-from fqi_mujoco.studies import robustness_scores
-from fqi_mujoco.studies.aggregate import REPS, seeded_bootstrap
+from fqi_mujoco.studies.benchmark.aggregate import REPS, seeded_bootstrap
+from fqi_mujoco.studies.robustness import scores as robustness_scores
 
 __all__ = ["intervals", "markdown_report", "markdown_tables"]
 

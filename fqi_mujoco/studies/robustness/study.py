@@ -35,9 +35,9 @@ from fqi_mujoco.runner import cells
 from fqi_mujoco.storage import atomic, provenance, trajectory_files
 from fqi_mujoco.storage.results_dir import ResultsDirectory
 from fqi_mujoco.studies import evaluation
-from fqi_mujoco.studies.robustness_criteria import CRITERIA, Perturbation, run_one, values
-from fqi_mujoco.studies.robustness_intervals import intervals, markdown_report
-from fqi_mujoco.studies.robustness_scores import FILTERED, NOMINAL, markdown_tables, scores
+from fqi_mujoco.studies.robustness.criteria import CRITERIA, Perturbation, run_one, values
+from fqi_mujoco.studies.robustness.intervals import intervals, markdown_report
+from fqi_mujoco.studies.robustness.scores import FILTERED, NOMINAL, markdown_tables, scores
 
 __all__ = ["run", "markdown_tables", "scores", "RobustnessCell", "ROBUSTNESS_JSON"]
 

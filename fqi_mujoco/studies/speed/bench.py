@@ -28,8 +28,8 @@ from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import paper_setup
 from fqi_mujoco.storage import provenance
-from fqi_mujoco.studies import planner_speed
-from fqi_mujoco.studies.timing import median_seconds
+from fqi_mujoco.studies.speed import planners as planner_speed
+from fqi_mujoco.studies.speed.timing import median_seconds
 
 __all__ = ["run"]
 
@@ -247,7 +247,7 @@ def _growth_section(sizes: list[str], eps: float, log: Log) -> list[dict[str, An
   rows = []
   for size in sizes:
     log(f"growth: {size}")
-    wall, peak, out = _child(["-m", "fqi_mujoco.studies.speed", size, repr(eps)])
+    wall, peak, out = _child(["-m", "fqi_mujoco.studies.speed.bench", size, repr(eps)])
     row = json.loads(out)
     row.update(wall_s=wall, peak_mb=peak)
     rows.append(row)
@@ -378,6 +378,6 @@ def run(
 
 
 if __name__ == "__main__":
-  # A growth point in a child process: python -m fqi_mujoco.studies.speed SIZE EPS.
+  # A growth point in a child process: python -m fqi_mujoco.studies.speed.bench SIZE EPS.
   os.environ["MUJOCO_GL"] = "disable"
   print(json.dumps(_growth_point(sys.argv[1], float(sys.argv[2]))))

@@ -18,7 +18,7 @@ from fqi_mujoco.algorithm import state
 from fqi_mujoco.controllers.interface import own_model
 from fqi_mujoco.controllers.mpc import SamplingMPC, Settings
 from fqi_mujoco.problems import registry
-from fqi_mujoco.studies.timing import median_seconds
+from fqi_mujoco.studies.speed.timing import median_seconds
 
 __all__ = ["planner_section"]
 

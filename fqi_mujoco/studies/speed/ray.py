@@ -17,7 +17,7 @@ from fqi_mujoco.algorithm import actions as actions_lib
 from fqi_mujoco.algorithm import builder, q_iteration
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import paper_setup
-from fqi_mujoco.studies import speed
+from fqi_mujoco.studies.speed import bench as speed
 
 __all__ = ["ray_section"]
 

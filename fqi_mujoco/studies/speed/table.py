@@ -3,7 +3,7 @@
 from typing import Any
 
 from fqi_mujoco.storage import markdown
-from fqi_mujoco.studies.speed import TARGETS
+from fqi_mujoco.studies.speed.bench import TARGETS
 
 __all__ = ["format_table", "ray_table"]
 

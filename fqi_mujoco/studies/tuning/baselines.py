@@ -37,8 +37,8 @@ from fqi_mujoco.controllers.lqr import LQR
 from fqi_mujoco.controllers.sac import SoftActorCritic
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, presets
+from fqi_mujoco.scoring import score as scoring
 from fqi_mujoco.storage import json_file, markdown
-from fqi_mujoco.studies import scoring
 
 __all__ = ["GRIDS", "label", "sweep"]
 

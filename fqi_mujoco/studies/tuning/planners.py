@@ -27,8 +27,8 @@ import numpy as np
 from fqi_mujoco import problems
 from fqi_mujoco.controllers import entries
 from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.scoring import score as scoring
 from fqi_mujoco.storage import json_file, markdown
-from fqi_mujoco.studies import scoring
 
 __all__ = ["SWEEPS", "coordinate_sweep"]
 

@@ -1,6 +1,8 @@
 site_name: fqi-mujoco
 site_description: Fuzzy Q-iteration as a MuJoCo / dm_control benchmark
 repo_url: https://github.com/fqi-mujoco/fqi-mujoco
+# The project's pages on GitHub Pages: the sitemap's addresses start here.
+site_url: https://fqi-mujoco.github.io/fqi-mujoco/
 docs_dir: docs
 strict: true
 theme:

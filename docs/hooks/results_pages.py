@@ -7,6 +7,7 @@ numbers are its file's.
 
 - `benchmark`: a benchmark.json's table and its aggregate across tasks;
 - `headline`: the best entry per problem of a benchmark.json, short;
+- `real_time`: a real-time benchmark.json's rows, either mode, with what each records;
 - `targets`: the planners' held-out targets (`_TARGETS` here) against a benchmark.json's
   best planner row per problem;
 - `sweep`: a planner sweep's rows (`fqi-mujoco tune mpc --out FILE.json`) and the setting
@@ -108,6 +109,46 @@ def _targets(payload: dict[str, Any]) -> str:
   return markdown.table("problem | target | best planner | measured | verdict", out)
 
 
+def _real_time(payload: dict[str, Any]) -> str:
+  """A real-time run's rows: the score, the real-time factor and what its mode records (the
+  hold mode's missed deadlines and held steps; the agent's replans, the plan's age when
+  applied and the steps without a plan)."""
+  rows = payload["rows"]
+  if all(r["real_time"].get("mode") == "agent" for r in rows):
+    cells = [
+      (r["controller"], r["problem"], f"{r['mean']:.1f}", f"{r['min']:.1f}",
+       f"{r['real_time']['factor']:.2f}", f"{r['real_time']['replans_per_s']:.0f}",
+       f"{r['real_time']['plan_age_ms_median']:.0f} / {r['real_time']['plan_age_ms_p99']:.0f}",
+       f"{r['real_time']['no_plan_steps']:,}")
+      for r in rows
+    ]  # fmt: skip
+    header = (
+      "controller | problem | mean | min | real-time factor | replans a second"
+      " | plan age, ms (median / p99) | steps without a plan"
+    )
+    return markdown.table(header, cells) + _machine(payload)
+  cells = [
+    (r["controller"], r["problem"], f"{r['mean']:.1f}", f"{r['min']:.1f}",
+     f"{r['real_time']['factor']:.2f}", f"{r['real_time']['missed_deadlines']:,}",
+     f"{r['real_time']['held_steps']:,}")
+    for r in rows
+  ]  # fmt: skip
+  header = "controller | problem | mean | min | real-time factor | missed deadlines | held steps"
+  return markdown.table(header, cells) + _machine(payload)
+
+
+def _machine(payload: dict[str, Any]) -> str:
+  """The line that says what measured a real-time run, from its manifest."""
+  m = payload.get("machine")
+  if not m:
+    return ""
+  return (
+    f"\nMeasured on {m['cpu']}, {m['cores']} cores: Python {m['python']}, MuJoCo "
+    f"{m['mujoco']}, dm_control {m['dm_control']}, numpy {m['numpy']}, fqi-mujoco "
+    f"{m['fqi_mujoco']}.\n"
+  )
+
+
 _KINDS = {
   "benchmark": _benchmark,
   "consistency": lambda payload: consistency.markdown_table(payload["cells"]),
@@ -118,6 +159,7 @@ _KINDS = {
   "headline": _headline,
   "sweep": _sweep,
   "targets": _targets,
+  "real_time": _real_time,
 }
 
 

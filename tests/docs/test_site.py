@@ -42,6 +42,13 @@ def test_the_site_builds_strict_and_every_page_is_in_the_navigation(site):
   assert (site / "reference" / "api" / "index.html").read_text().count("fqi_mujoco.score") >= 1
 
 
+def test_the_sitemap_lists_every_page(site):
+  sitemap = (site / "sitemap.xml").read_text()
+  built = sorted(p.relative_to(site).parent.as_posix() for p in site.rglob("index.html"))
+  listed = re.findall(r"<loc>https://fqi-mujoco\.github\.io/fqi-mujoco/(.*?)</loc>", sitemap)
+  assert built and sorted(x.rstrip("/") or "." for x in listed) == built
+
+
 def _tables(page: str) -> list[list[list[str]]]:
   """Every table of a built page: its rows of cell texts, the header first."""
   out = []

@@ -20,7 +20,7 @@ from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.algorithm.transitions import DEFAULT_CHUNK, build_block, check_layout
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["build_model"]
+__all__ = ["build_model", "build_buffer_bytes"]
 
 
 def check_build(
@@ -49,13 +49,8 @@ def check_build(
       f"partition must cover the {dim} state dimensions (nq + nv), got {partition.ndim}"
     )
   actions = actions_lib.check_actions(actions, env.action_spec())
-  model = state.raw_model(env.physics.model)
-  # A rollout returns every physics step's full state: (rows, steps, nstate) float64. A task
-  # without post-step normalisation rolls all repeats out in one call (see transitions);
-  # one that normalises needs only a control step's, so this is its upper bound.
   steps = durations.n_substeps(env) * action_repeat
-  rows = min(chunk_size, partition.n_sets * len(actions))
-  buffer = rows * steps * mujoco.mj_stateSize(model, state.FULL_PHYSICS) * 8
+  buffer = build_buffer_bytes(env, partition, len(actions), steps, chunk_size)
   check_layout(layout)
   memory.check_fits(
     memory.model_bytes(partition.n_sets, len(actions), dim, layout=layout) + buffer,
@@ -64,6 +59,32 @@ def check_build(
     advice="use fewer cores, actions or action repeats",
   )
   return actions
+
+
+# A chunk's intermediates beside its rollout: its states, controls, next states, rewards
+# and memberships, and numpy's temporaries computing them: this many (D,) float64 rows.
+_CHUNK_ROWS_OF_D = 16
+
+
+def build_buffer_bytes(
+  env: control.Environment,
+  partition: ProductPartition,
+  n_actions: int,
+  physics_steps: int,
+  chunk_size: int = DEFAULT_CHUNK,
+) -> int:
+  """The bounded buffer a build holds beside the model it fills: the partition's cores
+  (N, D) float64; one chunk's rollout, every physics step's full state, (rows, steps,
+  nstate) float64 (a task without post-step normalisation rolls all repeats out in one
+  call, `transitions`; one that normalises needs only a control step's, so this is its
+  upper bound); and the chunk's intermediates. The factored build writes each chunk into
+  the model's arrays, so its peak is the model plus this (tested in a child process); the
+  CSR build also keeps each chunk's compressed memberships until they are joined."""
+  model = state.raw_model(env.physics.model)
+  dim = state.state_size(env.physics.model)
+  rows = min(chunk_size, partition.n_sets * n_actions)
+  rollout = rows * physics_steps * mujoco.mj_stateSize(model, state.FULL_PHYSICS) * 8
+  return partition.n_sets * dim * 8 + rollout + rows * _CHUNK_ROWS_OF_D * dim * 8
 
 
 # The CSR layout's share of the available memory above which a solve builds the factored

@@ -88,3 +88,17 @@ def test_bad_sweep_arguments_are_clear_errors(capsys, tmp_path, monkeypatch):
     assert main_in_process(monkeypatch, ["tune", *argv]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], lines
+
+
+def test_every_swept_horizon_is_a_whole_number_of_its_problems_control_steps():
+  # A sweep stops at the first value its problem cannot take: none may be there.
+  from fqi_mujoco.algorithm import durations
+  from fqi_mujoco.studies.tuning import planners
+
+  for key, (base, coordinates, names) in planners.SWEEPS.items():
+    for name in names:
+      period = problems.get(*name.split("/")).environment().control_timestep()
+      values = dict(coordinates).get("horizon_s", [])
+      values = values.get(name, []) if isinstance(values, dict) else values
+      for horizon in [base.get("horizon_s", 1.0), *values]:
+        durations.whole_steps(horizon, period, message=f"{key} on {name}: {horizon}")

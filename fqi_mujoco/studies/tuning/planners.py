@@ -103,11 +103,17 @@ SWEEPS["fqi"] = (
 # (`planner_entry.PlanSettings.terminal`): its weight first, then how short the horizon
 # can be with it, the noise and the samples. Swept as the entries `mpc` and `cem`.
 _TERMINAL_PROBLEMS = ["acrobot/swingup", "pendulum/swingup", "cartpole/swingup"]
+# Horizons a whole number of each problem's control steps (pendulum's Ts is 0.02 s).
+_TERMINAL_HORIZONS = {
+  "acrobot/swingup": [0.25, 0.5, 1.0],
+  "pendulum/swingup": [0.2, 0.5, 1.0],
+  "cartpole/swingup": [0.25, 0.5, 1.0],
+}
 SWEEPS["mpc-terminal"] = (
   {"terminal": "fqi", "horizon_s": 0.5, "noise": 0.1, "knots": 4, "samples": 32},
   [
     ("terminal_weight", [0.01, 0.1, 1.0, 10.0]),
-    ("horizon_s", [0.25, 0.5, 1.0]),
+    ("horizon_s", _TERMINAL_HORIZONS),
     ("noise", [0.05, 0.1, 0.25]),
     ("samples", [16, 32, 64]),
   ],
@@ -117,7 +123,7 @@ SWEEPS["cem-terminal"] = (
   {"terminal": "fqi", "horizon_s": 0.5, "noise": 0.1, "elite_fraction": 0.1, "samples": 32},
   [
     ("terminal_weight", [0.01, 0.1, 1.0, 10.0]),
-    ("horizon_s", [0.25, 0.5, 1.0]),
+    ("horizon_s", _TERMINAL_HORIZONS),
     ("elite_fraction", [0.05, 0.1, 0.25]),
   ],
   _TERMINAL_PROBLEMS,

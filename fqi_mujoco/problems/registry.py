@@ -68,7 +68,13 @@ def arm_problem(
     success=Success("goal_box"),
     protocol=ARM_PROTOCOL,
     goal=goals.goal_of("two_link_arm"),
-    presets=(("sac", presets.SAC_WARM_UP), *presets.planners("two_link_arm/stabilize")),
+    presets=(
+      ("sac", presets.SAC_WARM_UP),
+      *presets.planners(
+        mpc={"horizon_s": 1.0, "noise": 0.01, "knots": 4, "samples": 128},
+        ilqg={"cost": "lqr", "horizon_s": 0.5, "iterations": 1},
+      ),
+    ),
     gym_id="fqi_mujoco/TwoLinkArm-v0",
   )
 
@@ -137,14 +143,33 @@ PROBLEMS: dict[tuple[str, str], Problem] = {
       budget_s=60,
       success=Success("upright", angle_deg=30.0, pole="hinge"),
       goal=goals.goal_of("pendulum"),
-      presets=(("sac", presets.SAC_GSDE), *presets.planners("pendulum/swingup")),
+      presets=(
+        ("sac", presets.SAC_GSDE),
+        *presets.planners(
+          mpc={"horizon_s": 1.0, "noise": 0.25, "knots": 4, "samples": 16},
+          ilqg={"cost": "goal", "horizon_s": 1.0, "iterations": 1},
+        ),
+      ),
       gym_id="fqi_mujoco/PendulumSwingup-v0",
     ),
-    _cartpole("balance", target=980, presets=presets.planners("cartpole/balance")),
+    _cartpole(
+      "balance",
+      target=980,
+      presets=presets.planners(
+        mpc={"horizon_s": 1.0, "noise": 0.01, "knots": 4, "samples": 16},
+        ilqg={"cost": "goal", "horizon_s": 1.0, "iterations": 1},
+      ),
+    ),
     _cartpole(
       "swingup",
       target=840,
-      presets=(("sac", presets.SAC_GSDE), *presets.planners("cartpole/swingup")),
+      presets=(
+        ("sac", presets.SAC_GSDE),
+        *presets.planners(
+          mpc={"horizon_s": 1.0, "noise": 0.05, "knots": 4, "samples": 16},
+          ilqg={"cost": "lqr", "horizon_s": 1.0, "iterations": 1},
+        ),
+      ),
     ),
     Problem(
       "point_mass",
@@ -156,7 +181,10 @@ PROBLEMS: dict[tuple[str, str], Problem] = {
       target=880,
       budget_s=180,
       goal=goals.goal_of("planar point mass"),
-      presets=presets.planners("point_mass/easy"),
+      presets=presets.planners(
+        mpc={"horizon_s": 1.0, "noise": 0.1, "knots": 4, "samples": 16},
+        ilqg={"cost": "lqr", "horizon_s": 0.5, "iterations": 1},
+      ),
       gym_id="fqi_mujoco/PointMassEasy-v0",
     ),
     Problem(
@@ -169,7 +197,7 @@ PROBLEMS: dict[tuple[str, str], Problem] = {
       target=300,
       budget_s=900,
       goal=goals.goal_of("acrobot"),
-      presets=presets.planners("acrobot/swingup"),
+      presets=presets.planners(mpc={"horizon_s": 2.0, "noise": 0.1, "knots": 4, "samples": 32}),
       gym_id="fqi_mujoco/AcrobotSwingup-v0",
     ),
   )

@@ -7,7 +7,7 @@ on.
 Each sweep prints one markdown row per (setting, problem) with the mean return (and keeps
 them with `--out FILE.json`, which the site's tuning page, docs/results/tuning.md, renders);
 what they chose is each entry's class defaults and, per problem, the presets of its
-registration (`problems/presets.py`: SAC's and the planners').
+registration (`problems/registry.py`, with `problems/presets.py`'s SAC settings).
 
   fqi-mujoco tune lqr
   fqi-mujoco tune mpc   (and cem, ilqg: `planner_tuning`, one setting at a time)

@@ -1,6 +1,8 @@
 """The factored build is streamed: each chunk's transitions go straight into the model's
 arrays, so the build's peak memory is the model plus a bounded buffer
-(`builder.build_buffer_bytes`). Measured in a child process, whose peak is its own."""
+(`builder.build_buffer_bytes`). Measured in a child process, whose peak is its own, reset
+to its resident set just before the build (Linux's clear_refs), so that an earlier spike
+(an import, a first call) is not counted as the build's."""
 
 import json
 import subprocess
@@ -8,25 +10,27 @@ import sys
 
 import pytest
 
-_CHILD = """
-import json, resource
+_CHILD = r"""
+import json, re
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import actions, builder, durations
 from fqi_mujoco.problems import paper_setup
 
-def rss():  # The resident set now, bytes (/proc: this process's own pages).
-  with open("/proc/self/statm") as f:
-    return int(f.read().split()[1]) * resource.getpagesize()
+def status(key):  # This process's VmRSS or VmHWM (its peak), bytes.
+  with open("/proc/self/status") as f:
+    return int(re.search(key + r":\s+(\d+) kB", f.read())[1]) * 1024
 
 env = tasks.load(paper_setup.DOMAIN, paper_setup.TASK)
 acts = actions.bound_levels(env.action_spec())
 # A small build first, so the libraries' one-off allocations are in the baseline.
 builder.build_model(env, paper_setup.scaled_arm_partition(3, 3), acts, layout="factored")
 partition = paper_setup.scaled_arm_partition(28, 17)
-before = rss()
+with open("/proc/self/clear_refs", "w") as f:
+  f.write("5")  # The peak (VmHWM) from here: what came before is not the build's.
+before = status("VmRSS")
 # Chunks of 8,192 rows: a buffer small beside the model, so a second copy would show.
 model = builder.build_model(env, partition, acts, layout="factored", chunk_size=8192)
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+peak = status("VmHWM")
 print(json.dumps({
   "growth": peak - before,
   "model": model.nbytes,

@@ -44,3 +44,14 @@ def test_an_old_path_warns_and_is_the_new_module(old):
 def test_a_study_that_became_a_folder_keeps_its_names(package, names):
   module = importlib.import_module(package)
   assert all(callable(getattr(module, n)) or getattr(module, n) for n in names)
+
+
+def test_the_preset_tables_of_0_6_read_the_registrations_with_a_warning():
+  from fqi_mujoco import problems
+  from fqi_mujoco.problems import presets
+
+  with pytest.warns(DeprecationWarning, match="presets.MPC moved"):
+    table = presets.MPC
+  assert table["acrobot/swingup"] == dict(problems.get("acrobot", "swingup").presets)["mpc"]
+  with pytest.warns(DeprecationWarning):
+    assert "acrobot/swingup" not in presets.ILQG

@@ -14,6 +14,7 @@ reached the arm's box (-26.7 against -49.1).
 """
 
 from typing import Any
+import warnings
 
 __all__ = ["SAC_GSDE", "SAC_WARM_UP", "planners"]
 
@@ -41,3 +42,25 @@ def planners(
   own defaults otherwise; and `ilqg`'s where its sweep reached the problem."""
   cem = {"horizon_s": mpc["horizon_s"], "noise": mpc["noise"]}
   return (("mpc", mpc), ("cem", cem), *((("ilqg", ilqg),) if ilqg is not None else ()))
+
+
+def __getattr__(name: str) -> Any:
+  """0.6.0's tables keyed by problem name (`MPC`, `CEM`, `ILQG`), read back from the
+  registrations with a warning: they go in the next release."""
+  if name not in ("MPC", "CEM", "ILQG"):
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+  warnings.warn(
+    f"presets.{name} moved to each problem's registration in 0.7.0 (Problem.presets); the "
+    f"table goes in the next release",
+    DeprecationWarning,
+    stacklevel=2,
+  )
+  from fqi_mujoco.problems import registry  # noqa: PLC0415  # It imports this module.
+
+  entry = name.lower()
+  return {
+    p.name: dict(settings)
+    for p in registry.PROBLEMS.values()
+    for e, settings in p.presets
+    if e == entry
+  }

@@ -44,9 +44,19 @@ def planners(
   return (("mpc", mpc), ("cem", cem), *((("ilqg", ilqg),) if ilqg is not None else ()))
 
 
+# The built-in registrations, for 0.6.0's tables below: set by `registry` once it has
+# made them (this module cannot import the registry, which imports it).
+_BUILT_IN: dict[Any, Any] = {}
+
+
+def keep_built_in(problems: dict[Any, Any]) -> None:
+  """Keeps the built-in registrations, from which 0.6.0's tables are read back."""
+  _BUILT_IN.update(problems)
+
+
 def __getattr__(name: str) -> Any:
   """0.6.0's tables keyed by problem name (`MPC`, `CEM`, `ILQG`), read back from the
-  registrations with a warning: they go in the next release."""
+  built-in registrations with a warning: they go in the next release."""
   if name not in ("MPC", "CEM", "ILQG"):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
   warnings.warn(
@@ -55,12 +65,7 @@ def __getattr__(name: str) -> Any:
     DeprecationWarning,
     stacklevel=2,
   )
-  from fqi_mujoco.problems import registry  # noqa: PLC0415  # It imports this module.
-
   entry = name.lower()
   return {
-    p.name: dict(settings)
-    for p in registry.PROBLEMS.values()
-    for e, settings in p.presets
-    if e == entry
+    p.name: dict(settings) for p in _BUILT_IN.values() for e, settings in p.presets if e == entry
   }

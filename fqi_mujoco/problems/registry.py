@@ -204,6 +204,8 @@ PROBLEMS: dict[tuple[str, str], Problem] = {
 }
 
 
+presets.keep_built_in(PROBLEMS)
+
 _LISTENERS: list[Callable[[Problem], object]] = []
 # Where each registered problem came from, for the refusals' messages.
 _ORIGINS: dict[tuple[str, str], str] = {key: "fqi-mujoco" for key in PROBLEMS}

@@ -169,9 +169,12 @@ def test_interrupted_first_run_leaves_no_folder(tmp_path):
   deadline = time.monotonic() + 60
   while not list((tmp_path / "new").glob(".out.staging-*")) and time.monotonic() < deadline:
     time.sleep(0.01)
+  staged = time.monotonic() < deadline
+  with open(f"/proc/{process.pid}/status") as f:  # What the child does with SIGINT.
+    masks = {k: v for k, v in (line.split(":", 1) for line in f) if k in ("SigBlk", "SigIgn")}
   process.send_signal(signal.SIGINT)
-  process.communicate(timeout=120)
-  assert process.returncode == 130
+  _, stderr = process.communicate(timeout=120)
+  assert process.returncode == 130, (staged, masks, stderr[-2000:])
   assert os.listdir(tmp_path) == []
 
 

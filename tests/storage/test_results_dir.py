@@ -123,6 +123,10 @@ def _start(out):
     stdout=subprocess.PIPE,
     stderr=subprocess.PIPE,
     text=True,
+    # Ctrl-C as from a terminal: a test run started in the background (a shell's `&`)
+    # ignores SIGINT, and Python keeps an inherited SIG_IGN instead of raising
+    # KeyboardInterrupt, so the child would finish its run.
+    preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
   )
 
 

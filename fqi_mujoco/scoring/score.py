@@ -186,21 +186,17 @@ def _runs(
   protocol = problem.protocol
   returns, records, first, clipped = [], [], None, 0
   total_steps = held = missed = 0
-  pooled = None if agent_clock is None else AgentRecord()
+  agents: list[AgentRecord] = []
   for run in runs:
     with in_context(timed.controller.name, f"{problem.name}, {run.label()}"):
       env = problem.run_environment(run)
       timed.controller.reset()
       act: Callable[[Any], np.ndarray] = _Sensor(env.physics, timed)
-      if pooled is not None:
-        assert agent_clock is not None
+      if agent_clock is not None:
         agent = _agent_of(timed, env, agent_clock)
+        agents.append(agent.record)
         act = _Sensor(env.physics, agent)
       trajectory = play(env, protocol, run, act, real_time=real_time)
-      if pooled is not None:
-        pooled.plan_s += agent.record.plan_s
-        pooled.ages += agent.record.ages
-        pooled.no_plan_steps += agent.record.no_plan_steps
     returns.append(protocol.score(trajectory))
     clipped += trajectory.clipped_steps
     total_steps += len(trajectory.actions)
@@ -210,6 +206,7 @@ def _runs(
     if run.start is not None:
       records.append(_start_record(problem, env, run, trajectory))
   assert first is not None
+  pooled = None if agent_clock is None else AgentRecord.pooled(agents)
   return _Runs(returns, first, records, clipped, total_steps, held, missed, pooled)
 
 

@@ -5,7 +5,7 @@ each where one does, a folder where a study has several.
 `convergence`), `leaderboard` (fuzzy Q-iteration on every problem), `benchmark/` (every
 entry by one protocol, at budgets, and the aggregate), `evaluation` (a saved solution's
 episodes), `robustness/` (Real AI Gym's criteria), `tuning/` (the baselines' sweeps),
-`speed/` (the `bench` command's timings) and `results_pages` (the site's tables).
+and `speed/` (the `bench` command's timings).
 
 The other modules here are the 0.6.0 paths of moved modules, each a one-line alias that
 warns and names the new place; they go in the next release.

@@ -60,6 +60,15 @@ class AgentRecord:
   ages: list[int] = dataclasses.field(default_factory=list)
   no_plan_steps: int = 0
 
+  @classmethod
+  def pooled(cls, records: list["AgentRecord"]) -> "AgentRecord":
+    """The records of several runs as one."""
+    return cls(
+      [s for r in records for s in r.plan_s],
+      [a for r in records for a in r.ages],
+      sum(r.no_plan_steps for r in records),
+    )
+
 
 class RealTimeAgent:
   """A planner run as a real-time agent (the module docstring): called with the observed

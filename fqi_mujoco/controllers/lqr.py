@@ -15,9 +15,9 @@ from fqi_mujoco.algorithm import durations, lqr
 from fqi_mujoco.controllers.interface import (
   EntryOptions,
   Preparation,
-  model_name,
   own_model,
 )
+from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, goals
 from fqi_mujoco.problems.goals import Goal
 
@@ -34,17 +34,25 @@ class LQR:
 
   Args:
     q_scale, r_scale: multiply the goal's Q and R (the tuning sweep's knobs).
-    goal: the equilibrium and weights (`problems.goals.Goal`); None: the one written for
-      the environment's MJCF model.
+    goal: the equilibrium and weights (`problems.goals.Goal`; a problem's is
+      `Problem.goal`).
+
+  Raises:
+    ValidationError: no goal.
   """
 
   def __init__(self, *, q_scale: float = 10.0, r_scale: float = 0.1, goal: Goal | None = None):
+    if not isinstance(goal, Goal):
+      raise ValidationError(
+        f"goal: LQR regulates to a goal (problems.goals.Goal, a problem's Problem.goal), got "
+        f"{goal!r:.60}"
+      )
     self.q_scale, self.r_scale, self.goal = float(q_scale), float(r_scale), goal
     self._gain: np.ndarray | None = None
 
   def prepare(self, env: control.Environment) -> Preparation:
     model, _ = own_model(env)
-    self._goal = self.goal or goals.goal_of(model_name(model))
+    self._goal = self.goal
     spec = env.action_spec()
     self._low, self._high = spec.minimum, spec.maximum
     n_substeps = durations.n_substeps(env)

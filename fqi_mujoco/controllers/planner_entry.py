@@ -28,9 +28,9 @@ import numpy as np
 from fqi_mujoco.algorithm import durations, model_rewards
 from fqi_mujoco.algorithm.planners.planning import Cost, Terminal
 from fqi_mujoco.algorithm.planners.terminal_value import FuzzyValue
-from fqi_mujoco.controllers.interface import Preparation, model_name, own_model
+from fqi_mujoco.controllers.interface import Preparation, own_model
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.problems import Problem, goals, solving, suite_rewards
+from fqi_mujoco.problems import Problem, goals, solving
 from fqi_mujoco.problems.goals import Goal
 
 __all__ = ["InfeasibleBudget", "PlanSettings", "PlannerEntry", "rollouts_for_budget"]
@@ -66,7 +66,7 @@ def lqr_cost(goal: Goal) -> Cost:
 def reward_cost(problem: Problem) -> Cost:
   """Minus the task's reward of each transition, on a fresh nominal environment."""
   env = problem.environment()
-  batch = suite_rewards.batch_rewards(problem.domain, problem.task, env)
+  batch = problem.batch_rewards(env)
 
   def cost(before: np.ndarray, controls: np.ndarray, after: np.ndarray) -> np.ndarray:
     return -model_rewards.batch_rewards(env.physics, env.task, batch, before, controls, after)
@@ -140,6 +140,12 @@ class PlannerEntry:
       raise ValidationError(f"settings must be a planner's settings, got {settings!r:.60}")
     if settings.cost not in COSTS:
       raise ValidationError(f"cost must be one of {list(COSTS)}, got {settings.cost!r}")
+    if settings.cost in ("goal", "lqr") and not isinstance(goal, Goal):
+      where = f"the problem {problem.name} has none (Problem.goal)" if problem else "none given"
+      raise ValidationError(
+        f"goal: cost {settings.cost!r} ranks by a goal (problems.goals.Goal), {where}; give "
+        f"one, or cost='reward'"
+      )
     if settings.cost == "reward" and problem is None:
       raise ValidationError("cost 'reward' needs the problem whose task's reward it is")
     if settings.terminal not in TERMINALS:
@@ -186,7 +192,8 @@ class PlannerEntry:
   def prepare(self, env: control.Environment) -> Preparation:
     model, _ = own_model(env)
     if self.cost in ("goal", "lqr"):
-      goal = self.goal or goals.goal_of(model_name(model))
+      goal = self.goal
+      assert goal is not None  # Refused in __init__ for these costs.
       cost, description = goal_cost(goal), goal.description
       if self.cost == "lqr":
         cost = lqr_cost(goal)

@@ -3,20 +3,22 @@
 LQR needs the equilibrium to regulate to, which of the state's entries are angles (their
 error wraps around the circle), and its weights; a sampling planner needs a cost to rank
 rollouts by. Both are the baselines' own choices, documented here and chosen by the
-tuning sweeps (the site's tuning page), never the task's reward read from the plant: every entry is
-scored by the task's own reward. Keyed by the MJCF model's name, so an entry finds its
-task's spec from the model it copies in `prepare`.
+tuning sweeps (the site's tuning page), never the task's reward read from the plant: every
+entry is scored by the task's own reward. Each goal is a value (`ARM`, `CARTPOLE`, ...) that
+a problem's registration names (`Problem.goal`); an entry reads it from there.
 """
 
 from collections.abc import Callable
 import dataclasses
+from typing import Any
+import warnings
 
 from dm_control.utils import rewards
 import numpy as np
 
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["Goal", "GOALS", "goal_of", "wrapped_error"]
+__all__ = ["ACROBOT", "ARM", "CARTPOLE", "Goal", "PENDULUM", "POINT_MASS", "wrapped_error"]
 
 # cost(states (n, D) after each control step, controls (n, nu)) -> (n,), lower is better.
 PlanningCost = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -129,62 +131,89 @@ def _arm_box_cost(states: np.ndarray, controls: np.ndarray) -> np.ndarray:
 
 _ARM_Q = (1.0, 1.0, 0.05, 0.05)  # The study's quadratic reward: angles, then 0.05 velocities.
 
-GOALS: dict[str, Goal] = {
-  "two_link_arm": Goal(
-    state=(0.0, 0.0, 0.0, 0.0),
-    angles=(0, 1),
-    q=_ARM_Q,
-    r=(0.1, 0.1),
-    planning_cost=_arm_box_cost,
-    description="(a / 5 deg)^2 + (a' / 0.1 rad/s)^2 + 0.001 |u|^2, angles wrapped: the "
-    "error in units of the goal box",
-  ),
-  "cart-pole": Goal(
-    state=(0.0, 0.0, 0.0, 0.0),
-    angles=(1,),
-    q=(1.0, 10.0, 0.1, 0.1),
-    r=(0.1,),
-    planning_cost=_cartpole_cost,
-    description="minus the suite's smooth reward (upright x centred x small control x small "
-    "velocity), from the state",
-  ),
-  "planar point mass": Goal(
-    state=(0.0, 0.0, 0.0, 0.0),
-    angles=(),
-    q=(100.0, 100.0, 1.0, 1.0),
-    r=(0.1, 0.1),
-    planning_cost=_quadratic((100.0, 100.0, 1.0, 1.0), 0.1, (0.0, 0.0, 0.0, 0.0), ()),
-    description="100 |p|^2 + |p'|^2 + 0.1 |u|^2 (the target is at the origin)",
-  ),
-  "pendulum": Goal(
-    state=(0.0, 0.0),
-    angles=(0,),
-    q=(10.0, 0.1),
-    r=(0.1,),
-    planning_cost=_upright(0.01, 0.001, 1),
-    description="(1 - cos hinge) + 0.01 hinge'^2 + 0.001 u^2",
-  ),
-  "acrobot": Goal(
-    state=(0.0, 0.0, 0.0, 0.0),
-    angles=(0, 1),
-    q=(10.0, 10.0, 0.1, 0.1),
-    r=(0.1,),
-    planning_cost=_acrobot_reward_cost,
-    description="minus the suite's smooth reward (the tip's distance to the target), from "
-    "the state",
-  ),
+ARM = Goal(
+  state=(0.0, 0.0, 0.0, 0.0),
+  angles=(0, 1),
+  q=_ARM_Q,
+  r=(0.1, 0.1),
+  planning_cost=_arm_box_cost,
+  description="(a / 5 deg)^2 + (a' / 0.1 rad/s)^2 + 0.001 |u|^2, angles wrapped: the "
+  "error in units of the goal box",
+)
+CARTPOLE = Goal(
+  state=(0.0, 0.0, 0.0, 0.0),
+  angles=(1,),
+  q=(1.0, 10.0, 0.1, 0.1),
+  r=(0.1,),
+  planning_cost=_cartpole_cost,
+  description="minus the suite's smooth reward (upright x centred x small control x small "
+  "velocity), from the state",
+)
+POINT_MASS = Goal(
+  state=(0.0, 0.0, 0.0, 0.0),
+  angles=(),
+  q=(100.0, 100.0, 1.0, 1.0),
+  r=(0.1, 0.1),
+  planning_cost=_quadratic((100.0, 100.0, 1.0, 1.0), 0.1, (0.0, 0.0, 0.0, 0.0), ()),
+  description="100 |p|^2 + |p'|^2 + 0.1 |u|^2 (the target is at the origin)",
+)
+PENDULUM = Goal(
+  state=(0.0, 0.0),
+  angles=(0,),
+  q=(10.0, 0.1),
+  r=(0.1,),
+  planning_cost=_upright(0.01, 0.001, 1),
+  description="(1 - cos hinge) + 0.01 hinge'^2 + 0.001 u^2",
+)
+ACROBOT = Goal(
+  state=(0.0, 0.0, 0.0, 0.0),
+  angles=(0, 1),
+  q=(10.0, 10.0, 0.1, 0.1),
+  r=(0.1,),
+  planning_cost=_acrobot_reward_cost,
+  description="minus the suite's smooth reward (the tip's distance to the target), from the state",
+)
+
+
+# The goals by their MJCF model's name, as 0.6.0 looked them up: deprecated, a problem
+# names its goal.
+_BY_MODEL = {
+  "two_link_arm": ARM,
+  "cart-pole": CARTPOLE,
+  "planar point mass": POINT_MASS,
+  "pendulum": PENDULUM,
+  "acrobot": ACROBOT,
 }
 
 
 def goal_of(model_name: str) -> Goal:
-  """The Goal of a task's MJCF model.
+  """The Goal of a task's MJCF model (deprecated: read `Problem.goal`, or name the value,
+  `goals.ARM`).
 
   Raises:
     ValidationError: no goal is written for the model (the message lists those that are).
   """
-  if model_name not in GOALS:
+  warnings.warn(
+    "goals.goal_of is deprecated: read the problem's goal (Problem.goal) or name the value "
+    "(goals.ARM, goals.CARTPOLE, ...); it goes in the next release",
+    DeprecationWarning,
+    stacklevel=2,
+  )
+  if model_name not in _BY_MODEL:
     raise ValidationError(
-      f"no goal is written for the model {model_name!r} (known: {sorted(GOALS)}); add one to "
-      f"fqi_mujoco/problems/goals.py"
+      f"no goal is written for the model {model_name!r} (known: {sorted(_BY_MODEL)}); give "
+      f"the problem a goal (Problem(goal=goals.Goal(...)))"
     )
-  return GOALS[model_name]
+  return _BY_MODEL[model_name]
+
+
+def __getattr__(name: str) -> Any:
+  if name == "GOALS":
+    warnings.warn(
+      "goals.GOALS is deprecated: name the goal (goals.ARM, ...) or read Problem.goal; it "
+      "goes in the next release",
+      DeprecationWarning,
+      stacklevel=2,
+    )
+    return dict(_BY_MODEL)
+  raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

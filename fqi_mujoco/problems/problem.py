@@ -10,7 +10,7 @@ takes on it (`presets`) and its Gymnasium id. Override any field with
 `dataclasses.replace` or `Problem.with_overrides`.
 """
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 import dataclasses
 import enum
 from typing import Any
@@ -28,6 +28,7 @@ from fqi_mujoco.problems import environments
 from fqi_mujoco.problems.goals import Goal
 from fqi_mujoco.problems.protocol import Protocol, Run
 from fqi_mujoco.problems.success import Success
+from fqi_mujoco.problems.suite_rewards import BatchRewards
 
 __all__ = ["Problem"]
 
@@ -63,8 +64,11 @@ class Problem:
     success: what a successful run is (`success.Success`), written before any result:
       the robustness scores and the arm's benchmark successes count it.
     protocol: how its runs are chosen, started and scored (`protocol.Protocol`).
-    goal: the planning goal of the model-based entries (`goals.Goal`); None: the one
-      written for its MJCF model (`goals.goal_of`).
+    goal: the planning goal of the model-based entries (`goals.Goal`; `goals.ARM`, ...);
+      None: none, and LQR and the planners' goal costs refuse the problem.
+    rewards: env -> the task's reward for a batch of transitions, bit-equal to its
+      get_reward (`suite_rewards.cartpole`, ...); None: the model builder calls get_reward
+      once per transition.
     presets: (entry, settings) pairs: what an entry takes on this problem beyond its
       defaults (SAC's hyperparameters), chosen by the entry's tuning sweep.
     gym_id: its Gymnasium id ("fqi_mujoco/CartpoleBalance-v0"), None for none.
@@ -89,6 +93,7 @@ class Problem:
   success: Success | None = None
   protocol: Protocol = Protocol()
   goal: Goal | None = None
+  rewards: Callable[[control.Environment], BatchRewards] | None = None
   presets: tuple[tuple[str, Any], ...] = ()
   gym_id: str | None = None
 
@@ -102,8 +107,16 @@ class Problem:
     out["success"] = None if self.success is None else self.success.description()
     out["protocol"] = self.protocol.settings()
     out["goal"] = None if self.goal is None else self.goal.description
+    # The batch reward is get_reward for many transitions at once, bit for bit (asserted in
+    # tests/problems/test_suite_problems.py): it decides how fast, not what, so no result
+    # is keyed on it.
+    del out["rewards"]
     out["presets"] = {entry: settings for entry, settings in self.presets}
     return out
+
+  def batch_rewards(self, env: control.Environment) -> BatchRewards | None:
+    """The task's batch reward in env (`rewards`), or None where there is none."""
+    return None if self.rewards is None else self.rewards(env)
 
   def preset(self, entry: str) -> dict[str, Any]:
     """The settings `entry` takes on this problem beyond its defaults ({} for none)."""

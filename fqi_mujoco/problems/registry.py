@@ -21,7 +21,7 @@ import numpy as np
 
 from fqi_mujoco.algorithm.physics_partition import Spacing
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.problems import goals, paper_setup, presets
+from fqi_mujoco.problems import goals, paper_setup, presets, suite_rewards
 from fqi_mujoco.problems.problem import Problem
 from fqi_mujoco.problems.protocol import Protocol
 from fqi_mujoco.problems.success import Success
@@ -67,7 +67,7 @@ def arm_problem(
     target=None,
     success=Success("goal_box"),
     protocol=ARM_PROTOCOL,
-    goal=goals.goal_of("two_link_arm"),
+    goal=goals.ARM,
     presets=(
       ("sac", presets.SAC_WARM_UP),
       *presets.planners(
@@ -122,7 +122,8 @@ def _cartpole(task: str, *, target: float, **more: object) -> Problem:
     target=target,
     budget_s=180,
     success=Success("pole_and_rails", angle_deg=12.0, pole="hinge_1", cart="slider"),
-    goal=goals.goal_of("cart-pole"),
+    goal=goals.CARTPOLE,
+    rewards=suite_rewards.cartpole,
     gym_id=f"fqi_mujoco/Cartpole{task.capitalize()}-v0",
     **more,  # type: ignore[arg-type]
   )
@@ -142,7 +143,8 @@ PROBLEMS: dict[tuple[str, str], Problem] = {
       target=850,
       budget_s=60,
       success=Success("upright", angle_deg=30.0, pole="hinge"),
-      goal=goals.goal_of("pendulum"),
+      goal=goals.PENDULUM,
+      rewards=suite_rewards.pendulum,
       presets=(
         ("sac", presets.SAC_GSDE),
         *presets.planners(
@@ -180,7 +182,8 @@ PROBLEMS: dict[tuple[str, str], Problem] = {
       gamma=0.99,
       target=880,
       budget_s=180,
-      goal=goals.goal_of("planar point mass"),
+      goal=goals.POINT_MASS,
+      rewards=suite_rewards.point_mass,
       presets=presets.planners(
         mpc={"horizon_s": 1.0, "noise": 0.1, "knots": 4, "samples": 16},
         ilqg={"cost": "lqr", "horizon_s": 0.5, "iterations": 1},
@@ -196,7 +199,8 @@ PROBLEMS: dict[tuple[str, str], Problem] = {
       gamma=0.98,
       target=300,
       budget_s=900,
-      goal=goals.goal_of("acrobot"),
+      goal=goals.ACROBOT,
+      rewards=suite_rewards.acrobot,
       presets=presets.planners(mpc={"horizon_s": 2.0, "noise": 0.1, "knots": 4, "samples": 32}),
       gym_id="fqi_mujoco/AcrobotSwingup-v0",
     ),
@@ -336,7 +340,9 @@ def ad_hoc(
   Raises:
     ValidationError: an unknown domain or task, or a partition that does not fit.
   """
-  problem = Problem(domain, task, sizes=(), velocity_bounds=0.0)
+  problem = Problem(
+    domain, task, sizes=(), velocity_bounds=0.0, rewards=suite_rewards.for_suite_task(domain, task)
+  )
   problem = dataclasses.replace(problem, sizes=tuple(int(s) for s in sizes))
   problem = problem.with_overrides(velocity_bounds=velocity_bounds)
   problem.partition(problem.environment())

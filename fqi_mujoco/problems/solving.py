@@ -17,7 +17,7 @@ import numpy as np
 
 from fqi_mujoco.algorithm import builder, fuzzy_model, q_iteration, relabel
 from fqi_mujoco.algorithm.partition import ProductPartition
-from fqi_mujoco.problems import Problem, suite_rewards
+from fqi_mujoco.problems import Problem
 from fqi_mujoco.storage import saved_model
 
 __all__ = ["Solved", "fixed_point", "solve"]
@@ -67,7 +67,7 @@ def solve(
   """
   env = problem.environment() if env is None else env
   start = time.perf_counter()
-  rewards = suite_rewards.batch_rewards(problem.domain, problem.task, env)
+  rewards = problem.batch_rewards(env)
   if model is not None and model.next_states is None:
     model = None  # A factored model keeps no next states to relabel: this one is built.
   if model is None:

@@ -33,8 +33,6 @@ from fqi_mujoco.problems.goals import wrap_angle
 
 __all__ = ["Success"]
 
-_KINDS = ("goal_box", "upright", "pole_and_rails", "reward", "condition")
-
 
 @dataclasses.dataclass(frozen=True)
 class Success:
@@ -59,7 +57,7 @@ class Success:
 
   def __post_init__(self) -> None:
     if self.kind not in _KINDS:
-      raise ValidationError(f"success kind must be one of {_KINDS}, got {self.kind!r}")
+      raise ValidationError(f"success kind must be one of {tuple(_KINDS)}, got {self.kind!r}")
     if isinstance(self.final_s, bool) or not (
       isinstance(self.final_s, (int, float)) and 0 <= self.final_s < float("inf")
     ):
@@ -91,23 +89,7 @@ class Success:
   def description(self) -> str:
     """The rule in words, as results record it (a condition by its name and source's hash,
     so that a result scored by an edited rule is not taken for one scored by the old)."""
-    held = f"for the whole final {self.final_s:g} s"
-    if self.kind == "goal_box":
-      return f"in the goal box {held}"
-    if self.kind == "upright":
-      return f"cos({self.pole}) >= cos({self.angle_deg:g} deg) {held}"
-    if self.kind == "reward":
-      return f"the task's reward >= {self.reward:g} {held}"
-    if self.kind == "condition":
-      assert self.condition is not None
-      where = f"{self.condition.__module__}.{self.condition.__qualname__}"
-      try:
-        source = inspect.getsource(self.condition)
-      except (OSError, TypeError):
-        source = ""
-      digest = hashlib.sha256(source.encode()).hexdigest()[:16]
-      return f"{where}(states) {held} (source {digest})"
-    return f"|{self.pole}| <= {self.angle_deg:g} deg and {self.cart} within its rails {held}"
+    return _KINDS[self.kind].describe(self, f"for the whole final {self.final_s:g} s")
 
   def mask(self, states: np.ndarray, env: Any) -> np.ndarray:
     """(T,) bool: the rule's condition at each of the (T, D) states of env's physics (not
@@ -116,29 +98,7 @@ class Success:
     Raises:
       ValidationError: the kind `reward`, or a condition that returns no (T,) bool array.
     """
-    if self.kind == "reward":
-      raise ValidationError("success kind 'reward' holds on a run's rewards, not its states")
-    if self.kind == "condition":
-      assert self.condition is not None
-      out = np.asarray(self.condition(states, env))
-      if out.shape != (len(states),) or out.dtype != bool:
-        raise ValidationError(
-          f"success condition {self.condition.__qualname__} must return a ({len(states)},) "
-          f"bool array for {len(states)} states, got {out.dtype} of shape {out.shape}"
-        )
-      return out
-    if self.kind == "goal_box":
-      return np.asarray(env.task.in_goal(states), dtype=bool)
-    model = env.physics.model
-    pole = states[:, model.jnt_qposadr[model.joint(self.pole).id]]
-    bound = np.deg2rad(self.angle_deg)
-    if self.kind == "upright":
-      return np.cos(pole) >= np.cos(bound)
-    wrapped = wrap_angle(pole)
-    cart = model.joint(self.cart).id
-    low, high = model.jnt_range[cart]
-    x = states[:, model.jnt_qposadr[cart]]
-    return (np.abs(wrapped) <= bound) & (x >= low) & (x <= high)
+    return _KINDS[self.kind].mask(self, states, env)
 
   def holds(self, states: np.ndarray, env: Any, *, rewards: np.ndarray | None = None) -> bool:
     """Whether the condition holds at each of the final `final_s` of the run's (T + 1, D)
@@ -156,3 +116,77 @@ class Success:
       assert self.reward is not None
       return bool(len(rewards) >= final and (tail >= self.reward).all())
     return bool(self.mask(states[-(final + 1) :], env).all())
+
+
+def _joint_qpos(env: Any, states: np.ndarray, joint: str) -> np.ndarray:
+  model = env.physics.model
+  return states[:, model.jnt_qposadr[model.joint(joint).id]]
+
+
+def _goal_box(rule: Success, states: np.ndarray, env: Any) -> np.ndarray:
+  del rule
+  return np.asarray(env.task.in_goal(states), dtype=bool)
+
+
+def _upright(rule: Success, states: np.ndarray, env: Any) -> np.ndarray:
+  return np.cos(_joint_qpos(env, states, rule.pole)) >= np.cos(np.deg2rad(rule.angle_deg))
+
+
+def _pole_and_rails(rule: Success, states: np.ndarray, env: Any) -> np.ndarray:
+  wrapped = wrap_angle(_joint_qpos(env, states, rule.pole))
+  cart = env.physics.model.joint(rule.cart).id
+  low, high = env.physics.model.jnt_range[cart]
+  x = _joint_qpos(env, states, rule.cart)
+  return (np.abs(wrapped) <= np.deg2rad(rule.angle_deg)) & (x >= low) & (x <= high)
+
+
+def _on_rewards(rule: Success, states: np.ndarray, env: Any) -> np.ndarray:
+  del rule, states, env
+  raise ValidationError("success kind 'reward' holds on a run's rewards, not its states")
+
+
+def _condition(rule: Success, states: np.ndarray, env: Any) -> np.ndarray:
+  assert rule.condition is not None
+  out = np.asarray(rule.condition(states, env))
+  if out.shape != (len(states),) or out.dtype != bool:
+    raise ValidationError(
+      f"success condition {rule.condition.__qualname__} must return a ({len(states)},) "
+      f"bool array for {len(states)} states, got {out.dtype} of shape {out.shape}"
+    )
+  return out
+
+
+def _condition_words(rule: Success, held: str) -> str:
+  assert rule.condition is not None
+  where = f"{rule.condition.__module__}.{rule.condition.__qualname__}"
+  try:
+    source = inspect.getsource(rule.condition)
+  except (OSError, TypeError):
+    source = ""
+  return f"{where}(states) {held} (source {hashlib.sha256(source.encode()).hexdigest()[:16]})"
+
+
+@dataclasses.dataclass(frozen=True)
+class _Kind:
+  """What one kind of rule says (given the words of its final stretch) and what it checks
+  of a run's states."""
+
+  describe: Callable[[Success, str], str]
+  mask: Callable[[Success, np.ndarray, Any], np.ndarray]
+
+
+# Each kind's words and check, in one place.
+_KINDS: dict[str, _Kind] = {
+  "goal_box": _Kind(lambda rule, held: f"in the goal box {held}", _goal_box),
+  "upright": _Kind(
+    lambda rule, held: f"cos({rule.pole}) >= cos({rule.angle_deg:g} deg) {held}", _upright
+  ),
+  "pole_and_rails": _Kind(
+    lambda rule, held: (
+      f"|{rule.pole}| <= {rule.angle_deg:g} deg and {rule.cart} within its rails {held}"
+    ),
+    _pole_and_rails,
+  ),
+  "reward": _Kind(lambda rule, held: f"the task's reward >= {rule.reward:g} {held}", _on_rewards),
+  "condition": _Kind(_condition_words, _condition),
+}

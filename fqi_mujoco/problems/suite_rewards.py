@@ -1,7 +1,9 @@
 """Batch rewards for the registered dm_control suite tasks, equal to their get_reward.
 
 Without them, the model builder calls each task's get_reward once per transition, which
-costs several times the physics. Each function here computes the same reward for a batch:
+costs several times the physics. A registration names its task's function
+(`Problem.rewards`); `for_suite_task` finds it for an unregistered suite task by the
+suite's own names. Each function here computes the same reward for a batch:
 the position-dependent quantities come from MuJoCo itself (`algorithm.kinematics`), and the
 formula is the task's, written for arrays with dm_control's own `rewards.tolerance`.
 `tests/problems/test_suite_problems.py` asserts them bit-equal to get_reward after `env.step`.
@@ -13,6 +15,7 @@ giving another reward.
 """
 
 from collections.abc import Callable
+import warnings
 
 from dm_control.rl import control
 from dm_control.utils import rewards
@@ -20,7 +23,16 @@ import numpy as np
 
 from fqi_mujoco.algorithm import kinematics
 
-__all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
+__all__ = [
+  "BatchRewards",
+  "acrobot",
+  "acrobot_sparse",
+  "cartpole",
+  "cartpole_sparse",
+  "for_suite_task",
+  "pendulum",
+  "point_mass",
+]
 
 # (states, actions, next_states) -> (n,) rewards.
 BatchRewards = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
@@ -141,19 +153,62 @@ def _acrobot(env: control.Environment, sparse: bool) -> BatchRewards:
   return reward
 
 
-_FACTORIES: dict[str, Callable[[control.Environment, bool], BatchRewards]] = {
-  "pendulum": _pendulum,
-  "cartpole": _cartpole,
-  "point_mass": _point_mass,
-  "acrobot": _acrobot,
+def pendulum(env: control.Environment) -> BatchRewards:
+  """pendulum/swingup's reward (sparse by its own definition)."""
+  return _pendulum(env, sparse=False)
+
+
+def cartpole(env: control.Environment) -> BatchRewards:
+  """cartpole/balance's and cartpole/swingup's smooth reward."""
+  return _cartpole(env, sparse=False)
+
+
+def cartpole_sparse(env: control.Environment) -> BatchRewards:
+  """cartpole's balance_sparse and swingup_sparse reward."""
+  return _cartpole(env, sparse=True)
+
+
+def point_mass(env: control.Environment) -> BatchRewards:
+  """point_mass/easy's and point_mass/hard's reward."""
+  return _point_mass(env, sparse=False)
+
+
+def acrobot(env: control.Environment) -> BatchRewards:
+  """acrobot/swingup's smooth reward."""
+  return _acrobot(env, sparse=False)
+
+
+def acrobot_sparse(env: control.Environment) -> BatchRewards:
+  """acrobot/swingup_sparse's reward."""
+  return _acrobot(env, sparse=True)
+
+
+# The suite's domains, each with its smooth and its sparse tasks' function.
+_SUITE = {
+  "pendulum": (pendulum, pendulum),
+  "cartpole": (cartpole, cartpole_sparse),
+  "point_mass": (point_mass, point_mass),
+  "acrobot": (acrobot, acrobot_sparse),
 }
 
 
-def batch_rewards(domain: str, task: str, env: control.Environment) -> BatchRewards | None:
-  """The batch reward of the suite's `domain`/`task` in env, or None where there is none.
+def for_suite_task(domain: str, task: str) -> Callable[[control.Environment], BatchRewards] | None:
+  """The batch reward of the suite's `domain`/`task`, or None where none is written (an
+  unregistered problem's, `registry.ad_hoc`). The suite names its sparse variants
+  `..._sparse` (cartpole's balance_sparse, acrobot's swingup_sparse)."""
+  smooth_and_sparse = _SUITE.get(domain)
+  if smooth_and_sparse is None:
+    return None
+  return smooth_and_sparse[task.endswith("_sparse")]
 
-  The suite names its sparse variants `..._sparse` (cartpole's balance_sparse, acrobot's
-  swingup_sparse), which is how their reward is told apart.
-  """
-  factory = _FACTORIES.get(domain)
-  return None if factory is None else factory(env, task.endswith("_sparse"))
+
+def batch_rewards(domain: str, task: str, env: control.Environment) -> BatchRewards | None:
+  """The batch reward of the suite's `domain`/`task` in env, or None (deprecated: read
+  `Problem.batch_rewards(env)`)."""
+  warnings.warn(
+    "suite_rewards.batch_rewards is deprecated: read the problem's (Problem.batch_rewards)",
+    DeprecationWarning,
+    stacklevel=2,
+  )
+  factory = for_suite_task(domain, task)
+  return None if factory is None else factory(env)

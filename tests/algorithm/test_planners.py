@@ -34,12 +34,12 @@ def _arm():
 
 
 def _cost():
-  return goal_cost(goals.goal_of("two_link_arm"))
+  return goal_cost(goals.ARM)
 
 
 def _twin_cost(model, data, n, x, plan):
   """The slow twin of a plan's cost: stepped one control period at a time on one MjData."""
-  goal, total = goals.goal_of("two_link_arm"), 0.0
+  goal, total = goals.ARM, 0.0
   for u in plan:
     x = lqr.period_step(model, data, x, u, n)
     total += float(goal.planning_cost(x[None], u[None])[0])
@@ -312,18 +312,18 @@ def test_the_lqr_cost_is_the_tuned_lqrs_quadratic_and_acrobots_is_its_reward():
   from fqi_mujoco.controllers.planner_entry import lqr_cost
   from fqi_mujoco.problems import suite_rewards
 
-  goal = goals.goal_of("two_link_arm")
+  goal = goals.ARM
   x, u = np.array([[0.5, -3.5, 0.2, 0.1]]), np.array([[0.3, -0.1]])
   wrapped = np.array([0.5, -3.5 + 2 * np.pi, 0.2, 0.1])
   expected = (10 * np.array(goal.q) * wrapped**2).sum() + (0.1 * np.array(goal.r) * u[0] ** 2).sum()
   assert lqr_cost(goal)(x, u, x)[0] == pytest.approx(expected, rel=1e-12)
   acrobot = problems.get("acrobot", "swingup")
   env = acrobot.environment()
-  reward = suite_rewards.batch_rewards("acrobot", "swingup", env)
+  reward = suite_rewards.acrobot(env)
   states = np.random.default_rng(6).uniform(-4, 4, (200, 4))
   controls = np.zeros((200, 1))
   np.testing.assert_allclose(
-    goals.goal_of("acrobot").planning_cost(states, controls),
+    goals.ACROBOT.planning_cost(states, controls),
     -reward(states, controls, states),
     atol=1e-12,
   )

@@ -114,7 +114,8 @@ class _TickingClock:
 
 
 def _scored(problem, clock_step):
-  checked = Checked(SamplingMPC(mpc.Settings(samples=4, horizon_s=0.2)), "mpc", own=True)
+  planner = SamplingMPC(mpc.Settings(samples=4, horizon_s=0.2), goal=problem.goal)
+  checked = Checked(planner, "mpc", own=True)
   row, first = scoring.score_controller(
     checked,
     problem,

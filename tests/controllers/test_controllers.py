@@ -6,6 +6,7 @@ import pytest
 from fqi_mujoco import controllers, problems, tasks
 from fqi_mujoco.algorithm import durations, lqr
 from fqi_mujoco.controllers.interface import Controller, model_name, own_model
+from fqi_mujoco.controllers.lqr import LQR
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import goals
 from fqi_mujoco.scoring import score as scoring
@@ -56,9 +57,29 @@ def test_linearisation_predicts_a_small_step_of_the_arm():
   np.testing.assert_allclose(after, a @ dx + b @ du, atol=1e-9)
 
 
-def test_no_goal_for_an_unknown_model_is_a_clear_error():
-  with pytest.raises(ValidationError, match="no goal is written for the model 'cheetah'"):
+def test_a_goal_is_the_problems_and_its_absence_is_refused_by_name():
+  # The goal travels on the registration; nothing looks it up by the MJCF model's name.
+  assert problems.get("acrobot", "swingup").goal is goals.ACROBOT
+  with pytest.raises(ValidationError, match="goal: LQR regulates to a goal"):
+    LQR()
+  bare = problems.ad_hoc("cartpole", "balance", sizes=(3, 3, 3, 3), velocity_bounds=1.0)
+  with pytest.raises(ValidationError, match="goal: cost 'goal' ranks by a goal.*cartpole/balance"):
+    controllers.entry("mpc[cost='goal']").make(bare)
+  controllers.entry("mpc[cost='reward']").make(bare)  # The task's reward needs no goal.
+
+
+def test_the_old_lookups_by_name_warn_and_still_answer():
+  with pytest.warns(DeprecationWarning, match="Problem.goal"):
+    assert goals.goal_of("cart-pole") is goals.CARTPOLE
+  with pytest.warns(DeprecationWarning), pytest.raises(ValidationError, match="'cheetah'"):
     goals.goal_of("cheetah")
+  with pytest.warns(DeprecationWarning, match="goals.GOALS is deprecated"):
+    assert goals.GOALS["acrobot"] is goals.ACROBOT
+  from fqi_mujoco.problems import suite_rewards
+
+  env = problems.get("acrobot", "swingup").environment()
+  with pytest.warns(DeprecationWarning, match="Problem.batch_rewards"):
+    assert suite_rewards.batch_rewards("acrobot", "swingup", env) is not None
 
 
 def test_lqr_entry_keeps_its_own_model():

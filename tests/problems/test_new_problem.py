@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fqi_mujoco import problems
-from fqi_mujoco.problems import Problem, Success
+from fqi_mujoco.problems import Problem, Success, goals, suite_rewards
 from fqi_mujoco.studies.benchmark import study as benchmark
 from fqi_mujoco.studies.robustness import study as robustness
 
@@ -25,6 +25,8 @@ def registered():
       action_repeat=5,
       task_kwargs=(("time_limit", 1.0),),
       success=Success("pole_and_rails", angle_deg=12.0, pole="hinge_1", cart="slider"),
+      goal=goals.CARTPOLE,  # The model-based entries' goal: the registration names it.
+      rewards=suite_rewards.cartpole_sparse,
       gym_id=_GYM_ID,
     )
   )

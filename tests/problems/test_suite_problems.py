@@ -63,7 +63,7 @@ def test_sampled_transitions_equal_env_step(key, repeat):
       partition,
       acts,
       action_repeat=problem.action_repeat,
-      rewards=suite_rewards.batch_rewards(problem.domain, problem.task, env),
+      rewards=problem.batch_rewards(env),
     )
   rows = np.random.default_rng(0).choice(
     model.n_transitions, min(400, model.n_transitions), replace=False
@@ -86,7 +86,7 @@ def test_shared_physics_reuses_the_model_with_the_other_reward():
   # Balance and swingup differ only in their starts; a sparse task has another reward,
   # which relabelling computes as a fresh build would.
   sparse = suite.load("cartpole", "balance_sparse")
-  rewards = suite_rewards.batch_rewards("cartpole", "balance_sparse", sparse)
+  rewards = suite_rewards.cartpole_sparse(sparse)
   relabelled = relabel.relabel_rewards(first.model, sparse, rewards=rewards)
   with warnings.catch_warnings():
     warnings.simplefilter("ignore", fuzzy_model.ClippedStatesWarning)
@@ -245,3 +245,16 @@ def test_copied_dm_control_constants_are_dm_controls_own():
   env.reset()
   pole = env.physics.model.name2id("pole", "body")
   assert env.physics.data.xmat[pole, suite_rewards.XMAT_ZZ] == env.physics.pole_vertical()
+
+
+def test_an_unregistered_suite_task_gets_its_batch_reward_by_the_suites_own_names():
+  def ad_hoc(domain, task):
+    return problems.ad_hoc(domain, task, sizes=(3, 3, 3, 3), velocity_bounds=1.0)
+
+  assert ad_hoc("acrobot", "swingup_sparse").rewards is suite_rewards.acrobot_sparse
+  assert ad_hoc("cartpole", "balance").rewards is suite_rewards.cartpole
+  assert ad_hoc("cartpole", "swingup_sparse").rewards is suite_rewards.cartpole_sparse
+  # The registered problems name theirs; Problem.settings (a result's key) leaves it out,
+  # since it is get_reward for many transitions at once, bit for bit.
+  assert problems.get("acrobot", "swingup").rewards is suite_rewards.acrobot
+  assert "rewards" not in problems.get("acrobot", "swingup").settings()

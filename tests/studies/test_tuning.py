@@ -27,7 +27,7 @@ def test_an_lqr_row_is_the_settings_mean_return_on_the_tuning_starts(tmp_path):
   )  # fmt: skip
   (row,) = table.splitlines()[2:]
   arm = problems.get("two_link_arm", "stabilize")
-  lqr = LQR(q_scale=10.0, r_scale=10.0)
+  lqr = LQR(q_scale=10.0, r_scale=10.0, goal=arm.goal)
   lqr.prepare(arm.environment())
   env, seconds = arm.environment(), paper_setup.SECONDS
   runs = [

@@ -259,7 +259,6 @@ def _suite_build_section(quick: bool, log: Log) -> dict[str, Any]:
   import warnings  # noqa: PLC0415
 
   from fqi_mujoco import problems  # noqa: PLC0415
-  from fqi_mujoco.problems import suite_rewards  # noqa: PLC0415
   from fqi_mujoco.studies import leaderboard  # noqa: PLC0415
 
   problem = problems.get("cartpole", "swingup")
@@ -279,7 +278,7 @@ def _suite_build_section(quick: bool, log: Log) -> dict[str, Any]:
     rollout_s = median_seconds(
       lambda: pool.rollout(model, datas, initial, controls, nstep=nstep), 1
     )
-  rewards = suite_rewards.batch_rewards(problem.domain, problem.task, env)
+  rewards = problem.batch_rewards(env)
 
   def build(batch: bool) -> None:
     with warnings.catch_warnings():

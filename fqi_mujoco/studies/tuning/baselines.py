@@ -56,7 +56,7 @@ _SAC_SETTINGS: list[dict[str, Any]] = [
 Maker = Callable[[Problem, dict[str, Any], EntryOptions], Controller]
 GRIDS: dict[str, tuple[Maker, dict[str, list[Any]], list[str]]] = {
   "lqr": (
-    lambda _, settings, __: LQR(**settings),
+    lambda problem, settings, __: LQR(**settings, goal=problem.goal),
     {"q_scale": [0.1, 1.0, 10.0], "r_scale": [0.1, 1.0, 10.0]},
     ["two_link_arm/stabilize", "cartpole/balance", "point_mass/easy"],
   ),

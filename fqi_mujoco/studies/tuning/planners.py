@@ -104,25 +104,35 @@ SWEEPS["fqi"] = (
 # can be with it, the noise and the samples. Swept as the entries `mpc` and `cem`.
 _TERMINAL_PROBLEMS = ["acrobot/swingup", "pendulum/swingup", "cartpole/swingup"]
 # Horizons a whole number of each problem's control steps (pendulum's Ts is 0.02 s).
+# Acrobot's ranges reach further: its bests sat at the first ranges' ends (weight 10,
+# horizon 1 s, noise 0.25), so each is extended past them.
 _TERMINAL_HORIZONS = {
-  "acrobot/swingup": [0.25, 0.5, 1.0],
+  "acrobot/swingup": [0.25, 0.5, 1.0, 1.5, 2.0],
   "pendulum/swingup": [0.2, 0.5, 1.0],
   "cartpole/swingup": [0.25, 0.5, 1.0],
 }
+_TERMINAL_WEIGHTS = [0.01, 0.1, 1.0, 10.0]
+
+
+def _per_problem(values: list[Any], acrobot: list[Any]) -> dict[str, list[Any]]:
+  """`values` for every terminal problem, and acrobot's wider range."""
+  return {name: acrobot if name == "acrobot/swingup" else values for name in _TERMINAL_PROBLEMS}
+
+
 SWEEPS["mpc-terminal"] = (
   {"terminal": "fqi", "horizon_s": 0.5, "noise": 0.1, "knots": 4, "samples": 32},
   [
-    ("terminal_weight", [0.01, 0.1, 1.0, 10.0]),
+    ("terminal_weight", _per_problem(_TERMINAL_WEIGHTS, [*_TERMINAL_WEIGHTS, 100.0])),
     ("horizon_s", _TERMINAL_HORIZONS),
-    ("noise", [0.05, 0.1, 0.25]),
-    ("samples", [16, 32, 64]),
+    ("noise", _per_problem([0.05, 0.1, 0.25], [0.05, 0.1, 0.25, 0.5])),
+    ("samples", _per_problem([16, 32, 64], [16, 32, 64, 128])),
   ],
   _TERMINAL_PROBLEMS,
 )
 SWEEPS["cem-terminal"] = (
   {"terminal": "fqi", "horizon_s": 0.5, "noise": 0.1, "elite_fraction": 0.1, "samples": 32},
   [
-    ("terminal_weight", [0.01, 0.1, 1.0, 10.0]),
+    ("terminal_weight", _TERMINAL_WEIGHTS),
     ("horizon_s", _TERMINAL_HORIZONS),
     ("elite_fraction", [0.05, 0.1, 0.25]),
   ],

@@ -231,6 +231,29 @@ def test_lazy_imports_are_lazy():
   assert _heavy_loaded(setup, heavy) == []
 
 
+@pytest.mark.parametrize(
+  "argv, never",
+  [
+    (["--version"], ["fqi_mujoco.studies", "scipy", "matplotlib"]),
+    (["--help"], ["fqi_mujoco.studies", "scipy", "matplotlib"]),
+    (["solve", "--help"], ["fqi_mujoco.studies.benchmark", "fqi_mujoco.studies.tuning", "scipy"]),
+    (
+      ["reproduce", "--help"],
+      ["fqi_mujoco.studies.benchmark", "fqi_mujoco.studies.tuning", "scipy.stats", "rliable"],
+    ),
+  ],
+  ids=" ".join,
+)
+def test_a_command_imports_only_what_it_runs(argv, never):
+  # The console entry as a user types it: start-up, then the parser of that command only.
+  setup = (
+    "import contextlib, io\nfrom fqi_mujoco.cli import main\n"
+    "with contextlib.suppress(SystemExit), contextlib.redirect_stdout(io.StringIO()):\n"
+    f"  main.main({argv!r})"
+  )
+  assert _heavy_loaded(setup, never) == []
+
+
 def test_the_parser_imports_no_statistics():
   # Building every subcommand's parser (what `reproduce`, `--help` and `--version` do)
   # imports no statistics: scipy.stats alone took about a second of each command's start.

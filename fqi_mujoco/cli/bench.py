@@ -6,6 +6,7 @@ from typing import Any
 
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.cli.subcommands import HELP
 from fqi_mujoco.storage import json_file
 
 MANIFEST = None
@@ -14,7 +15,7 @@ OPTION_NAMES = {"sizes": "--growth"}  # The library's parameters this command na
 
 def add(sub: Any) -> None:
   """The `bench` subcommand's options."""
-  p = sub.add_parser("bench", help="time every stage against baselines (see README)")
+  p = sub.add_parser("bench", help=HELP["bench"])
   p.add_argument("--quick", action="store_true", help="a seconds-long smoke run at small sizes")
   p.add_argument(
     "--growth",
@@ -34,6 +35,13 @@ def add(sub: Any) -> None:
     help="also time Algorithm 1 on a local Ray cluster of each many workers against the "
     "local solve (the ray extra)",
   )
+  p.add_argument(
+    "--against",
+    default=None,
+    metavar="PYTHON",
+    help="also time the start-up (--help, reproduce --no-video) against this Python's "
+    "fqi-mujoco (another release's environment), alternately in the same run",
+  )
   p.add_argument("--json", type=pathlib.Path, help="also write the figures as JSON")
   options.quiet(p)
 
@@ -47,7 +55,14 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
     from fqi_mujoco.runner import cells  # noqa: PLC0415
 
     cells.check_engine("ray")  # Refused in one line before anything is timed.
+  if args.against is not None:
+    from fqi_mujoco.studies.speed import startup  # noqa: PLC0415
+
+    startup.check_python(args.against)  # Refused in one line before anything is timed.
   report = speed.run(quick=args.quick, sizes=sizes, repeats=args.repeats, log=reporter.log)
+  if args.against is not None:
+    repeats = args.repeats or (1 if args.quick else 5)
+    report["startup"] = startup.startup_section(args.against, repeats, reporter.log)
   if args.ray_workers is not None:
     from fqi_mujoco.studies.speed import ray as ray_speed  # noqa: PLC0415  # Ray: only here.
 

@@ -6,6 +6,7 @@ from typing import Any
 
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.cli.subcommands import HELP
 from fqi_mujoco.studies import evaluation
 
 MANIFEST = "benchmark.json"
@@ -16,9 +17,7 @@ def add(sub: Any) -> None:
   from fqi_mujoco import controllers  # noqa: PLC0415  # After start-up.
   from fqi_mujoco.studies.benchmark import study as benchmark  # noqa: PLC0415  # After start-up.
 
-  p = options.grid_parser(
-    sub, "benchmark", "score controllers (fqi, lqr, mpc, yours) by one protocol"
-  )
+  p = options.grid_parser(sub, "benchmark", HELP["benchmark"])
   default = ",".join(benchmark.DEFAULT_CONTROLLERS)
   p.add_argument(
     "--controllers",

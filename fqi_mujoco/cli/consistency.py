@@ -6,6 +6,7 @@ from typing import Any
 
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.cli.subcommands import HELP
 from fqi_mujoco.errors import ValidationError
 
 MANIFEST = "study.json"
@@ -13,7 +14,7 @@ MANIFEST = "study.json"
 
 def add(sub: Any) -> None:
   """The `study` subcommand's options."""
-  p = sub.add_parser("study", help="studies of the paper's open questions")
+  p = sub.add_parser("study", help=HELP["study"])
   studies = p.add_subparsers(
     dest="study", required=True, metavar="STUDY", parser_class=options.Parser
   )

@@ -7,6 +7,7 @@ from typing import Any
 from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.cli.subcommands import HELP
 from fqi_mujoco.problems import environments
 from fqi_mujoco.storage import json_file, saved_model
 from fqi_mujoco.studies import evaluation
@@ -18,7 +19,7 @@ MANIFEST = None
 def add(sub: Any) -> None:
   """The `evaluate` subcommand's options."""
   d = Settings()
-  p = sub.add_parser("evaluate", help="score a saved model: seeded episodes of its own task")
+  p = sub.add_parser("evaluate", help=HELP["evaluate"])
   p.add_argument("model", type=pathlib.Path, help="a .npz written by solve or reproduce")
   p.add_argument("--episodes", type=options.positive_int, default=10, help="episodes (default 10)")
   p.add_argument(

@@ -6,6 +6,7 @@ from typing import Any
 
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.cli.subcommands import HELP
 from fqi_mujoco.studies import evaluation
 from fqi_mujoco.studies import leaderboard as leaderboard_lib
 
@@ -14,7 +15,7 @@ MANIFEST = "leaderboard.json"
 
 def add(sub: Any) -> None:
   """The `leaderboard` subcommand's options."""
-  p = options.grid_parser(sub, "leaderboard", "solve and score every registered problem")
+  p = options.grid_parser(sub, "leaderboard", HELP["leaderboard"])
   p.add_argument(
     "--episodes",
     type=options.positive_int,

@@ -23,15 +23,18 @@ import sys
 
 from fqi_mujoco.cli import startup
 from fqi_mujoco.cli.reporter import Reporter
-from fqi_mujoco.cli.subcommands import SUBCOMMANDS, renders, subcommand
+from fqi_mujoco.cli.subcommands import HELP, SUBCOMMANDS, renders, subcommand
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage.provenance import project_version
 
 __all__ = ["main", "build_parser"]
 
 
-def build_parser() -> argparse.ArgumentParser:
-  """The parser of every subcommand, each declared by its own module."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+  """The parser of every subcommand, each declared by its own module; with `command`, of
+  that one alone, the others only named with their help line (`subcommands.HELP`), so
+  that a command imports only what it runs (a subcommand's options take their defaults
+  and choices from its study)."""
   from fqi_mujoco.cli import options  # noqa: PLC0415  # After the start-up step.
 
   parser = options.Parser(
@@ -42,8 +45,11 @@ def build_parser() -> argparse.ArgumentParser:
   sub = parser.add_subparsers(
     dest="command", required=True, metavar="COMMAND", parser_class=options.Parser
   )
-  for command in SUBCOMMANDS:
-    subcommand(command).add(sub)
+  for name in SUBCOMMANDS:
+    if command is None or name == command:
+      subcommand(name).add(sub)
+    else:
+      sub.add_parser(name, help=HELP[name], add_help=False)
   return parser
 
 
@@ -69,7 +75,9 @@ def main(argv: list[str] | None = None) -> int:
   except ValidationError as e:
     print(f"fqi-mujoco {command}: error: {e}", file=sys.stderr)
     return 2
-  args = build_parser().parse_args(argv)
+  # Only the named subcommand's options are built: `--help` and `--version` name each
+  # subcommand and import none of their studies.
+  args = build_parser(command if command in SUBCOMMANDS else "").parse_args(argv)
   from fqi_mujoco.cli import options  # noqa: PLC0415  # Imported by the start-up step.
 
   try:

@@ -7,6 +7,7 @@ from typing import Any
 
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.cli.subcommands import HELP
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.studies import reproduce as repro
 from fqi_mujoco.tasks import two_link_arm
@@ -19,7 +20,7 @@ def add(sub: Any) -> None:
   """The `reproduce` subcommand's options."""
   d = repro.Settings()
   goal_faces = [g.value for g in two_link_arm.GoalFaces]
-  p = sub.add_parser("reproduce", help="the paper's experiment end to end (Section VI)")
+  p = sub.add_parser("reproduce", help=HELP["reproduce"])
   p.add_argument(
     "--out",
     type=str,

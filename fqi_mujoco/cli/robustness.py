@@ -6,6 +6,7 @@ from typing import Any
 
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.cli.subcommands import HELP
 
 MANIFEST = "robustness.json"
 
@@ -14,9 +15,7 @@ def add(sub: Any) -> None:
   """The `robustness` subcommand's options."""
   from fqi_mujoco.studies.robustness import study as robustness  # noqa: PLC0415  # After the start-up step.
 
-  p = options.grid_parser(
-    sub, "robustness", "score controllers on perturbed plants (Real AI Gym's five)"
-  )
+  p = options.grid_parser(sub, "robustness", HELP["robustness"])
   p.set_defaults(problems="two_link_arm/stabilize,pendulum/swingup,cartpole/balance")
   default = ",".join(robustness.DEFAULT_CONTROLLERS)
   p.add_argument(

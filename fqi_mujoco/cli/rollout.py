@@ -13,6 +13,7 @@ from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.algorithm.policy import PolicyKind
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.cli.subcommands import HELP
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import environments
 from fqi_mujoco.storage import json_file, saved_model
@@ -25,7 +26,7 @@ def add(sub: Any) -> None:
   """The `rollout` subcommand's options."""
   d = Settings()
   policies = [k.value for k in PolicyKind]  # INTERPOLATED first: the default.
-  p = sub.add_parser("rollout", help="roll a saved model out from a state; optional video")
+  p = sub.add_parser("rollout", help=HELP["rollout"])
   p.add_argument("model", type=pathlib.Path, help="a .npz written by solve or reproduce")
   p.add_argument(
     "--x0",

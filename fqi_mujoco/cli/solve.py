@@ -7,6 +7,7 @@ from typing import Any
 from fqi_mujoco.algorithm import q_iteration
 from fqi_mujoco.cli import options, problem_options
 from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.cli.subcommands import HELP
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import solving
 from fqi_mujoco.tasks import two_link_arm
@@ -19,7 +20,7 @@ def add(sub: Any) -> None:
   """The `solve` subcommand's options."""
   goal_faces = [g.value for g in two_link_arm.GoalFaces]
   algorithms = [a.value for a in q_iteration.Algorithm]
-  p = sub.add_parser("solve", help="solve a problem (default: the paper's), save .npz")
+  p = sub.add_parser("solve", help=HELP["solve"])
   p.add_argument("--out", type=pathlib.Path, required=True, help="the .npz to write")
   p.add_argument(
     "--domain",

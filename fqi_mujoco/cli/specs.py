@@ -9,6 +9,7 @@ from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import durations
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.cli.subcommands import HELP
 from fqi_mujoco.problems import paper_setup
 from fqi_mujoco.tasks import two_link_arm
 
@@ -17,7 +18,7 @@ MANIFEST = None
 
 def add(sub: Any) -> None:
   """The `specs` subcommand's options."""
-  p = sub.add_parser("specs", help="print the environment's specs and timing")
+  p = sub.add_parser("specs", help=HELP["specs"])
   options.quiet(p)
 
 

@@ -7,7 +7,8 @@ The steps, in order, and why each is here rather than in the code that benefits:
 2. The OpenGL backend is chosen, before mujoco is imported (it reads MUJOCO_GL once).
 3. The umask is read, once, before any thread writes a file (see `storage.atomic`).
 4. SIGTERM is made to act as Ctrl-C, so a terminated run cleans up the same way.
-5. The heavy modules are imported.
+5. The command's own module is imported, with the heavy modules it needs (no other
+   subcommand's: `--help` and `--version` import none of them).
 6. A second thread loads numba's machine code for the sweeps and imports matplotlib, while
    the main thread builds the model with the GIL released.
 7. Python warnings (a model whose next states leave the partition's bounds) print as one
@@ -83,9 +84,9 @@ def prepare(*, command: str, rendering: bool, log: Callable[[str], object]) -> N
     warnings.showwarning = _one_line_warning
     from fqi_mujoco.cli import subcommands  # noqa: PLC0415
 
-    for name in subcommands.SUBCOMMANDS:
-      subcommands.subcommand(name)
-    warm_up = _WARM_UPS.get(command)  # The command's own (the loop above had shadowed it).
+    if command in subcommands.SUBCOMMANDS:
+      subcommands.subcommand(command)  # Its own module alone: a command imports what it runs.
+    warm_up = _WARM_UPS.get(command)
     if warm_up is not None:
       # A daemon: a usage error then exits at once instead of waiting for it.
       threading.Thread(target=warm_up, name="fqi-warm-up", daemon=True).start()

@@ -4,7 +4,7 @@ import argparse
 import importlib
 from types import ModuleType
 
-__all__ = ["RENDERS", "SUBCOMMANDS", "renders", "subcommand"]
+__all__ = ["HELP", "RENDERS", "SUBCOMMANDS", "renders", "subcommand"]
 
 # command -> its module, in the order `--help` lists them.
 SUBCOMMANDS = {
@@ -19,6 +19,22 @@ SUBCOMMANDS = {
   "tune": "tune",
   "specs": "specs",
   "bench": "bench",
+}
+
+# command -> its one line in `--help`: data, so that a parser of the other subcommands
+# lists them without importing what they run (`main.build_parser(command)`).
+HELP = {
+  "reproduce": "the paper's experiment end to end (Section VI)",
+  "solve": "solve a problem (default: the paper's), save .npz",
+  "evaluate": "score a saved model: seeded episodes of its own task",
+  "leaderboard": "solve and score every registered problem",
+  "rollout": "roll a saved model out from a state; optional video",
+  "study": "studies of the paper's open questions",
+  "benchmark": "score controllers (fqi, lqr, mpc, yours) by one protocol",
+  "robustness": "score controllers on perturbed plants (Real AI Gym's five)",
+  "tune": "a baseline's tuning sweep, scored on the tuning seeds and starts only",
+  "specs": "print the environment's specs and timing",
+  "bench": "time every stage beside its baselines, the ratios measured in one run",
 }
 
 

@@ -6,6 +6,7 @@ from typing import Any
 
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
+from fqi_mujoco.cli.subcommands import HELP
 
 MANIFEST = None
 
@@ -16,9 +17,7 @@ def add(sub: Any) -> None:
   from fqi_mujoco.studies.tuning import baselines as tuning  # noqa: PLC0415
   from fqi_mujoco.studies.tuning import planners as planner_tuning  # noqa: PLC0415  # After start-up.
 
-  p = sub.add_parser(
-    "tune", help="a baseline's tuning sweep, scored on the tuning seeds and starts only"
-  )
+  p = sub.add_parser("tune", help=HELP["tune"])
   p.add_argument(
     "entry",
     choices=sorted({*tuning.GRIDS, *planner_tuning.SWEEPS}),

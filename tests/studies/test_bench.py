@@ -81,3 +81,34 @@ def test_bad_sizes_are_a_one_line_error():
   )
   assert result.returncode == 2
   assert len(result.stderr.strip().splitlines()) == 1 and "--growth" in result.stderr
+
+
+def test_an_against_python_without_fqi_mujoco_is_a_one_line_error(tmp_path):
+  # Refused before anything is timed: a Python that runs but has no fqi-mujoco installed.
+  bare = tmp_path / "bare"
+  subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(bare)], check=True)
+  result = subprocess.run(
+    [sys.executable, "-m", "fqi_mujoco", "bench", "--quick", "--against", str(bare / "bin/python")],
+    capture_output=True,
+    text=True,
+    timeout=120,
+  )
+  assert result.returncode == 2, result.stderr
+  (line,) = result.stderr.strip().splitlines()
+  assert "--against" in line and "has no fqi-mujoco installed" in line
+
+
+@pytest.mark.slow  # Two commands, each run twice by two Pythons: about 20 s.
+def test_the_startup_section_times_both_installations_alternately():
+  from fqi_mujoco.studies.speed import startup, table
+
+  section = startup.startup_section(sys.executable, 1, lambda _: None)
+  ours = section["versions"]["ours"]
+  assert section["versions"] == {"ours": ours, "theirs": ours} and section["runs"] == 1
+  for name in startup.COMMANDS:
+    row = section[name]
+    assert row["ours_s"] > 0 and row["theirs_s"] > 0
+    np.testing.assert_allclose(row["ours_over_theirs"], row["ours_s"] / row["theirs_s"])
+  text = table.startup_table(section)
+  assert f"| fqi-mujoco --help | {section['help']['ours_s']:.2f} |" in text
+  assert "| fqi-mujoco reproduce --no-video --quiet --out DIR |" in text

@@ -106,7 +106,29 @@ def format_table(report: dict[str, Any]) -> str:
   lines.append(f"rendering ({r['backend']}): {r['fps']:.1f} frames/s at {r['width']}x{r['height']}")
   if "ray_solve" in report:
     lines.append(ray_table(report["ray_solve"]))
+  if "startup" in report:
+    lines.append(startup_table(report["startup"]))
   return "\n".join(lines)
+
+
+def startup_table(section: dict[str, Any]) -> str:
+  """The start-up comparison (`startup.startup_section`) as text."""
+  v = section["versions"]
+  rows = [
+    (
+      section[name]["command"],
+      f"{section[name]['ours_s']:.2f}",
+      f"{section[name]['theirs_s']:.2f}",
+      f"{section[name]['ours_over_theirs']:.2f}",
+    )
+    for name in ("help", "reproduce")
+  ]
+  head = (
+    f"start-up: {v['ours']} against {v['theirs']} ({section['against']}), medians of "
+    f"{section['runs']} alternate runs; reproduce's target <= {TARGETS['reproduce_wall_s_max']} s"
+  )
+  table = markdown.table(f"command | {v['ours']} s | {v['theirs']} s | ours / theirs", rows)
+  return f"{head}\n{table.rstrip()}"
 
 
 def ray_table(section: dict[str, Any]) -> str:

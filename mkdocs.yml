@@ -11,19 +11,17 @@ theme:
     - navigation.sections
     - navigation.top
     - content.code.copy
-hooks:
-  - docs/hooks/results.py
 markdown_extensions:
   - tables
   - admonition
   - pymdownx.superfences
-  - pymdownx.snippets:
-      base_path: ["."]
-      check_paths: true
   - toc:
       permalink: true
 plugins:
-  - search
+  # Identifiers are found whole and by their parts: dots, brackets and quotes separate
+  # words (fqi_mujoco.build_model finds build_model), underscores do not.
+  - search:
+      separator: '[\s\-,:!=\[\]()"`/]+|\.(?!\d)|&[lg]t;'
   - mkdocstrings:
       handlers:
         python:

@@ -1,9 +1,9 @@
 """The documentation's results, rendered from committed results files, never typed.
 
-The site's build (`docs/hooks/results.py`) replaces each marker `<!-- results:KIND:PATH -->`
-on a page by the markdown rendered here from the file at PATH (under `docs/results/data/`),
-and the README's headline table is the same rendering; `tests/docs/` checks that a page's
-numbers are its file's.
+`docs/hooks/pages.py` writes, after each marker `<!-- results:KIND:PATH -->` of a page,
+the markdown rendered here from the file at PATH (under `docs/results/data/`), and the
+README's headline table is the same rendering; `tests/docs/` checks that a page's numbers
+are its file's.
 
 - `benchmark`: a benchmark.json's table and its aggregate across tasks;
 - `headline`: the best entry per problem of a benchmark.json, short;
@@ -32,7 +32,7 @@ from fqi_mujoco.studies import consistency, leaderboard
 from fqi_mujoco.studies.benchmark import study as benchmark
 from fqi_mujoco.studies.robustness import intervals as robustness_intervals
 
-__all__ = ["MARKER", "headline_block", "render", "replace_markers"]
+__all__ = ["MARKER", "render"]
 
 MARKER = re.compile(r"<!-- results:(?P<kind>\w+):(?P<path>[^ ]+) -->")
 
@@ -176,26 +176,3 @@ def render(kind: str, path: pathlib.Path) -> str:
   except (OSError, json.JSONDecodeError) as e:
     raise ValidationError(f"results file {str(path)!r} cannot be read as JSON: {e}") from None
   return _KINDS[kind](payload)
-
-
-def replace_markers(text: str, root: pathlib.Path) -> str:
-  """`text` with every marker replaced by its rendering (PATH relative to `root`)."""
-  return MARKER.sub(lambda m: render(m["kind"], root / m["path"]), text)
-
-
-_HEADLINE = re.compile(r"(<!-- headline -->\n)(.*?)(<!-- /headline -->)", re.S)
-
-
-def headline_block(readme: str, data: pathlib.Path) -> str:
-  """The README with its headline table rendered from data/planners/benchmark.json."""
-  table = render("headline", data / "planners" / "benchmark.json")
-  return _HEADLINE.sub(lambda m: m[1] + table + m[3], readme)
-
-
-if __name__ == "__main__":
-  # python docs/hooks/results_pages.py README.md: renders its headline table.
-  import sys
-
-  readme_path = pathlib.Path(sys.argv[1])
-  data_root = readme_path.resolve().parent / "docs" / "results" / "data"
-  readme_path.write_text(headline_block(readme_path.read_text(), data_root))

@@ -29,6 +29,9 @@ _PACKED_POWER_CYCLIC = 1.5  # Angles: the same, gentler, so the far side keeps s
 
 
 class Spacing(enum.Enum):
+  """How a dimension's cores are placed between its bounds: evenly, or packed towards the
+  centre."""
+
   EVEN = "even"  # Evenly spaced cores.
   PACKED = "packed"  # Cores bunched towards the centre (the goal of most suite tasks).
 

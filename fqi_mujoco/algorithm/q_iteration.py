@@ -4,7 +4,6 @@ from collections.abc import Callable
 import dataclasses
 import enum
 import time
-from typing import Any
 
 import numpy as np
 
@@ -188,11 +187,79 @@ def _iterate(
   )
 
 
-def parallel_q_iteration(model: FuzzyModel, **kwargs: Any) -> QIterationResult:
-  """Algorithm 1; keyword arguments as `q_iteration`."""
-  return q_iteration(model, algorithm=Algorithm.PARALLEL, **kwargs)
+def parallel_q_iteration(
+  model: FuzzyModel,
+  *,
+  gamma: float,
+  eps: float = DEFAULT_EPS,
+  max_iterations: int = DEFAULT_MAX_ITERATIONS,
+  theta0: np.ndarray | None = None,
+  callback: Callback | None = None,
+  n_threads: int | None = None,
+) -> QIterationResult:
+  """Algorithm 1 (parallel, Jacobi): every theta_{l+1} from theta_l alone.
+
+  Args:
+    model: the built model (`build_model`).
+    gamma: discount, 0 <= gamma < 1.
+    eps: stop when ||theta_{l+1} - theta_l||_inf <= eps, > 0.
+    max_iterations: at most this many sweeps, >= 1.
+    theta0: (N, M) initial parameters, default zeros.
+    callback: called as callback(l, theta_l) after sweep l with a read-only view.
+    n_threads: threads of the sweep (default all of numba's; restored on return).
+
+  Returns:
+    QIterationResult: theta, its iterations and whether it converged (not converging
+      within max_iterations is its status, not an exception).
+
+  Raises:
+    ValidationError: a bad argument, naming it.
+  """
+  return q_iteration(
+    model,
+    algorithm=Algorithm.PARALLEL,
+    gamma=gamma,
+    eps=eps,
+    max_iterations=max_iterations,
+    theta0=theta0,
+    callback=callback,
+    n_threads=n_threads,
+  )
 
 
-def serial_q_iteration(model: FuzzyModel, **kwargs: Any) -> QIterationResult:
-  """Algorithm 2; keyword arguments as `q_iteration`."""
-  return q_iteration(model, algorithm=Algorithm.SERIAL, **kwargs)
+def serial_q_iteration(
+  model: FuzzyModel,
+  *,
+  gamma: float,
+  eps: float = DEFAULT_EPS,
+  max_iterations: int = DEFAULT_MAX_ITERATIONS,
+  theta0: np.ndarray | None = None,
+  callback: Callback | None = None,
+) -> QIterationResult:
+  """Algorithm 2 (serial, Gauss-Seidel): each theta_{l+1}[i, j] from the entries already
+  updated in this sweep; sequential by its nature, one thread.
+
+  Args:
+    model: the built model (`build_model`).
+    gamma: discount, 0 <= gamma < 1.
+    eps: stop when ||theta_{l+1} - theta_l||_inf <= eps, > 0.
+    max_iterations: at most this many sweeps, >= 1.
+    theta0: (N, M) initial parameters, default zeros.
+    callback: called as callback(l, theta_l) after sweep l with a read-only view.
+
+  Returns:
+    QIterationResult: theta, its iterations and whether it converged (not converging
+      within max_iterations is its status, not an exception).
+
+  Raises:
+    ValidationError: a bad argument, naming it.
+  """
+  return q_iteration(
+    model,
+    algorithm=Algorithm.SERIAL,
+    gamma=gamma,
+    eps=eps,
+    max_iterations=max_iterations,
+    theta0=theta0,
+    callback=callback,
+  )

@@ -112,7 +112,18 @@ def evaluate(
   seed: int = 0,
   policies: Sequence[PolicyKind | str] = (PolicyKind.INTERPOLATED, PolicyKind.GREEDY),
 ) -> Evaluation:
-  """Scores a saved solution on its own task by the protocol above.
+  """Scores a saved solution on its own task: `episodes` seeded episodes from the task's
+  own random starts (episode k seeded with seed + k), each the undiscounted sum of the
+  task's rewards at the environment's control rate.
+
+  Args:
+    saved: the solution (`load`).
+    episodes: how many episodes, >= 1.
+    seed: the first episode's seed, 0 <= seed and seed + episodes - 1 <= 2**32 - 1.
+    policies: which of its policies to score ("interpolated", "greedy").
+
+  Returns:
+    Evaluation: each policy's returns, mean and spread (`scores["interpolated"]`).
 
   Raises:
     ValidationError: bad counts, or an environment whose dynamics are not the model's.

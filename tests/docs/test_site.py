@@ -17,6 +17,7 @@ from support import browser
 
 _ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(_ROOT / "docs" / "hooks"))  # The site's renderer lives beside it.
+import pages  # noqa: E402
 import results_pages  # noqa: E402
 
 _DATA = _ROOT / "docs" / "results" / "data"
@@ -78,7 +79,8 @@ _RESULTS_PAGES = sorted((_ROOT / "docs" / "results").glob("*.md"))
 @pytest.mark.parametrize("page", _RESULTS_PAGES, ids=lambda p: p.stem)
 def test_a_results_page_types_no_table_it_renders_each_from_a_committed_file(page):
   text = page.read_text()
-  assert [line for line in text.splitlines() if line.startswith("|")] == [], (
+  typed = pages.BLOCK.sub("", text)  # Outside the generated blocks.
+  assert [line for line in typed.splitlines() if line.startswith("|")] == [], (
     f"{page.name} has a typed table: render it from a file under docs/results/data/"
   )
   markers = list(results_pages.MARKER.finditer(text))
@@ -122,10 +124,29 @@ def test_the_planners_page_has_its_files_numbers(site):
     assert shown[2] == f"{row['mean']:.1f}" and shown[3] == f"{row['min']:.1f}"
 
 
-def test_the_readme_headline_is_rendered_from_the_committed_results():
-  readme = (_ROOT / "README.md").read_text()
-  assert results_pages.headline_block(readme, _DATA) == readme
-  assert len(readme.splitlines()) <= 200
+def test_every_page_holds_what_its_generated_blocks_render():
+  # The results tables, the README's headline, the CLI's help, the API index and the
+  # changelog are written into the committed Markdown (python docs/hooks/pages.py), so a
+  # page reads the same on the repository as on the site.
+  assert [p.relative_to(_ROOT).as_posix() for p in pages.stale()] == []
+  assert len((_ROOT / "README.md").read_text().splitlines()) <= 200
+
+
+def test_a_stale_block_is_found_and_rewritten():
+  page = "# A page\n\n<!-- changelog -->\n\nold text\n\n<!-- /changelog -->\n"
+  changed = pages.written(page)
+  assert "old text" not in changed and "## Unreleased" in changed
+  assert pages.written(changed) == changed
+  with pytest.raises(ValueError, match="closed by <!-- /results -->"):
+    pages.written("<!-- changelog -->\nx\n<!-- /results -->")
+
+
+def test_the_api_reference_names_every_public_name():
+  text = (_ROOT / "docs" / "reference" / "api.md").read_text()
+  for face in pages.FACES:
+    for name, _ in pages._public(face):
+      assert f"[`{face}.{name}`](#{face}.{name})" in text  # The index's row...
+      assert f"::: {face}.{name}" in text or f'id="{face}.{name}"' in text  # ...its entry.
 
 
 def test_the_readme_links_every_page_of_the_site():

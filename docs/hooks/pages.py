@@ -1,0 +1,176 @@
+"""Writes every generated block of the README and the documentation into the committed
+Markdown, so that a page reads the same on the repository as on the site.
+
+    python docs/hooks/pages.py          # writes every page whose blocks are stale
+    python docs/hooks/pages.py --check  # names each stale page, exit 1 (tests run it)
+
+A block is an opening marker, the generated text, and its closer:
+
+    <!-- results:KIND:PATH -->   a results file's tables (`results_pages.render`)
+    <!-- headline -->            the best entry per problem (the README's first table)
+    <!-- cli-help -->            each subcommand's usage and options, from the parser
+    <!-- api-index -->           a table of every public name, from `fqi_mujoco.__all__`
+    <!-- api-reference -->       mkdocstrings' `:::` line for each of them
+    <!-- changelog -->           CHANGELOG.md
+    <!-- citation-cff -->        CITATION.cff, as a YAML block
+
+each closed by `<!-- /NAME -->` (`<!-- /results -->` for results). Blank lines around the
+text keep Markdown from reading it as part of the HTML comment.
+"""
+
+import argparse
+import contextlib
+import inspect
+import io
+import pathlib
+import re
+import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))  # Its renderer, beside it.
+import results_pages
+
+_ROOT = pathlib.Path(__file__).resolve().parents[2]
+_DATA = _ROOT / "docs" / "results" / "data"
+
+BLOCK = re.compile(
+  r"<!-- (?P<open>results:(?P<kind>\w+):(?P<path>[^ ]+)|[a-z-]+) -->\n"
+  r"(?P<body>.*?)"
+  r"<!-- /(?P<close>[a-z-]+) -->",
+  re.S,
+)
+
+# The names of the API reference, by the module whose face they are.
+FACES = ("fqi_mujoco", "fqi_mujoco.problems")
+
+
+def _cli_help() -> str:
+  from fqi_mujoco.cli import main as cli  # noqa: PLC0415
+
+  parser = cli.build_parser()
+  commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+  usages, sections = [], []
+  for name, sub in commands.choices.items():
+    with contextlib.redirect_stdout(io.StringIO()):
+      usages.append(sub.format_usage().removeprefix("usage: ").rstrip())
+      text = sub.format_help().rstrip()
+    sections += ["", f"## `fqi-mujoco {name}`", "", "```text", text, "```"]
+  return "\n".join(["```text", *usages, "```", *sections])
+
+
+def _public(face: str) -> list[tuple[str, object]]:
+  module = __import__(face, fromlist=["__all__"])
+  return [(name, getattr(module, name)) for name in module.__all__]
+
+
+def _kind(obj: object) -> str:
+  if inspect.isclass(obj):
+    return "exception" if issubclass(obj, BaseException) else "class"
+  return "function" if callable(obj) else "constant"
+
+
+def _summary(obj: object) -> str:
+  """The docstring's first paragraph; a constant's value (its type's docstring is not its
+  own)."""
+  if _kind(obj) == "constant":
+    shown = f"{len(obj)} entries" if isinstance(obj, dict) else f"`{obj!r}`"
+    return f"{type(obj).__name__}: {shown}"
+  first = (inspect.getdoc(obj) or "").split("\n\n")[0]
+  return " ".join(first.split()).replace("|", "\\|")
+
+
+def _api_index() -> str:
+  rows = []
+  for face in FACES:
+    for name, obj in _public(face):
+      anchor = f"{face}.{name}"
+      rows.append(f"| [`{anchor}`](#{anchor}) | {_kind(obj)} | {_summary(obj)} |")
+  return "\n".join(["| name | kind | what it is |", "|---|---|---|", *rows])
+
+
+def _directive(face: str, name: str, obj: object) -> str:
+  """mkdocstrings' line for one name. The top-level folders `tasks/` and `models/` are
+  the package's by pyproject's package-dir, which griffe's static reading does not follow
+  (it cannot resolve `fqi_mujoco.tasks`): their names are written here from the imported
+  object, its signature and its docstring."""
+  home = getattr(obj, "__module__", "") or ""
+  if not home.startswith(("fqi_mujoco.tasks", "fqi_mujoco.models")):
+    return f"::: {face}.{name}"
+  signature = f"{face}.{name}{inspect.signature(obj)}"  # type: ignore[arg-type]
+  doc = inspect.getdoc(obj) or ""
+  heading = f'<h2 id="{face}.{name}"><code>{face}.{name}</code></h2>'
+  return f"{heading}\n\n```text\n{signature}\n```\n\n{doc}"
+
+
+def _api_reference() -> str:
+  return "\n\n".join(_directive(face, n, obj) for face in FACES for n, obj in _public(face))
+
+
+def _changelog() -> str:
+  return (_ROOT / "CHANGELOG.md").read_text().strip()
+
+
+def _citation() -> str:
+  return "```yaml\n" + (_ROOT / "CITATION.cff").read_text().strip() + "\n```"
+
+
+_WRITERS = {
+  "headline": lambda: results_pages.render("headline", _DATA / "planners" / "benchmark.json"),
+  "cli-help": _cli_help,
+  "api-index": _api_index,
+  "api-reference": _api_reference,
+  "changelog": _changelog,
+  "citation-cff": _citation,
+}
+
+
+# Blocks written by hand, which other checks read (.ci/run runs the README's test command).
+_BY_HAND = ("main-command", "test-command")
+
+
+def render_block(match: re.Match[str]) -> str:
+  """The block with its text written anew (a hand-written block as it is).
+
+  Raises:
+    ValueError: a closer that is not its opener's, or an unknown block.
+  """
+  name = "results" if match["kind"] else match["open"]
+  if name in _BY_HAND:
+    return match[0]
+  if match["close"] != name:
+    raise ValueError(f"<!-- {match['open']} --> is closed by <!-- /{match['close']} -->")
+  if match["kind"]:
+    body = results_pages.render(match["kind"], _DATA / match["path"])
+  elif name in _WRITERS:
+    body = _WRITERS[name]()
+  else:
+    raise ValueError(f"unknown block <!-- {name} -->; known: results, {', '.join(_WRITERS)}")
+  return f"<!-- {match['open']} -->\n\n{body.strip()}\n\n<!-- /{name} -->"
+
+
+def written(text: str) -> str:
+  """`text` with every block's text written anew."""
+  return BLOCK.sub(render_block, text)
+
+
+def pages() -> list[pathlib.Path]:
+  """The README and every page of the site (not the results files' own folders)."""
+  docs = [p for p in sorted((_ROOT / "docs").rglob("*.md")) if _DATA not in p.parents]
+  return [_ROOT / "README.md", *docs]
+
+
+def stale() -> list[pathlib.Path]:
+  """The pages whose committed text differs from what `written` makes of it."""
+  return [p for p in pages() if written(p.read_text()) != p.read_text()]
+
+
+if __name__ == "__main__":
+  check = "--check" in sys.argv[1:]
+  out_of_date = stale()
+  for page in out_of_date:
+    where = page.relative_to(_ROOT)
+    if check:
+      print(f"{where}: stale; run python docs/hooks/pages.py", file=sys.stderr)
+    else:
+      page.write_text(written(page.read_text()))
+      print(f"wrote {where}")
+  sys.exit(1 if check and out_of_date else 0)

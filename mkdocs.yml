@@ -4,6 +4,8 @@ repo_url: https://github.com/fqi-mujoco/fqi-mujoco
 # The project's pages on GitHub Pages: the sitemap's addresses start here.
 site_url: https://fqi-mujoco.github.io/fqi-mujoco/
 docs_dir: docs
+extra_css:
+  - stylesheets/tables.css
 strict: true
 theme:
   name: material

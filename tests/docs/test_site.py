@@ -194,3 +194,41 @@ def test_every_python_block_runs(where, index, code, tmp_path):
     env={**os.environ, "PYTHONPATH": os.pathsep.join([str(_ROOT / "tests"), *sys.path])},
   )  # fmt: skip
   assert result.returncode == 0, f"{where} block {index + 1} failed:\n{result.stderr}"
+
+
+# Injected into a copy of each built page: every table's width against its container's.
+_MEASURE = """<script>
+window.addEventListener("load", () => {
+  const rows = [...document.querySelectorAll("article table")].map((t) => {
+    const box = t.closest(".md-typeset__scrollwrap") || t.parentElement;
+    return [t.getBoundingClientRect().width, box.clientWidth, t.rows[0].innerText.slice(0, 50)];
+  });
+  const out = document.createElement("pre");
+  out.id = "table-widths";
+  out.textContent = JSON.stringify(rows);
+  document.body.appendChild(out);
+});
+</script>"""
+
+
+@pytest.mark.slow
+def test_no_table_is_wider_than_its_page_at_1280_px(site, tmp_path):
+  # Every built page, at a 1280 px wide window in chromium: a table wider than its
+  # container hides its last columns behind a scroll bar.
+  overflowing, measured = [], 0
+  for page in sorted(site.rglob("index.html")):
+    probe = page.with_name("probe.html")
+    probe.write_text(page.read_text().replace("</body>", _MEASURE + "</body>"))
+    dom = subprocess.run(
+      [browser.chromium(), *browser.FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+       "--window-size=1280,900", "--virtual-time-budget=5000", "--dump-dom", probe.as_uri()],
+      capture_output=True, text=True, timeout=120,
+    ).stdout  # fmt: skip
+    probe.unlink()
+    found = re.search(r'<pre id="table-widths">(.*?)</pre>', dom, re.S)
+    assert found, f"{page.relative_to(site)}: the measuring script did not run"
+    for width, room, head in json.loads(html.unescape(found[1])):
+      measured += 1
+      if width > room + 1:
+        overflowing.append(f"{page.relative_to(site).parent}: {width:.0f} > {room} px: {head}")
+  assert measured > 50 and overflowing == []

@@ -227,14 +227,17 @@ def markdown_lines(section: Mapping[str, Any]) -> list[str]:
       "Left out: " + "; ".join(f"{x['task']} ({x['why']})" for x in section["left_out"]),
     ]
   names = list(section["entries"])
-  lines += ["", "P(row improves on column):", "", "| | " + " | ".join(names) + " |",
+  # Columns by number, rows by number and name: entry names as headers (mpc[budget=4000],
+  # a planner's settings) would make the table several pages wide.
+  numbers = [f"({k})" for k in range(1, len(names) + 1)]
+  lines += ["", "P(row improves on column):", "", "| | " + " | ".join(numbers) + " |",
             "|---" * (len(names) + 1) + "|"]  # fmt: skip
-  for a in names:
+  for number, a in zip(numbers, names):
     cells = [
       ""
       if a == b
       else "{:.2f} [{:.2f}, {:.2f}]".format(*section["probability_of_improvement"][a][b])
       for b in names
     ]
-    lines.append(f"| {a} | " + " | ".join(cells) + " |")
+    lines.append(f"| {number} {a} | " + " | ".join(cells) + " |")
   return lines

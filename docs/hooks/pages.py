@@ -75,7 +75,7 @@ def _summary(obj: object) -> str:
     shown = f"{len(obj)} entries" if isinstance(obj, dict) else f"`{obj!r}`"
     return f"{type(obj).__name__}: {shown}"
   first = (inspect.getdoc(obj) or "").split("\n\n")[0]
-  return " ".join(first.split()).replace("|", "\\|")
+  return " ".join(first.split()).replace("|", "\\|")  # A cell's bars are the table's.
 
 
 def _api_index() -> str:

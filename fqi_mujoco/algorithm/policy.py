@@ -67,7 +67,7 @@ class _Policy:
 
 
 class InterpolatedPolicy(_Policy):
-  """h(x) = sum_i mu_i(x) u_{j_i*}, j_i* = argmax_j theta[i, j] (the paper's heuristic).
+  """`h(x) = sum_i mu_i(x) u_{j_i*}`, `j_i* = argmax_j theta[i, j]` (the paper's heuristic).
 
   A convex combination of discrete actions, so continuous and within their bounds.
   """

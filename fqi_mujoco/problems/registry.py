@@ -284,7 +284,7 @@ def registered() -> list[Problem]:
 
 def on_register(listener: Callable[[Problem], object]) -> None:
   """Calls `listener(problem)` for each problem registered from now on (the Gymnasium
-  ids register theirs so, from the layer above, without this one importing it)."""
+  ids register theirs so, from a higher layer, without this one importing it)."""
   _LISTENERS.append(listener)
 
 

@@ -232,3 +232,43 @@ def test_no_table_is_wider_than_its_page_at_1280_px(site, tmp_path):
       if width > room + 1:
         overflowing.append(f"{page.relative_to(site).parent}: {width:.0f} > {room} px: {head}")
   assert measured > 50 and overflowing == []
+
+
+@pytest.mark.slow
+def test_no_page_italicises_a_piece_of_math(site):
+  # theta* followed by another asterisk (u_{j_i*}, a bold phrase) turns the text between
+  # into italics: the distance to theta* would read as a distance to theta.
+  found = [
+    f"{page.relative_to(site).parent}: {em}"
+    for page in sorted(site.rglob("index.html"))
+    for em in re.findall(r"<em>(.*?)</em>", page.read_text(), re.S)
+    if any(mark in em for mark in ("theta", "_", "{", "}"))
+  ]
+  assert found == []
+
+
+# "above" and "below" as comparisons ("below 1", "above 10%", "below every other entry").
+_COMPARISON = re.compile(r"\b(above|below)\s+(-?\d|one\b|every\b|fuzzy\b)", re.I)
+# Words about how the project is made, which a reader of the pages cannot follow.
+_DEVELOPMENT = re.compile(r"\b(issues?|sessions?|sprints?|milestones?|this round)\b", re.I)
+
+
+def test_no_page_points_above_or_below_nor_speaks_of_its_making():
+  # A page is read on its own (on the site, on the repository, by a search's link): "the
+  # run above" points at nothing there. Name what is meant instead.
+  found = []
+  for page in pages.pages():
+    for number, line in enumerate(page.read_text().splitlines(), 1):
+      where = f"{page.relative_to(_ROOT)}:{number}"
+      pointers = [m for m in re.finditer(r"\b(above|below)\b", line, re.I)]
+      found += [
+        f"{where}: {line.strip()[:80]}" for m in pointers if not _COMPARISON.match(line, m.start())
+      ]
+      found += [f"{where}: {m[0]!r}" for m in _DEVELOPMENT.finditer(line)]
+  assert found == []
+
+
+def test_the_pointer_check_can_fail():
+  assert _COMPARISON.match("above 10%") and _COMPARISON.match("below every other entry")
+  assert _COMPARISON.match("above, the run") is None
+  assert _DEVELOPMENT.search("the issue's targets") and _DEVELOPMENT.search("in this round")

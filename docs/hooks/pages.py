@@ -22,6 +22,7 @@ import argparse
 import contextlib
 import inspect
 import io
+import json
 import pathlib
 import re
 import sys
@@ -127,6 +128,46 @@ _WRITERS = {
 _BY_HAND = ("main-command", "test-command")
 
 
+_LIBRARIES = (
+  ("python", "Python"), ("mujoco", "MuJoCo"), ("dm_control", "dm_control"),
+  ("numpy", "numpy"), ("fqi_mujoco", "fqi-mujoco"),
+)  # fmt: skip
+
+
+def _wall(seconds: float) -> str:
+  minutes, s = divmod(round(seconds), 60)
+  hours, m = divmod(minutes, 60)
+  return f"{hours} h {m} min" if hours else f"{m} min {s} s" if m else f"{s} s"
+
+
+def provenance_line(path: pathlib.Path) -> str:
+  """How a results file was made, from what it records (`storage.provenance.record`):
+  its command, dates, wall time, machine, commit and versions; what it lacks, said."""
+  payload = json.loads(path.read_text())
+  versions, run = payload.get("versions"), payload.get("run")
+  shown = ", ".join(
+    f"{label} {versions[key]}" for key, label in _LIBRARIES if versions and key in versions
+  )
+  if run is None:
+    if not versions:
+      return (
+        "*Made by:* this file records neither its command nor its versions (it predates "
+        "that record); the text of this page says how and when it was made."
+      )
+    return (
+      f"*Made with* {shown}. This file predates the record of its command, dates and "
+      f"machine; the text of this page gives them."
+    )
+  command = f"`{run['command']}`" if run.get("command") else "a call from Python"
+  when = run["finished_utc"][:16].replace("T", " ") + " UTC"
+  wall = "" if run.get("wall_s") is None else f" ({_wall(run['wall_s'])} wall)"
+  commit = f", commit {run['commit']}" if run.get("commit") else ""
+  return (
+    f"*Made by* {command}, finished {when}{wall}, on {run['cpu']} ({run['cores']} cores)"
+    f"{commit}; {shown}."
+  )
+
+
 def render_block(match: re.Match[str]) -> str:
   """The block with its text written anew (a hand-written block as it is).
 
@@ -139,7 +180,8 @@ def render_block(match: re.Match[str]) -> str:
   if match["close"] != name:
     raise ValueError(f"<!-- {match['open']} --> is closed by <!-- /{match['close']} -->")
   if match["kind"]:
-    body = results_pages.render(match["kind"], _DATA / match["path"])
+    path = _DATA / match["path"]
+    body = f"{results_pages.render(match['kind'], path).strip()}\n\n{provenance_line(path)}"
   elif name in _WRITERS:
     body = _WRITERS[name]()
   else:

@@ -4,8 +4,11 @@
 the versions of Python and of the libraries a result depends on, and one SHA-256 of this
 project's installed code (its .py files and MJCF models), so that a cell computed by other
 code, an edited checkout's or another release's, is computed again, never reused.
+`record()` is what a results file says of its making: the versions, the command, its
+dates and wall time, the machine and the commit.
 """
 
+import datetime
 import functools
 import hashlib
 import importlib.metadata
@@ -13,6 +16,11 @@ import importlib.util
 import os
 import pathlib
 import platform
+import shlex
+import subprocess
+import sys
+import time
+from typing import Any
 
 __all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
@@ -87,3 +95,69 @@ def code() -> dict[str, str]:
   """What computed a result besides its settings: `versions()` and this project's source
   (read once a process: a cell's check asks for it at every cell)."""
   return dict(_code())
+
+
+def _started_epoch() -> float | None:
+  """When this process started, seconds since the epoch (Linux's /proc), or None."""
+  try:
+    fields = pathlib.Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+    uptime = float(pathlib.Path("/proc/uptime").read_text().split()[0])
+    ticks = os.sysconf("SC_CLK_TCK")
+  except (OSError, ValueError, IndexError):
+    return None
+  # Field 22 of stat is the start time in clock ticks since boot; after the ")" the
+  # fields are numbered from 3.
+  return time.time() - uptime + int(fields[19]) / ticks
+
+
+def _commit() -> str | None:
+  """The git commit of this project's source where it runs from a checkout ("+dirty" when
+  its files differ from it), or None (an installed release)."""
+  root = own_folders()[0].parent
+  if not (root / ".git").exists():
+    return None
+  try:
+    head = subprocess.run(
+      ["git", "-C", str(root), "rev-parse", "--short=12", "HEAD"],
+      capture_output=True, text=True, timeout=10, check=True,
+    ).stdout.strip()  # fmt: skip
+    dirty = subprocess.run(
+      ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+      capture_output=True, text=True, timeout=10, check=True,
+    ).stdout.strip()  # fmt: skip
+  except (OSError, subprocess.SubprocessError):
+    return None
+  return head + ("+dirty" if dirty else "")
+
+
+def _command() -> str | None:
+  """The command as typed, where this process is the command line, else None."""
+  program = pathlib.Path(sys.argv[0]).name if sys.argv else ""
+  if program == "fqi-mujoco" or sys.argv[0].endswith(os.path.join("fqi_mujoco", "__main__.py")):
+    return shlex.join(["fqi-mujoco", *sys.argv[1:]])
+  return None
+
+
+def record() -> dict[str, Any]:
+  """What a results file says of how it was made: `versions` and `run` (the command, when
+  it started and finished in UTC, its wall seconds, the CPU and cores, and the commit
+  where the code is a checkout). Studies write it beside their results."""
+  now = time.time()
+  started = _started_epoch()
+
+  def utc(epoch: float) -> str:
+    return datetime.datetime.fromtimestamp(epoch, datetime.timezone.utc).isoformat(
+      timespec="seconds"
+    )
+
+  found = machine()
+  run = {
+    "command": _command(),
+    "started_utc": None if started is None else utc(started),
+    "finished_utc": utc(now),
+    "wall_s": None if started is None else round(now - started, 1),
+    "cpu": found["cpu"],
+    "cores": found["cores"],
+    "commit": _commit(),
+  }
+  return {"versions": versions(), "run": run}

@@ -295,7 +295,7 @@ def run(
     payload = {
       "protocol": __doc__.split("\n\n", 1)[1].strip(),
       "cells": rows,
-      "versions": provenance.versions(),
+      **provenance.record(),
     }
     from fqi_mujoco.rendering import charts  # noqa: PLC0415
 

@@ -226,7 +226,7 @@ def run(
       "episodes": episodes,
       "seeds": list(range(seed, seed + episodes)),
       "rows": rows,
-      "versions": provenance.versions(),
+      **provenance.record(),
     }
     atomic.write_text(results.path("leaderboard.md"), markdown_table(rows))
     results.add("table", results.path("leaderboard.md"))

@@ -337,7 +337,7 @@ def _payload(
       "stays_in_goal": trajectory.stays_in_goal,
       "discounted_return": trajectory.discounted_return,
     },
-    "versions": provenance.versions(),
+    **provenance.record(),
   }
 
 

@@ -54,6 +54,10 @@ def test_reproduce_writes_the_contract(reproduced):
   ):
     assert key in results
   assert results["n_sets"] == 8 * 8 * 5 * 5 and results["n_actions"] == 9
+  made = results["run"]  # How it was made, as the documentation renders it.
+  assert made["command"].startswith("fqi-mujoco reproduce --out ")
+  assert made["started_utc"] <= made["finished_utc"] and made["wall_s"] > 0
+  assert made["cores"] >= 1 and made["cpu"] and results["versions"]["mujoco"]
   assert results["gamma"] == 0.98 and results["eps"] == 1e-7 and results["build_seconds"] > 0
   for name in ("parallel", "serial"):
     r = results[name]

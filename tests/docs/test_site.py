@@ -272,3 +272,19 @@ def test_the_pointer_check_can_fail():
   assert _COMPARISON.match("above 10%") and _COMPARISON.match("below every other entry")
   assert _COMPARISON.match("above, the run") is None
   assert _DEVELOPMENT.search("the issue's targets") and _DEVELOPMENT.search("in this round")
+
+
+def test_a_results_block_says_how_its_file_was_made(tmp_path):
+  path = tmp_path / "sweep.json"
+  run = {
+    "command": "fqi-mujoco tune mpc", "started_utc": "2026-12-19T00:05:12+00:00",
+    "finished_utc": "2026-12-19T00:36:03+00:00", "wall_s": 1851.0, "cpu": "AMD EPYC",
+    "cores": 2, "commit": "3943c32a2f74",
+  }  # fmt: skip
+  path.write_text(json.dumps({"versions": {"mujoco": "4.1.0", "python": "3.11.7"}, "run": run}))
+  line = pages.provenance_line(path)
+  assert line.startswith("*Made by* `fqi-mujoco tune mpc`, finished 2026-12-19 00:36 UTC")
+  assert "(30 min 51 s wall), on AMD EPYC (2 cores), commit 3943c32a2f74;" in line
+  assert line.endswith("Python 3.11.7, MuJoCo 4.1.0.")
+  path.write_text(json.dumps({"rows": []}))  # A file from before the record: said so.
+  assert "records neither its command nor its versions" in pages.provenance_line(path)

@@ -344,7 +344,7 @@ def run(
       "real_time": real_time,
       "rows": rows,
       "aggregate": section,
-      "versions": provenance.versions(),
+      **provenance.record(),
       **({"machine": provenance.machine()} if real_time else {}),
     }
     results.commit(payload)

@@ -296,7 +296,7 @@ def run(
       "scores": rows,
       "intervals": with_intervals,
       "extremes": extremes,
-      "versions": provenance.versions(),
+      **provenance.record(),
     }
     results.commit(payload)
   return {**payload, "files": results.files}

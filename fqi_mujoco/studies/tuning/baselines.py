@@ -38,7 +38,7 @@ from fqi_mujoco.controllers.sac import SoftActorCritic
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, presets
 from fqi_mujoco.scoring import score as scoring
-from fqi_mujoco.storage import json_file, markdown
+from fqi_mujoco.storage import json_file, markdown, provenance
 
 __all__ = ["GRIDS", "label", "sweep"]
 
@@ -182,5 +182,5 @@ def sweep(
            "seconds": seconds}
         )  # fmt: skip
         if out is not None:
-          json_file.write_json(out, {"entry": name, "rows": records})
+          json_file.write_json(out, {"entry": name, "rows": records, **provenance.record()})
   return markdown.table("settings | problem | mean return (tuning seeds) | seconds", rows)

@@ -28,7 +28,7 @@ from fqi_mujoco import problems
 from fqi_mujoco.controllers import entries
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.scoring import score as scoring
-from fqi_mujoco.storage import json_file, markdown
+from fqi_mujoco.storage import json_file, markdown, provenance
 
 __all__ = ["SWEEPS", "coordinate_sweep"]
 
@@ -227,7 +227,7 @@ def coordinate_sweep(
           )
           log(f"{problem_name} {name}: {tried[name]:.1f} ({rows[-1]['seconds']:.0f} s)")
           if out is not None:
-            json_file.write_json(out, {"entry": entry, "rows": rows})
+            json_file.write_json(out, {"entry": entry, "rows": rows, **provenance.record()})
       last = key == coordinates[-1][0]
       best[key] = _chosen(entry, best, key, values, tried, last)
     best_rows.append((problem_name, _name(entry, best), f"{tried[_name(entry, best)]:.1f}"))

@@ -14,7 +14,8 @@ are its file's.
   it chose per problem;
 - `leaderboard`: a leaderboard.json's table;
 - `robustness`: a robustness.json's scores per problem, then their 95% intervals;
-- `consistency`: the consistency study's study.json, its table of cells.
+- `consistency`: the consistency study's study.json, its table of cells;
+- `reproduction`: a `reproduce` run's results.json beside the paper's claims.
 
 Each kind is the same function the study writes its own `.md` with, so a page shows what
 the run's folder shows. It lives beside the site, not in the package: it renders this
@@ -149,6 +150,39 @@ def _machine(payload: dict[str, Any]) -> str:
   )
 
 
+def _reproduction(payload: dict[str, Any]) -> str:
+  """The paper's claims (Section VI) beside a `reproduce` run's results.json."""
+  serial, parallel, loop = payload["serial"], payload["parallel"], payload["closed_loop"]
+  sets, actions = payload["n_sets"], payload["n_actions"]
+  held = (
+    f"in the goal box for good from t = {loop['time_to_goal_s']:g} s"
+    if loop["stays_in_goal"]
+    else "never in the goal box for good"
+  )
+  rows = [
+    ("fuzzy sets x discrete actions", "12 x 12 x 7 x 7 = 7056 x 9",
+     f"{sets} x {actions} ({payload['n_transitions']:,} transitions from MuJoCo)"),
+    ("serial fuzzy Q-iteration (Fig. 4)",
+     "within the plotted tolerance in under 200 iterations",
+     f"within {payload['tolerance']:g} of theta\\* at iteration "
+     f"{serial['iterations_to_tolerance']}"),
+    ("parallel fuzzy Q-iteration (Fig. 4)", "about 300 iterations",
+     f"within {payload['tolerance']:g} of theta\\* at iteration "
+     f"{parallel['iterations_to_tolerance']}"),
+    ("cost of one iteration", "about the same for both",
+     f"serial {1e3 * serial['solve_seconds'] / serial['iterations']:.2f} ms, parallel "
+     f"{1e3 * parallel['solve_seconds'] / parallel['iterations']:.2f} ms (the mean sweep "
+     f"of each run; the parallel one uses every core)"),
+    ("same fixed point", "yes (Props. 1-2)",
+     f"the two results {payload['max_abs_difference_parallel_serial']:.1e} apart; theta\\* "
+     f"certified to a Bellman residual of {payload['theta_star_residual']:.1e}"),
+    ("stabilisation from x0 = [-pi, -pi, 0, 0] (Fig. 3)",
+     "both links reach the goal and stay; settles within a few seconds",
+     f"{held}; discounted return {loop['discounted_return']:.2f}"),
+  ]  # fmt: skip
+  return markdown.table(" | paper | fqi-mujoco", rows)
+
+
 _KINDS = {
   "benchmark": _benchmark,
   "consistency": lambda payload: consistency.markdown_table(payload["cells"]),
@@ -160,6 +194,7 @@ _KINDS = {
   "sweep": _sweep,
   "targets": _targets,
   "real_time": _real_time,
+  "reproduction": _reproduction,
 }
 
 

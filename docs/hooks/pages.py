@@ -13,6 +13,7 @@ A block is an opening marker, the generated text, and its closer:
     <!-- api-reference -->       mkdocstrings' `:::` line for each of them
     <!-- changelog -->           CHANGELOG.md
     <!-- citation-cff -->        CITATION.cff, as a YAML block
+    <!-- two-commands -->        the README's two commands, for the home page
 
 each closed by `<!-- /NAME -->` (`<!-- /results -->` for results). Blank lines around the
 text keep Markdown from reading it as part of the HTML comment.
@@ -110,6 +111,19 @@ def _changelog() -> str:
   return (_ROOT / "CHANGELOG.md").read_text().strip()
 
 
+def _two_commands() -> str:
+  """The README's two commands (its hand-written blocks, which CI runs), for the home page."""
+  readme = (_ROOT / "README.md").read_text()
+  found = {m["open"]: m["body"].strip() for m in BLOCK.finditer(readme)}
+  return (
+    "The main job, the paper's experiment (Section VI), from a fresh clone: it writes "
+    "results, figures and a video to `results/`.\n\n"
+    f"{found['main-command']}\n\n"
+    "The tests, with off-screen EGL rendering (what CI runs):\n\n"
+    f"{found['test-command']}"
+  )
+
+
 def _citation() -> str:
   return "```yaml\n" + (_ROOT / "CITATION.cff").read_text().strip() + "\n```"
 
@@ -121,6 +135,7 @@ _WRITERS = {
   "api-reference": _api_reference,
   "changelog": _changelog,
   "citation-cff": _citation,
+  "two-commands": _two_commands,
 }
 
 
@@ -144,6 +159,8 @@ def provenance_line(path: pathlib.Path) -> str:
   """How a results file was made, from what it records (`storage.provenance.record`):
   its command, dates, wall time, machine, commit and versions; what it lacks, said."""
   payload = json.loads(path.read_text())
+  if "transcribed" in payload:  # Other authors' figures, not a run of this project.
+    return f"*Transcribed* {payload['transcribed']}; not a run of this project."
   versions, run = payload.get("versions"), payload.get("run")
   shown = ", ".join(
     f"{label} {versions[key]}" for key, label in _LIBRARIES if versions and key in versions

@@ -15,7 +15,8 @@ are its file's.
 - `leaderboard`: a leaderboard.json's table;
 - `robustness`: a robustness.json's scores per problem, then their 95% intervals;
 - `consistency`: the consistency study's study.json, its table of cells;
-- `reproduction`: a `reproduce` run's results.json beside the paper's claims.
+- `reproduction`: a `reproduce` run's results.json beside the paper's claims;
+- `published`: other methods' published scores on the same tasks, each with its source.
 
 Each kind is the same function the study writes its own `.md` with, so a page shows what
 the run's folder shows. It lives beside the site, not in the package: it renders this
@@ -183,6 +184,17 @@ def _reproduction(payload: dict[str, Any]) -> str:
   return markdown.table(" | paper | fqi-mujoco", rows)
 
 
+def _published(payload: dict[str, Any]) -> str:
+  """Published scores of other methods on the same tasks, each with its source."""
+  model = {"learned": "learned (their seeds and budget)", "true": "true simulator"}
+  rows = [
+    (r["task"], r["method"], f"{r['score']:.1f}", model[r["model"]], r["runs"], r["budget"],
+     r["source"])
+    for r in payload["rows"]
+  ]  # fmt: skip
+  return markdown.table("task | method | score | model | runs | budget | source", rows)
+
+
 _KINDS = {
   "benchmark": _benchmark,
   "consistency": lambda payload: consistency.markdown_table(payload["cells"]),
@@ -195,6 +207,7 @@ _KINDS = {
   "targets": _targets,
   "real_time": _real_time,
   "reproduction": _reproduction,
+  "published": _published,
 }
 
 

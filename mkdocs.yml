@@ -56,6 +56,13 @@ nav:
       - Solve your own MuJoCo model: tutorials/own-model.md
       - Enter your own controller: tutorials/own-controller.md
       - Add a task: tutorials/add-a-task.md
+  - Tasks:
+      - The two-link arm: tasks/two_link_arm-stabilize.md
+      - pendulum/swingup: tasks/pendulum-swingup.md
+      - cartpole/balance: tasks/cartpole-balance.md
+      - cartpole/swingup: tasks/cartpole-swingup.md
+      - point_mass/easy: tasks/point_mass-easy.md
+      - acrobot/swingup: tasks/acrobot-swingup.md
   - The reproduction: reproduction.md
   - Planners: planners.md
   - Results:

@@ -14,6 +14,7 @@ A block is an opening marker, the generated text, and its closer:
     <!-- changelog -->           CHANGELOG.md
     <!-- citation-cff -->        CITATION.cff, as a YAML block
     <!-- two-commands -->        the README's two commands, for the home page
+    <!-- task:DOMAIN/TASK -->     a registered task's page (docs/tasks/), closed by /task
 
 each closed by `<!-- /NAME -->` (`<!-- /results -->` for results). Blank lines around the
 text keep Markdown from reading it as part of the HTML comment.
@@ -35,7 +36,7 @@ _ROOT = pathlib.Path(__file__).resolve().parents[2]
 _DATA = _ROOT / "docs" / "results" / "data"
 
 BLOCK = re.compile(
-  r"<!-- (?P<open>results:(?P<kind>\w+):(?P<path>[^ ]+)|[a-z-]+) -->\n"
+  r"<!-- (?P<open>results:(?P<kind>\w+):(?P<path>[^ ]+)|task:[\w/]+|[a-z-]+) -->\n"
   r"(?P<body>.*?)"
   r"<!-- /(?P<close>[a-z-]+) -->",
   re.S,
@@ -124,6 +125,79 @@ def _two_commands() -> str:
   )
 
 
+# The committed runs whose rows name each task's best entries (benchmark.json files).
+_BEST_FROM = ("planners", "planner-terminal", "benchmark", "fqi-scale/acrobot", "fqi-scale/cartpole")
+
+
+def task_page_name(problem_name: str) -> str:
+  """The file of a task's page under docs/tasks/: "acrobot/swingup" -> "acrobot-swingup.md"."""
+  return problem_name.replace("/", "-") + ".md"
+
+
+def _task(problem_name: str) -> str:
+  """One registered task, from its registration and its environment: its state, actions,
+  reward, runs, success rule, goal, Gymnasium id and the best entries of the committed
+  runs."""
+  from fqi_mujoco import problems  # noqa: PLC0415
+
+  problem = problems.named(problem_name)
+  env = problem.environment()
+  partition, spec = problem.partition(env), env.action_spec()
+  ts = env.control_timestep()
+  state = ", ".join(f"`{d.name}`" for d in partition.dimensions)
+  sizes = " x ".join(str(len(d.cores)) for d in partition.dimensions)
+  low, high = spec.minimum.tolist(), spec.maximum.tolist()
+  if problem.protocol.fixed:
+    runs = (
+      f"{len(problem.protocol.starts)} fixed starts, {problem.protocol.seconds:g} s each, "
+      f"scored by the return discounted by {problem.protocol.gamma:g} a step; "
+      f"{len(problem.protocol.tuning_starts)} other starts for tuning"
+    )
+  else:
+    runs = (
+      f"the task's own random start, seeded (episode k: `random = seed + k`), "
+      f"{problem.steps_per_run(env)} control steps, scored by the sum of its rewards "
+      f"(at most {problem.steps_per_run(env)}); seeds 0-2 are the tuning sweeps', and each "
+      f"run's page names the seeds it scored"
+    )
+  reward = " ".join((inspect.getdoc(type(env.task)) or "").split("\n\n")[0].split())
+  rows = [
+    ("state (qpos, qvel)", f"{len(partition.dimensions)} dimensions: {state}"),
+    ("actions", f"{spec.shape[0]} actuator(s), from {low} to {high}; fuzzy Q-iteration's "
+                f"{len(problem.actions(env))} discrete actions"),
+    ("control period", f"{ts:g} s (fuzzy Q-iteration's model: {problem.action_repeat} of "
+                       f"them)"),
+    ("reward", f"the task's own ({type(env.task).__module__}.{type(env.task).__name__}: "
+               f"{reward})"),
+    ("runs", runs),
+    ("success", problem.success.description() if problem.success else "none registered"),
+    ("planning goal", problem.goal.description if problem.goal else "none registered"),
+    ("fuzzy Q-iteration's partition", f"{sizes} = {problem.n_sets:,} cores, gamma "
+                                      f"{problem.gamma:g}"),
+    ("Gymnasium id", f"`{problem.gym_id}`" if problem.gym_id else "none"),
+  ]  # fmt: skip
+  table = "\n".join(["| | |", "|---|---|", *(f"| {k} | {v} |" for k, v in rows)])
+  best = []
+  for run in _BEST_FROM:
+    payload = json.loads((_DATA / run / "benchmark.json").read_text())
+    for row in payload["rows"]:
+      if row["problem"] == problem_name and row.get("budget") is None:
+        best.append((row["mean"], row, run))
+  best.sort(key=lambda found: -found[0])
+  lines = [
+    f"| {r['controller']} | {r['mean']:.1f} | {r['min']:.1f} | {len(r['returns'])} | "
+    f"[{run}](../results/{_PAGE_OF_RUN.get(run, 'benchmark')}.md) |"
+    for _, r, run in best[:5]
+  ]
+  entries = "\n".join(
+    ["| entry | mean | min | runs | from the run of |", "|---|---|---|---|---|", *lines]
+  )
+  return f"{table}\n\nIts best entries in the committed runs, held out:\n\n{entries}"
+
+
+_PAGE_OF_RUN = {"planners": "planners", "planner-terminal": "planners", "benchmark": "benchmark"}
+
+
 def _citation() -> str:
   return "```yaml\n" + (_ROOT / "CITATION.cff").read_text().strip() + "\n```"
 
@@ -185,13 +259,19 @@ def provenance_line(path: pathlib.Path) -> str:
   )
 
 
+def _written_by_name(name: str) -> str:
+  if name.startswith("task:"):
+    return _task(name.removeprefix("task:"))
+  return _WRITERS[name]()
+
+
 def render_block(match: re.Match[str]) -> str:
   """The block with its text written anew (a hand-written block as it is).
 
   Raises:
     ValueError: a closer that is not its opener's, or an unknown block.
   """
-  name = "results" if match["kind"] else match["open"]
+  name = "results" if match["kind"] else match["open"].split(":")[0]
   if name in _BY_HAND:
     return match[0]
   if match["close"] != name:
@@ -199,8 +279,8 @@ def render_block(match: re.Match[str]) -> str:
   if match["kind"]:
     path = _DATA / match["path"]
     body = f"{results_pages.render(match['kind'], path).strip()}\n\n{provenance_line(path)}"
-  elif name in _WRITERS:
-    body = _WRITERS[name]()
+  elif name in _WRITERS or name == "task":
+    body = _written_by_name(match["open"])
   else:
     raise ValueError(f"unknown block <!-- {name} -->; known: results, {', '.join(_WRITERS)}")
   return f"<!-- {match['open']} -->\n\n{body.strip()}\n\n<!-- /{name} -->"

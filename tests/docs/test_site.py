@@ -288,3 +288,13 @@ def test_a_results_block_says_how_its_file_was_made(tmp_path):
   assert line.endswith("Python 3.11.7, MuJoCo 4.1.0.")
   path.write_text(json.dumps({"rows": []}))  # A file from before the record: said so.
   assert "records neither its command nor its versions" in pages.provenance_line(path)
+
+
+def test_every_registered_task_has_its_page_and_every_task_page_a_task():
+  from fqi_mujoco import problems
+
+  expected = {pages.task_page_name(p.name) for p in problems.registered()}
+  assert {p.name for p in (_ROOT / "docs" / "tasks").glob("*.md")} == expected
+  for problem in problems.registered():
+    text = (_ROOT / "docs" / "tasks" / pages.task_page_name(problem.name)).read_text()
+    assert f"<!-- task:{problem.name} -->" in text and f"`{problem.gym_id}`" in text

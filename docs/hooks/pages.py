@@ -126,7 +126,9 @@ def _two_commands() -> str:
 
 
 # The committed runs whose rows name each task's best entries (benchmark.json files).
-_BEST_FROM = ("planners", "planner-terminal", "benchmark", "fqi-scale/acrobot", "fqi-scale/cartpole")
+_BEST_FROM = (
+  "planners", "planner-terminal", "benchmark", "fqi-scale/acrobot", "fqi-scale/cartpole",
+)  # fmt: skip
 
 
 def task_page_name(problem_name: str) -> str:

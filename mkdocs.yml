@@ -77,6 +77,7 @@ nav:
       - The command line: reference/command-line.md
       - The Python API: reference/api.md
       - File formats: reference/formats.md
+  - Questions and troubleshooting: faq.md
   - Development: development.md
   - Changelog: changelog.md
   - Citation: citation.md

@@ -177,23 +177,39 @@ def test_a_page_renders_in_chromium_with_its_navigation_tables_and_images(site, 
       assert image.size[0] > 0
 
 
-def _python_blocks() -> list[tuple[str, int, str]]:
+# A Python block, and what the page says it prints ("It prints (about N s ...):" and a
+# text block), where it says so.
+_BLOCK = re.compile(
+  r"```python\n(?P<code>.*?)```\n(?:\n[^\n]*[Ii]t prints[^\n]*:\n\n```text\n(?P<out>.*?)```)?",
+  re.S,
+)
+
+
+def _python_blocks() -> list[tuple[str, int, str, str | None]]:
   out = []
   for path in [_ROOT / "README.md", *sorted((_ROOT / "docs").rglob("*.md"))]:
-    for k, block in enumerate(re.findall(r"```python\n(.*?)```", path.read_text(), flags=re.S)):
-      out.append((path.relative_to(_ROOT).as_posix(), k, block))
+    for k, m in enumerate(_BLOCK.finditer(path.read_text())):
+      out.append((path.relative_to(_ROOT).as_posix(), k, m["code"], m["out"]))
   return out
 
 
+def test_every_tutorial_block_shows_what_it_prints():
+  blocks = _python_blocks()
+  assert len(blocks) >= 7 and [b[:2] for b in blocks if b[3] is None] == []
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("where, index, code", _python_blocks(), ids=lambda v: str(v)[:40])
-def test_every_python_block_runs(where, index, code, tmp_path):
+@pytest.mark.parametrize("where, index, code, printed", _python_blocks(), ids=lambda v: str(v)[:40])
+def test_every_python_block_runs_and_prints_what_its_page_says(
+  where, index, code, printed, tmp_path
+):
   # Each in its own interpreter, from another folder: nothing leaks between examples.
   result = subprocess.run(
     [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=600,
     env={**os.environ, "PYTHONPATH": os.pathsep.join([str(_ROOT / "tests"), *sys.path])},
   )  # fmt: skip
   assert result.returncode == 0, f"{where} block {index + 1} failed:\n{result.stderr}"
+  assert result.stdout == printed, f"{where} block {index + 1} printed {result.stdout!r}"
 
 
 # Injected into a copy of each built page: every table's width against its container's.

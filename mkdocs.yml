@@ -64,10 +64,10 @@ nav:
       - point_mass/easy: tasks/point_mass-easy.md
       - acrobot/swingup: tasks/acrobot-swingup.md
   - The reproduction: reproduction.md
-  - Planners: planners.md
+  - How the planners work: planners.md
   - Results:
       - Benchmark: results/benchmark.md
-      - Planners: results/planners.md
+      - The planners' results: results/planners.md
       - Robustness: results/robustness.md
       - Consistency: results/consistency.md
       - Leaderboard: results/leaderboard.md

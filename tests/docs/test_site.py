@@ -314,3 +314,21 @@ def test_every_registered_task_has_its_page_and_every_task_page_a_task():
   for problem in problems.registered():
     text = (_ROOT / "docs" / "tasks" / pages.task_page_name(problem.name)).read_text()
     assert f"<!-- task:{problem.name} -->" in text and f"`{problem.gym_id}`" in text
+
+
+def test_no_page_skips_a_heading_level_and_no_two_nav_items_share_a_name():
+  skips = []
+  for page in pages.pages():
+    previous, fenced = 0, False
+    for line in page.read_text().splitlines():
+      fenced ^= line.startswith("```")
+      level = len(line) - len(line.lstrip("#")) if line.startswith("#") and not fenced else 0
+      if level and line[level : level + 1] == " ":
+        if previous and level > previous + 1:
+          skips.append(f"{page.relative_to(_ROOT)}: {line}")
+        previous = level
+  assert skips == []
+  names = re.findall(
+    r"^\s*- ([^:\n]+):", (_ROOT / "mkdocs.yml").read_text().split("nav:", 1)[1], re.M
+  )
+  assert len(names) == len(set(names)), sorted(n for n in names if names.count(n) > 1)

@@ -140,10 +140,11 @@ def build_model(
     progress: called as progress(done, total) after each chunk.
 
   Returns:
-    The model, with the fraction of next states clipped at each dimension's bounds (a
-    `ClippedStatesWarning` is issued when one exceeds 10%). The task's `normalize_states`
-    and `transition_rewards` (see `BatchTask`) are used when it has them, else the state
-    is left as is and rewards come from the task's get_reward, one transition at a time.
+    FuzzyModel: the model, with the fraction of next states clipped at each dimension's
+      bounds (a `ClippedStatesWarning` is issued when one exceeds 10%). The task's
+      `normalize_states` and `transition_rewards` (see `BatchTask`) are used when it has
+      them, else the state is left as is and rewards come from the task's get_reward, one
+      transition at a time.
 
   Raises:
     ValidationError: bad arguments, a task whose state is more than (qpos, qvel), a model

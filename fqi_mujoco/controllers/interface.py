@@ -82,13 +82,41 @@ class Preparation:
 
 @runtime_checkable
 class Controller(Protocol):
-  """An entry of the benchmark (see the module docstring)."""
+  """An entry of the benchmark: what `make(problem, options)` returns.
 
-  def prepare(self, env: control.Environment) -> Preparation | None: ...
+  The runner calls `prepare` once on the nominal environment, then, for each episode or
+  start, `reset` and one call a control step. A controller that is a plain object with
+  these three methods is one; it need not inherit from this class.
+  """
 
-  def reset(self) -> None: ...
+  def prepare(self, env: control.Environment) -> Preparation | None:
+    """Offline work on the nominal environment (solve, linearise, train), before any run.
 
-  def __call__(self, state: np.ndarray) -> np.ndarray: ...
+    Args:
+      env: the problem's nominal environment; copy its model (`own_model`) rather than
+        keep `env.physics`, which a perturbed plant replaces later.
+
+    Returns:
+      Preparation | None: what the work used and what each step will cost; None for no
+        offline work.
+    """
+    ...
+
+  def reset(self) -> None:
+    """Called at the start of each episode or start (clear a warm start, a filter)."""
+    ...
+
+  def __call__(self, state: np.ndarray) -> np.ndarray:
+    """The action at one control step.
+
+    Args:
+      state: (nq + nv,) the observed (qpos, qvel), MuJoCo's order.
+
+    Returns:
+      np.ndarray: (nu,) the actuators' controls; clipped to their range where it leaves
+        it, and counted.
+    """
+    ...
 
 
 @dataclasses.dataclass(frozen=True)

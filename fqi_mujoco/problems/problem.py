@@ -48,7 +48,8 @@ class Problem:
   """How to solve one (domain, task) with fuzzy Q-iteration.
 
   Attributes:
-    domain, task: the environment (ours or dm_control's suite).
+    domain: the environment's domain (ours or dm_control's suite).
+    task: the domain's task.
     sizes: cores per state dimension, qpos then qvel in joint order.
     velocity_bounds: +-bound per qvel entry (rad/s or m/s), one number for all or one each.
     spacing: even or packed cores, for all dimensions or one each.
@@ -57,7 +58,9 @@ class Problem:
     action_levels: levels per actuator from its minimum to its maximum (3: {min, 0, max}).
     action_repeat: the model's control period, in the environment's control steps.
     gamma: discount of the model (per model period).
-    algorithm, eps, max_iterations: the solver and its stop rule.
+    algorithm: the solver (serial or parallel fuzzy Q-iteration).
+    eps: its stop rule: the inf-norm change of theta at most eps.
+    max_iterations: its stop rule's limit on sweeps.
     task_kwargs: passed to the task, as (name, value) pairs.
     target: the mean return over 10 episodes the defaults are meant to reach.
     budget_s: the time the defaults should build and solve in on 2 cores.

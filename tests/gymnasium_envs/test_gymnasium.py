@@ -129,7 +129,7 @@ def test_the_tutorial_lists_every_id():
 
   root = pathlib.Path(__file__).resolve().parents[2]
   readme = (root / "docs" / "tutorials" / "environments.md").read_text()
-  section = readme.split("### As a Gymnasium environment", 1)[1].split("\n## ", 1)[0]
+  section = readme.split("## As a Gymnasium environment", 1)[1].split("\n## ", 1)[0]
   listed = re.findall(r"^\| `(fqi_mujoco/[\w-]+)` \|", section, flags=re.M)
   assert listed == list(gymnasium_ids.ids())
 

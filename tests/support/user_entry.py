@@ -29,4 +29,5 @@ def make():
 
 if __name__ == "__main__":
   row, _ = fqi.score(make, fqi.problem("two_link_arm/stabilize"), starts=2)
-  print(row["mean"], row["successes"], row["clipped_steps"], row["online_ms_median"])
+  print(f"mean {row['mean']:.1f}, {row['successes']} of 2 starts held, "
+        f"{row['clipped_steps']} steps clipped")

@@ -15,6 +15,24 @@ import numpy as np
 from fqi_mujoco.rendering.figures import save
 from fqi_mujoco.rendering.labels import row_label
 
+# The pages show a figure at most about 960 px wide (at 1280 px, beside the navigation):
+# figures are drawn at that width at 100 dpi, panels wrapped into rows of at most three,
+# so that 10-11 pt text reads at about the body's size.
+PAGE_WIDTH_IN = 9.6
+COLUMNS = 3
+
+
+def _grid(count: int, panel_height_in: float, extra_in: float) -> tuple[Figure, np.ndarray]:
+  """A page-wide figure with `count` panels in rows of at most COLUMNS; the unused hidden."""
+  columns = min(COLUMNS, count)
+  lines = -(-count // columns)
+  figure = Figure(figsize=(PAGE_WIDTH_IN, panel_height_in * lines + extra_in))
+  axes = np.atleast_1d(figure.subplots(lines, columns, squeeze=False)).ravel()
+  for ax in axes[count:]:
+    ax.set_visible(False)
+  return figure, axes
+
+
 __all__ = ["returns_figure", "consistency_figure", "benchmark_returns_figure", "compute_figure"]
 
 
@@ -98,9 +116,9 @@ def benchmark_returns_figure(
   by_problem: dict[str, list[Mapping[str, Any]]] = {}
   for r in rows:
     by_problem.setdefault(r["problem"], []).append(r)
-  figure = Figure(figsize=(4.0 * len(by_problem), 4.0))
-  figure.subplots_adjust(left=0.08, right=0.98, top=0.85, bottom=0.25, wspace=0.35)
-  axes = figure.subplots(1, len(by_problem), squeeze=False)[0]
+  figure, axes = _grid(len(by_problem), 3.4, 0.5)
+  figure.subplots_adjust(left=0.08, right=0.98, top=1 - 0.5 / figure.get_figheight(),
+                         bottom=0.12, wspace=0.35, hspace=0.9)  # fmt: skip
   for ax, (problem, entries) in zip(axes, by_problem.items()):
     names = [row_label(e) for e in entries]
     iqm = np.array([e["iqm"] for e in entries])
@@ -108,11 +126,12 @@ def benchmark_returns_figure(
     high = np.array([e["ci95"][1] for e in entries]) - iqm
     ax.bar(range(len(names)), iqm, color="#6a8caf")
     ax.errorbar(range(len(names)), iqm, yerr=[low, high], fmt="none", color="k", capsize=4)
-    ax.set_xticks(range(len(names)), names, rotation=30, ha="right")
-    ax.set_title(problem, fontsize=10)
+    ax.set_xticks(range(len(names)), names, rotation=30, ha="right", fontsize=9)
+    ax.set_title(problem, fontsize=11)
     ax.grid(axis="y", alpha=0.3)
-  axes[0].set_ylabel("IQM return, 95% interval")
-  figure.suptitle("Each entry by one protocol")
+  for ax in axes[::COLUMNS]:
+    ax.set_ylabel("IQM return, 95% interval", fontsize=10)
+  figure.suptitle("Each entry by one protocol", fontsize=12)
   return save(figure, path)
 
 
@@ -127,14 +146,13 @@ def compute_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[st
 
   problems = list(dict.fromkeys(r["problem"] for r in rows))
   entries = list(dict.fromkeys(row_label(r) for r in rows))
-  columns = min(3, len(problems))
-  lines = -(-len(problems) // columns)
-  figure = Figure(figsize=(3.6 * columns, 2.9 * lines + 0.9))
+  columns = min(COLUMNS, len(problems))
+  legend_in = 0.3 * -(-len(entries) // 3)  # Three entries a legend line.
+  figure, axes = _grid(len(problems), 3.0, 0.8 + legend_in)
   figure.subplots_adjust(
-    left=0.1, right=0.98, top=1 - 0.7 / figure.get_figheight(), hspace=0.6, wspace=0.3,
-    bottom=0.9 / figure.get_figheight(),
+    left=0.09, right=0.98, top=1 - 0.6 / figure.get_figheight(), hspace=0.75, wspace=0.3,
+    bottom=(0.5 + legend_in) / figure.get_figheight(),
   )  # fmt: skip
-  axes = np.atleast_1d(figure.subplots(lines, columns, squeeze=False)).ravel()
   style = {e: (f"C{i % 10}", "osD^v<>ph*"[i % 10]) for i, e in enumerate(entries)}
   for ax, problem in zip(axes, problems):
     for r in (r for r in rows if r["problem"] == problem):
@@ -145,16 +163,17 @@ def compute_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[st
     ax.xaxis.set_major_locator(ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
     ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
     ax.xaxis.set_minor_formatter(ticker.NullFormatter())
-    ax.tick_params(axis="x", labelsize=7, labelrotation=45)
-    ax.set_title(problem, fontsize=9)
+    ax.tick_params(axis="x", labelsize=9, labelrotation=45)
+    ax.set_title(problem, fontsize=11)
+    ax.set_xlabel("seconds (log)", fontsize=10)
     ax.grid(alpha=0.3)
-  for ax in axes[len(problems) :]:
-    ax.set_visible(False)
   for ax in axes[::columns]:
-    ax.set_ylabel("IQM return", fontsize=8)
+    ax.set_ylabel("IQM return", fontsize=10)
   handles = [axes[0].plot([], [], style[e][1], color=style[e][0], label=e)[0] for e in entries]
-  figure.legend(handles, entries, loc="lower center", ncol=min(6, len(entries)), fontsize=8)
-  figure.suptitle("What each entry's score costs: offline s + one episode's online s (log)")
+  figure.legend(handles, entries, loc="lower center", ncol=min(3, len(entries)), fontsize=9)
+  figure.suptitle(
+    "What each entry's score costs: offline seconds + one episode's online seconds", fontsize=12
+  )
   return save(figure, path)
 
 
@@ -191,8 +210,8 @@ def learning_curves_figure(
 
 _ROBUSTNESS_AXES = {
   "model": "model parameter factor",
-  "measurement_noise": "velocity noise sigma",
-  "torque_noise": "torque noise sigma / range",
+  "measurement_noise": "velocity noise sigma, rad/s or m/s",
+  "torque_noise": "torque noise sigma, fraction of range",
   "torque_response": "torque response k",
   "delay": "delay, physics steps",
 }
@@ -207,19 +226,21 @@ def robustness_figure(
 ) -> pathlib.Path:
   """Success rate against the perturbation's value: a panel per criterion, a line per entry.
 
-  A value's rate is over its starts (and, for `model`, every parameter at that factor);
-  the filtered measurement-noise runs are that panel's dashed lines with open square
-  markers, drawn above the unfiltered ones so that neither hides the other.
+  A value's rate is over its starts (and, for `model`, every parameter at that factor).
+  Each entry has its colour and its marker; the filtered measurement-noise runs are that
+  panel's dashed lines with the entry's marker open, drawn over the unfiltered ones so
+  that neither hides the other.
   """
-  figure = Figure(figsize=(3.3 * len(criteria), 3.4))
-  figure.subplots_adjust(left=0.06, right=0.99, top=0.8, bottom=0.17, wspace=0.25)
-  axes = np.atleast_1d(figure.subplots(1, len(criteria), sharey=True))
+  figure, axes = _grid(len(criteria), 2.9, 1.1)
+  figure.subplots_adjust(left=0.08, right=0.98, top=1 - 1.0 / figure.get_figheight(),
+                         bottom=0.12, wspace=0.3, hspace=0.6)  # fmt: skip
   entries = list(dict.fromkeys(r["controller"] for r in runs))
   colours = {e: f"C{i}" for i, e in enumerate(entries)}
+  markers = {e: "osD^v<>ph*"[i % 10] for i, e in enumerate(entries)}  # Told apart in grey.
   for ax, criterion in zip(axes, criteria):
-    variants = [(criterion, {"linestyle": "-", "marker": ".", "zorder": 2})]
+    variants = [(criterion, {"linestyle": "-", "zorder": 2})]
     if criterion == "measurement_noise":
-      filtered = {"linestyle": "--", "marker": "s", "fillstyle": "none", "zorder": 3}
+      filtered = {"linestyle": "--", "fillstyle": "none", "zorder": 3}
       variants.append(("measurement_noise_filtered", filtered))
     for entry in entries:
       for name, style in variants:
@@ -227,17 +248,18 @@ def robustness_figure(
         xs = sorted({r["value"] for r in mine})
         ys = [100 * np.mean([r["success"] for r in mine if r["value"] == x]) for x in xs]
         label = entry if name == criterion else f"{entry}, filtered"
-        ax.plot(xs, ys, color=colours[entry], label=label, ms=4, **style)
-    ax.set_xlabel(_ROBUSTNESS_AXES.get(criterion, criterion), fontsize=9)
-    ax.set_title(criterion, fontsize=10)
+        ax.plot(xs, ys, color=colours[entry], marker=markers[entry], label=label, ms=5, **style)
+    ax.set_xlabel(_ROBUSTNESS_AXES.get(criterion, criterion), fontsize=10)
+    ax.set_title(criterion, fontsize=11)
     ax.set_ylim(-5, 105)
     ax.grid(alpha=0.3)
-  axes[0].set_ylabel("successful runs, %")
+  for ax in axes[::COLUMNS]:
+    ax.set_ylabel("successful runs, %", fontsize=10)
   handles, labels = (
     axes[list(criteria).index("measurement_noise")].get_legend_handles_labels()
     if "measurement_noise" in criteria
     else axes[0].get_legend_handles_labels()
   )
-  figure.legend(handles, labels, loc="upper right", fontsize=7, ncol=min(4, len(labels)))
-  figure.suptitle(f"Robustness on {title}", x=0.02, ha="left")
+  figure.legend(handles, labels, loc="upper right", fontsize=9, ncol=min(4, len(labels)))
+  figure.suptitle(f"Robustness on {title}", x=0.02, ha="left", fontsize=12)
   return save(figure, path)

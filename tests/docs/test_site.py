@@ -332,3 +332,14 @@ def test_no_page_skips_a_heading_level_and_no_two_nav_items_share_a_name():
     r"^\s*- ([^:\n]+):", (_ROOT / "mkdocs.yml").read_text().split("nav:", 1)[1], re.M
   )
   assert len(names) == len(set(names)), sorted(n for n in names if names.count(n) > 1)
+
+
+def test_every_figure_is_drawn_at_the_width_it_is_shown():
+  # At 1280 px a page shows a figure at most about 960 px wide: one drawn wider (a row of
+  # six panels at 2400 px) is shrunk until its 10 pt text is a few pixels high.
+  wide = {}
+  for path in sorted((_ROOT / "docs" / "assets").rglob("*.png")):
+    with Image.open(path) as image:
+      if image.size[0] > 1000:
+        wide[path.relative_to(_ROOT).as_posix()] = image.size
+  assert wide == {}

@@ -1,0 +1,40 @@
+"""Draws the site's result figures again from the committed results files, with the
+package's own chart functions (`fqi_mujoco.rendering.charts`), so that a change to how a
+chart is drawn reaches the pages without rerunning the hours of runs behind it.
+
+    python docs/hooks/figures.py
+
+Each figure is the one its study writes into its run's folder (the same function on the
+same rows): `assets/benchmark/` from `results/data/benchmark/benchmark.json`,
+`assets/planners/` from `results/data/planners/benchmark.json`, `assets/robustness/`
+from `results/data/robustness/robustness.json`.
+"""
+
+import json
+import pathlib
+
+from fqi_mujoco.rendering import charts
+
+_DOCS = pathlib.Path(__file__).resolve().parents[1]
+_DATA = _DOCS / "results" / "data"
+_ASSETS = _DOCS / "assets"
+
+
+def draw() -> list[pathlib.Path]:
+  """Every redrawn figure's path."""
+  out = []
+  for run in ("benchmark", "planners"):
+    rows = json.loads((_DATA / run / "benchmark.json").read_text())["rows"]
+    out.append(charts.benchmark_returns_figure(rows, _ASSETS / run / "returns.png"))
+    out.append(charts.compute_figure(rows, _ASSETS / run / "compute.png"))
+  payload = json.loads((_DATA / "robustness" / "robustness.json").read_text())
+  for problem in dict.fromkeys(r["problem"] for r in payload["runs"]):
+    mine = [r for r in payload["runs"] if r["problem"] == problem]
+    path = _ASSETS / "robustness" / f"{problem.replace('/', '-')}.png"
+    out.append(charts.robustness_figure(mine, payload["criteria"], path, title=problem))
+  return out
+
+
+if __name__ == "__main__":
+  for path in draw():
+    print(f"drew {path.relative_to(_DOCS)}")

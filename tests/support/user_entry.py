@@ -29,5 +29,7 @@ def make():
 
 if __name__ == "__main__":
   row, _ = fqi.score(make, fqi.problem("two_link_arm/stabilize"), starts=2)
-  print(f"mean {row['mean']:.1f}, {row['successes']} of 2 starts held, "
-        f"{row['clipped_steps']} steps clipped")
+  print(
+    f"mean {row['mean']:.1f}, {row['successes']} of 2 starts held, "
+    f"{row['clipped_steps']} steps clipped"
+  )

@@ -63,6 +63,7 @@ nav:
       - cartpole/swingup: tasks/cartpole-swingup.md
       - point_mass/easy: tasks/point_mass-easy.md
       - acrobot/swingup: tasks/acrobot-swingup.md
+  - Gallery: gallery/index.md
   - The reproduction: reproduction.md
   - How the planners work: planners.md
   - Results:

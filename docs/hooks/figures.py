@@ -2,18 +2,22 @@
 package's own chart functions (`fqi_mujoco.rendering.charts`), so that a change to how a
 chart is drawn reaches the pages without rerunning the hours of runs behind it.
 
-    python docs/hooks/figures.py
+    python docs/hooks/figures.py   # with MUJOCO_GL=egl (or osmesa) for the gallery's videos
 
 Each figure is the one its study writes into its run's folder (the same function on the
 same rows): `assets/benchmark/` from `results/data/benchmark/benchmark.json`,
 `assets/planners/` from `results/data/planners/benchmark.json`, `assets/robustness/`
-from `results/data/robustness/robustness.json`.
+from `results/data/robustness/robustness.json`; `assets/gallery/` filmed from the
+trajectories the gallery's benchmark runs kept (`results/data/gallery/*/trajectories/`).
 """
 
 import json
 import pathlib
 
+from fqi_mujoco import problems
 from fqi_mujoco.rendering import charts
+from fqi_mujoco.storage import trajectory_files
+from fqi_mujoco.studies.benchmark import study as benchmark
 
 _DOCS = pathlib.Path(__file__).resolve().parents[1]
 _DATA = _DOCS / "results" / "data"
@@ -35,6 +39,23 @@ def draw() -> list[pathlib.Path]:
   return out
 
 
+def film() -> list[pathlib.Path]:
+  """The gallery's videos, as WebM (which every browser plays, Debian's chromium too):
+  each committed trajectory of `results/data/gallery/` filmed with the benchmark's own
+  video settings by the project's renderer."""
+  from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
+
+  out = []
+  for path in sorted((_DATA / "gallery").glob("*/trajectories/*.npz")):
+    controller, name = path.stem.split("--")
+    domain, task = name.split("-", 1)
+    env = problems.get(domain, task).environment()
+    target = _ASSETS / "gallery" / f"{path.stem}.webm"
+    trajectory = trajectory_files.load(path)
+    out.append(video.render_trajectory(env, trajectory, target, benchmark.video_settings(env)))
+  return out
+
+
 if __name__ == "__main__":
-  for path in draw():
+  for path in [*draw(), *film()]:
     print(f"drew {path.relative_to(_DOCS)}")

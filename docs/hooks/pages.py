@@ -15,6 +15,7 @@ A block is an opening marker, the generated text, and its closer:
     <!-- citation-cff -->        CITATION.cff, as a YAML block
     <!-- two-commands -->        the README's two commands, for the home page
     <!-- task:DOMAIN/TASK -->     a registered task's page (docs/tasks/), closed by /task
+    <!-- gallery -->             a video of the best entry on each task, from its run
 
 each closed by `<!-- /NAME -->` (`<!-- /results -->` for results). Blank lines around the
 text keep Markdown from reading it as part of the HTML comment.
@@ -200,6 +201,39 @@ def _task(problem_name: str) -> str:
 _PAGE_OF_RUN = {"planners": "planners", "planner-terminal": "planners", "benchmark": "benchmark"}
 
 
+def _gallery() -> str:
+  """A video of the best entry on each task: each run under `results/data/gallery/`, its
+  first episode (or the arm's x0) filmed by the benchmark itself, with how it was made."""
+  from fqi_mujoco import problems  # noqa: PLC0415
+
+  found = {}
+  for path in sorted((_DATA / "gallery").glob("*/benchmark.json")):
+    payload = json.loads(path.read_text())
+    for row in payload["rows"]:
+      key = f"{row['controller']}--{row['problem'].replace('/', '-')}"  # Its cell's key.
+      if f"videos/{key}" not in payload["files"]:
+        raise ValueError(f"{path}: no video of {key}")
+      first = row["starts"][0]["discounted_return"] if "starts" in row else row["returns"][0]
+      what = "from x0, discounted box return" if "starts" in row else "seed 100, return"
+      found[row["problem"]] = (row, key, f"{what} {first:.1f}", path)
+  parts = []
+  for problem in problems.registered():
+    if problem.name not in found:
+      continue
+    row, key, score, path = found[problem.name]
+    src = f"../assets/gallery/{key}.webm"  # From docs/gallery/index.md: repository and site.
+    parts += [
+      f"## {problem.name}: `{row['controller']}`",
+      "",
+      f'<video src="{src}" width="320" height="240" controls loop muted playsinline></video>',
+      "",
+      f"Its first run ({score}; [the video file]({src})). "
+      + provenance_line(path).replace("*Made by* ", "Made by "),
+      "",
+    ]
+  return "\n".join(parts)
+
+
 def _citation() -> str:
   return "```yaml\n" + (_ROOT / "CITATION.cff").read_text().strip() + "\n```"
 
@@ -212,6 +246,7 @@ _WRITERS = {
   "changelog": _changelog,
   "citation-cff": _citation,
   "two-commands": _two_commands,
+  "gallery": _gallery,
 }
 
 

@@ -21,6 +21,11 @@ from fqi_mujoco.storage.atomic import atomic_path
 __all__ = ["render_trajectory"]
 
 
+# A file's suffix -> the codec it is written with: H.264 in MP4 (what most players take),
+# VP9 in WebM (open codecs: every browser, Debian's chromium included, plays it), GIF.
+CODECS = {".mp4": "h264", ".webm": "vp9", ".gif": "gif"}
+
+
 def use_packaged_ffmpeg() -> str:
   """Points mediapy at the ffmpeg binary of the imageio-ffmpeg package (no system ffmpeg)."""
   path = imageio_ffmpeg.get_ffmpeg_exe()
@@ -54,8 +59,8 @@ def check_video_settings(
     The physics steps per frame.
   """
   model = state.raw_model(env.physics.model)
-  if pathlib.Path(path).suffix not in (".mp4", ".gif"):
-    raise ValidationError(f"video path must end in .mp4 or .gif, got {str(path)!r}")
+  if pathlib.Path(path).suffix not in CODECS:
+    raise ValidationError(f"video path must end in .mp4, .webm or .gif, got {str(path)!r}")
   buffer = (model.vis.global_.offwidth, model.vis.global_.offheight)
   width, height = settings.width, settings.height
   if (
@@ -84,7 +89,7 @@ def render_trajectory(
   *,
   progress: Callable[[int, int], object] | None = None,
 ) -> pathlib.Path:
-  """Renders the trajectory to a video file (.mp4 or .gif), written atomically.
+  """Renders the trajectory to a video file (.mp4, .webm or .gif), written atomically.
 
   Between control steps the motion is re-simulated at the physics rate from the recorded
   state under the recorded action, so the video is smooth at `fps` (> the 20 Hz control).
@@ -111,7 +116,7 @@ def render_trajectory(
   data = mujoco.MjData(model)
   font = ImageFont.load_default(size=max(12, height // 24))
   use_packaged_ffmpeg()
-  codec = "gif" if path.suffix == ".gif" else "h264"
+  codec = CODECS[path.suffix]
   with (
     atomic_path(path) as tmp,
     mujoco.Renderer(model, height, width) as renderer,

@@ -112,7 +112,8 @@ def _started_epoch() -> float | None:
 
 def _commit() -> str | None:
   """The git commit of this project's source where it runs from a checkout ("+dirty" when
-  its files differ from it), or None (an installed release)."""
+  its code, the package, tasks/ or models/, differs from it), or None (an installed
+  release)."""
   root = own_folders()[0].parent
   if not (root / ".git").exists():
     return None
@@ -122,7 +123,8 @@ def _commit() -> str | None:
       capture_output=True, text=True, timeout=10, check=True,
     ).stdout.strip()  # fmt: skip
     dirty = subprocess.run(
-      ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+      ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--",
+       "fqi_mujoco", "tasks", "models"],
       capture_output=True, text=True, timeout=10, check=True,
     ).stdout.strip()  # fmt: skip
   except (OSError, subprocess.SubprocessError):

@@ -343,3 +343,45 @@ def test_every_figure_is_drawn_at_the_width_it_is_shown():
       if image.size[0] > 1000:
         wide[path.relative_to(_ROOT).as_posix()] = image.size
   assert wide == {}
+
+
+def test_the_gallery_films_every_registered_task_and_each_video_is_there():
+  from fqi_mujoco import problems
+
+  text = (_ROOT / "docs" / "gallery" / "index.md").read_text()
+  for problem in problems.registered():
+    assert f"## {problem.name}: " in text, problem.name
+  sources = re.findall(r'<video src="([^"]+)"', text)
+  assert len(sources) == len(problems.registered())
+  for src in sources:
+    assert (_ROOT / "docs" / "gallery" / src).stat().st_size > 10_000, src
+
+
+_VIDEO_STATES = """<script>
+window.addEventListener("load", () => { setTimeout(() => {
+  const out = document.createElement("pre");
+  out.id = "video-states";
+  out.textContent = JSON.stringify([...document.querySelectorAll("video")].map(
+    (v) => [v.readyState, v.videoWidth, v.error ? v.error.code : null]));
+  document.body.appendChild(out);
+}, 2000); });
+</script>"""
+
+
+@pytest.mark.slow
+def test_every_gallery_video_plays_in_chromium(site, tmp_path):
+  page = site / "gallery" / "index.html"
+  probe = page.with_name("probe.html")
+  probe.write_text(page.read_text().replace("</body>", _VIDEO_STATES + "</body>"))
+  dom = subprocess.run(
+    [browser.chromium(), *browser.FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+     "--virtual-time-budget=8000", "--dump-dom", probe.as_uri()],
+    capture_output=True, text=True, timeout=120,
+  ).stdout  # fmt: skip
+  probe.unlink()
+  found = re.search(r'<pre id="video-states">(.*?)</pre>', dom, re.S)
+  assert found, "the probe did not run"
+  states = json.loads(html.unescape(found[1]))
+  assert len(states) >= 6
+  # Each decoded its first frame at least (HAVE_CURRENT_DATA), 320 px wide, no error.
+  assert all(ready >= 2 and width == 320 and error is None for ready, width, error in states)

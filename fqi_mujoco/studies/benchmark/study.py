@@ -20,6 +20,8 @@ import dataclasses
 import pathlib
 from typing import Any
 
+from dm_control.rl import control
+
 from fqi_mujoco.controllers import (
   DEFAULT_TRAIN_STEPS,
   Entry,
@@ -32,6 +34,7 @@ from fqi_mujoco.controllers import (
 from fqi_mujoco.controllers.contract import in_context
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem
+from fqi_mujoco.rendering.video_settings import VideoSettings
 from fqi_mujoco.runner import cells
 from fqi_mujoco.scoring import score as scoring
 from fqi_mujoco.storage import atomic, provenance, trajectory_files
@@ -153,11 +156,17 @@ def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
 
   trajectory = trajectory_files.load(results.root / f"trajectories/{cell.key}.npz")
   env = cell.problem.environment()
+  path = results.path(f"videos/{cell.key}.mp4")
+  return video.render_trajectory(env, trajectory, path, video_settings(env))
+
+
+def video_settings(env: control.Environment) -> VideoSettings:
+  """A cell's video: 320 x 240, a frame every control step or every few (at most 30 fps),
+  so that a frame falls on a whole number of physics steps."""
   fps = 1.0 / env.control_timestep()
-  while fps > 30:  # A frame every few control steps, a whole number of physics steps.
+  while fps > 30:
     fps /= 2
-  settings = video.VideoSettings(width=320, height=240, fps=fps)
-  return video.render_trajectory(env, trajectory, results.path(f"videos/{cell.key}.mp4"), settings)
+  return VideoSettings(width=320, height=240, fps=fps)
 
 
 def _check(

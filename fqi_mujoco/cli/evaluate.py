@@ -30,7 +30,9 @@ def add(sub: Any) -> None:
   )
   p.add_argument("--json", type=pathlib.Path, help="write the scores as JSON")
   p.add_argument(
-    "--video", type=pathlib.Path, help="write a .mp4 or .gif of the first episode's first seconds"
+    "--video",
+    type=pathlib.Path,
+    help="write a .mp4, .webm or .gif of the first episode's first seconds",
   )
   options.video_options(p, d)
   options.quiet(p)

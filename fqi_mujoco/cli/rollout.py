@@ -38,7 +38,7 @@ def add(sub: Any) -> None:
   )
   p.add_argument("--seconds", type=options.positive_float, default=d.seconds, help="duration, s")
   p.add_argument("--policy", choices=policies, default=policies[0])
-  p.add_argument("--video", type=pathlib.Path, help="write a .mp4 or .gif of the rollout")
+  p.add_argument("--video", type=pathlib.Path, help="write a .mp4, .webm or .gif of the rollout")
   p.add_argument("--json", type=pathlib.Path, help="write the trajectory as JSON")
   options.video_options(p, d)
   options.quiet(p)

@@ -136,6 +136,11 @@ def test_rollout_and_solve_and_specs(reproduced, tmp_path):
   assert len(data["times"]) == 21 and np.array(data["states"]).shape == (21, 4)
   with Image.open(tmp_path / "r.gif") as gif:
     assert gif.n_frames == 11 and gif.size == (64, 48)
+  # The same rollout as WebM (VP9, what the site's gallery shows): the same frames' count.
+  webm = ["--video", str(tmp_path / "r.webm"), "--width", "64", "--height", "48", "--fps", "10"]
+  run("rollout", str(out / "theta_serial.npz"), "--x0", "0.5,-0.5,0,0", "--seconds", "1", *webm)
+  frames, fps = decode_mp4(tmp_path / "r.webm")
+  assert frames.shape == (11, 48, 64, 3) and fps == pytest.approx(10)
   solved = tmp_path / "solved.npz"
   result = run("solve", "--out", str(solved), "--algorithm", "parallel", *_COARSE, "--quiet")
   assert "parallel" in result.stdout

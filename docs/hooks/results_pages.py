@@ -16,7 +16,8 @@ are its file's.
 - `robustness`: a robustness.json's scores per problem, then their 95% intervals;
 - `consistency`: the consistency study's study.json, its table of cells;
 - `reproduction`: a `reproduce` run's results.json beside the paper's claims;
-- `published`: other methods' published scores on the same tasks, each with its source.
+- `published`: other methods' published scores on the same tasks, each with its source;
+- `bench`: a `fqi-mujoco bench --json` report, as the command prints it.
 
 Each kind is the same function the study writes its own `.md` with, so a page shows what
 the run's folder shows. It lives beside the site, not in the package: it renders this
@@ -195,6 +196,13 @@ def _published(payload: dict[str, Any]) -> str:
   return markdown.table("task | method | score | model | runs | budget | source", rows)
 
 
+def _bench(payload: dict[str, Any]) -> str:
+  """A `fqi-mujoco bench --json` report, as the command prints it."""
+  from fqi_mujoco.studies.speed import table as speed_table  # noqa: PLC0415  # scipy: here only.
+
+  return f"```text\n{speed_table.format_table(payload).rstrip()}\n```"
+
+
 _KINDS = {
   "benchmark": _benchmark,
   "consistency": lambda payload: consistency.markdown_table(payload["cells"]),
@@ -208,6 +216,7 @@ _KINDS = {
   "real_time": _real_time,
   "reproduction": _reproduction,
   "published": _published,
+  "bench": _bench,
 }
 
 

@@ -7,7 +7,7 @@ from typing import Any
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
 from fqi_mujoco.cli.subcommands import HELP
-from fqi_mujoco.storage import json_file
+from fqi_mujoco.storage import json_file, provenance
 
 MANIFEST = None
 OPTION_NAMES = {"sizes": "--growth"}  # The library's parameters this command names otherwise.
@@ -69,5 +69,5 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
     report["ray_solve"] = ray_speed.ray_section(args.ray_workers, args.quick, reporter.log)
   print(speed_table.format_table(report))
   if args.json is not None:
-    json_file.write_json(args.json, report)
+    json_file.write_json(args.json, {**report, **provenance.record()})
   return 0

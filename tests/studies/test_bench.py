@@ -34,6 +34,7 @@ def test_quick_bench_reports_every_key(tmp_path):
   assert "build / floor" in result.stdout and "serial / scipy" in result.stdout
   report = json.loads(out.read_text())
   assert set(report["machine"]) >= {"cpu", "cores", "python", "mujoco", "numpy", "numba"}
+  assert report["run"]["command"].startswith("fqi-mujoco bench --quick")  # How it was made.
   build = report["build"]
   for key in (
     "build_s",

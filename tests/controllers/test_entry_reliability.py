@@ -274,14 +274,16 @@ def _child(site: pathlib.Path, *argv: str, code: str | None = None):
 
 
 _HARD_POINT_MASS = """
-from fqi_mujoco.problems import Problem, Success
+from fqi_mujoco.problems import Problem, Success, goals, suite_rewards
 
 def problem():
   # point_mass/hard (its actuators' gains drawn per episode), for 3 s: succeeds when the
-  # task's own reward is at least 0.8 for the final 0.5 s.
+  # task's own reward is at least 0.8 for the final 0.5 s; LQR's goal and the batch
+  # reward are point_mass's, named by the registration.
   return Problem(
     "point_mass", "hard", sizes=(9, 9, 5, 5), velocity_bounds=0.1, action_repeat=5,
     task_kwargs=(("time_limit", 3.0),), success=Success("reward", reward=0.8, final_s=0.5),
+    goal=goals.POINT_MASS, rewards=suite_rewards.point_mass,
     gym_id="fqi_mujoco/PointMassHard-v0",
   )
 """

@@ -128,7 +128,8 @@ def _two_commands() -> str:
 
 # The committed runs whose rows name each task's best entries (benchmark.json files).
 _BEST_FROM = (
-  "planners", "planner-terminal", "benchmark", "fqi-scale/acrobot", "fqi-scale/cartpole",
+  "planners", "planner-terminal", "planner-terminal-wide", "benchmark", "fqi-scale/acrobot",
+  "fqi-scale/cartpole",
 )  # fmt: skip
 
 
@@ -198,7 +199,10 @@ def _task(problem_name: str) -> str:
   return f"{table}\n\nIts best entries in the committed runs, held out:\n\n{entries}"
 
 
-_PAGE_OF_RUN = {"planners": "planners", "planner-terminal": "planners", "benchmark": "benchmark"}
+_PAGE_OF_RUN = {
+  "planners": "planners", "planner-terminal": "planners", "planner-terminal-wide": "planners",
+  "benchmark": "benchmark",
+}  # fmt: skip
 
 
 def _gallery() -> str:

@@ -69,17 +69,23 @@ def test_the_ray_solve_equals_the_local_parallel_solve_bit_for_bit():
   acts = actions.bound_levels(env.action_spec())
   chunk = 1 << 12  # Small chunks, so that the 63,504 transitions make two blocks.
   csr = builder.build_model(env, part, acts, chunk_size=chunk)
+  # 60 sweeps, not the ~1,100 to eps: each is one exchange through the object store, and
+  # the claim (every sweep's theta equal to the local one's) is the same at any count; the
+  # stop by eps is checked at gamma = 0.5, where it comes within 30 sweeps.
+  sweeps_run = 60
   ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
   try:
     for layout, local_model in (("csr", csr), ("factored", factored(csr))):
-      local = q_iteration.parallel_q_iteration(local_model, gamma=0.98)
+      local = q_iteration.parallel_q_iteration(local_model, gamma=0.98, max_iterations=sweeps_run)
       solved = ray_solve.solve(
-        _make_arm, part, acts, gamma=0.98, blocks=2, chunk_size=chunk, layout=layout
-      )
+        _make_arm, part, acts, gamma=0.98, blocks=2, chunk_size=chunk, layout=layout,
+        max_iterations=sweeps_run,
+      )  # fmt: skip
       assert len(solved.blocks) == 2 and solved.blocks[0][0] == 0
       assert solved.blocks[-1][1] == part.n_sets
       np.testing.assert_array_equal(solved.result.theta, local.theta, err_msg=layout)
-      assert solved.result.iterations == local.iterations and solved.result.converged
+      assert solved.result.iterations == local.iterations == sweeps_run
+      assert solved.result.status == local.status
       np.testing.assert_array_equal(solved.result.deltas, local.deltas)
       np.testing.assert_array_equal(solved.clipped, local_model.clipped)
       assert solved.bytes_per_iteration == 3 * local.theta.nbytes  # Put once, read by two.
@@ -88,6 +94,11 @@ def test_the_ray_solve_equals_the_local_parallel_solve_bit_for_bit():
       states = 0 if local_model.next_states is None else local_model.next_states.nbytes
       pointers = 8 if layout == "csr" else 0
       assert sum(solved.block_bytes) == local_model.nbytes - states + pointers
+    local = q_iteration.parallel_q_iteration(csr, gamma=0.5)
+    solved = ray_solve.solve(_make_arm, part, acts, gamma=0.5, blocks=2, chunk_size=chunk)
+    assert local.converged and solved.result.converged
+    assert solved.result.iterations == local.iterations < 60
+    np.testing.assert_array_equal(solved.result.theta, local.theta)
   finally:
     ray.shutdown()
 

@@ -2,9 +2,9 @@
 in one run: iterations a second and bytes moved an iteration, per number of workers.
 
 Each worker count gets a fresh local Ray cluster of that many CPUs (separate worker
-processes on this machine), the same grid and gamma, solved to the same eps; the local
-parallel solve on all the cores is timed beside them. Every Ray theta is compared with the
-local one bit for bit (a mismatch is an error, not a figure).
+processes on this machine), the same grid and gamma, solved to the same eps (`--quick`: the
+same 40 sweeps); the local parallel solve on all the cores is timed beside them. Every Ray
+theta is compared with the local one bit for bit (a mismatch is an error, not a figure).
 """
 
 import functools
@@ -26,6 +26,9 @@ _SIZE, _QUICK_SIZE = "20:11", "8:5"  # 48,400 and 1,600 sets of the arm.
 # boundaries): small enough that the quick grid's 14,400 transitions make blocks.
 _CHUNK, _QUICK_CHUNK = 1 << 14, 1 << 9
 _GAMMA = 0.98
+# The quick section's sweeps: its figures are rates, a sweep's cost is the same at any count,
+# and ~1,000 sweeps to eps through the object store are most of a quick bench's minute.
+_QUICK_SWEEPS = 40
 
 
 def ray_section(workers: list[int], quick: bool, log: Any) -> dict[str, Any]:
@@ -41,13 +44,14 @@ def ray_section(workers: list[int], quick: bool, log: Any) -> dict[str, Any]:
   acts = actions_lib.bound_levels(env.action_spec())
   chunk = _QUICK_CHUNK if quick else _CHUNK
   model = builder.build_model(env, part, acts, chunk_size=chunk)
-  local = q_iteration.parallel_q_iteration(model, gamma=_GAMMA)
+  limit = {"max_iterations": _QUICK_SWEEPS} if quick else {}
+  local = q_iteration.parallel_q_iteration(model, gamma=_GAMMA, **limit)
   log(f"ray solve: {part.n_sets:,} sets, local parallel {local.iterations} iterations")
   rows = []
   for n in workers:
     ray.init(num_cpus=n, include_dashboard=False, log_to_driver=False)
     try:
-      solved = ray_solve.solve(make, part, acts, gamma=_GAMMA, blocks=n, chunk_size=chunk)
+      solved = ray_solve.solve(make, part, acts, gamma=_GAMMA, blocks=n, chunk_size=chunk, **limit)
     finally:
       ray.shutdown()
     if not np.array_equal(solved.result.theta, local.theta):

@@ -33,6 +33,12 @@ plugins:
             show_source: false
             show_root_heading: true
             heading_level: 2
+            # Each type in a signature and in an entry's Args/Returns links to that type's
+            # own entry, as Stable-Baselines3's and Gymnasium's references do.
+            separate_signature: true
+            show_signature_annotations: true
+            signature_crossrefs: true
+            merge_init_into_class: true
             docstring_options:
               warn_unknown_params: false
               warn_missing_types: false

@@ -3,6 +3,8 @@ files' numbers, it opens in a real browser with its navigation, tables and image
 every Python block on its pages and in the README runs."""
 
 import html
+import importlib
+import inspect
 import json
 import os
 import pathlib
@@ -147,6 +149,57 @@ def test_the_api_reference_names_every_public_name():
     for name, _ in pages._public(face):
       assert f"[`{face}.{name}`](#{face}.{name})" in text  # The index's row...
       assert f"::: {face}.{name}" in text or f'id="{face}.{name}"' in text  # ...its entry.
+
+
+def _annotated_types(obj) -> set[type]:
+  """The classes a function's (or a class's __init__'s) signature is annotated with, at any
+  depth of its annotations (`Sequence[Problem] | None` gives Problem)."""
+  import typing
+
+  target = obj.__init__ if inspect.isclass(obj) else obj
+  try:
+    hints = typing.get_type_hints(target)
+  except (NameError, TypeError):  # A name only the type checker imports: not shown linked.
+    return set()
+  found, todo = set(), list(hints.values())
+  while todo:
+    hint = todo.pop()
+    if inspect.isclass(hint) and typing.get_origin(hint) is None:
+      found.add(hint)
+    todo.extend(typing.get_args(hint))
+  return found
+
+
+@pytest.mark.slow
+def test_each_api_entry_links_the_public_types_its_signature_names(site):
+  # An entry whose signature takes or returns another public type links to that type's
+  # own entry (mkdocstrings' signature cross-references), as SB3's reference does.
+  import fqi_mujoco
+
+  built = (site / "reference" / "api" / "index.html").read_text()
+  # A class may have two entries, one per face (Problem is fqi_mujoco's and problems').
+  anchors: dict[type, set[str]] = {}
+  for face in pages.FACES:
+    module = importlib.import_module(face)
+    for name in module.__all__:
+      if inspect.isclass(getattr(module, name)):
+        anchors.setdefault(getattr(module, name), set()).add(f"{face}.{name}")
+  starts = {n: built.find(f'id="fqi_mujoco.{n}"') for n in fqi_mujoco.__all__}
+  missing, checked = [], 0
+  for name in fqi_mujoco.__all__:
+    obj = getattr(fqi_mujoco, name)
+    if not callable(obj):
+      continue
+    start = starts[name]
+    assert start >= 0, f"{name} has no entry"
+    stop = min([s for s in starts.values() if s > start] + [len(built)])
+    section = built[start:stop]
+    for kind in _annotated_types(obj):
+      if kind in anchors and kind is not obj:
+        checked += 1
+        if not any(f'href="#{a}"' in section for a in anchors[kind]):
+          missing.append(f"{name} -> {kind.__name__}")
+  assert checked >= 10 and missing == [], missing
 
 
 def test_the_readme_links_every_page_of_the_site():

@@ -16,6 +16,7 @@ theme:
 markdown_extensions:
   - tables
   - admonition
+  - md_in_html
   - pymdownx.superfences
   - toc:
       permalink: true

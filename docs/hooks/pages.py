@@ -88,7 +88,10 @@ def _api_index() -> str:
     for name, obj in _public(face):
       anchor = f"{face}.{name}"
       rows.append(f"| [`{anchor}`](#{anchor}) | {_kind(obj)} | {_summary(obj)} |")
-  return "\n".join(["| name | kind | what it is |", "|---|---|---|", *rows])
+  # In a div of its own, so that the stylesheet keeps its names whole, where a results
+  # table's first column (an entry's settings) may break anywhere.
+  table = "\n".join(["| name | kind | what it is |", "|---|---|---|", *rows])
+  return f'<div class="api-index" markdown>\n\n{table}\n\n</div>'
 
 
 def _directive(face: str, name: str, obj: object) -> str:

@@ -44,14 +44,16 @@ def ray_section(workers: list[int], quick: bool, log: Any) -> dict[str, Any]:
   acts = actions_lib.bound_levels(env.action_spec())
   chunk = _QUICK_CHUNK if quick else _CHUNK
   model = builder.build_model(env, part, acts, chunk_size=chunk)
-  limit = {"max_iterations": _QUICK_SWEEPS} if quick else {}
-  local = q_iteration.parallel_q_iteration(model, gamma=_GAMMA, **limit)
+  sweeps = _QUICK_SWEEPS if quick else q_iteration.DEFAULT_MAX_ITERATIONS
+  local = q_iteration.parallel_q_iteration(model, gamma=_GAMMA, max_iterations=sweeps)
   log(f"ray solve: {part.n_sets:,} sets, local parallel {local.iterations} iterations")
   rows = []
   for n in workers:
     ray.init(num_cpus=n, include_dashboard=False, log_to_driver=False)
     try:
-      solved = ray_solve.solve(make, part, acts, gamma=_GAMMA, blocks=n, chunk_size=chunk, **limit)
+      solved = ray_solve.solve(
+        make, part, acts, gamma=_GAMMA, blocks=n, chunk_size=chunk, max_iterations=sweeps
+      )
     finally:
       ray.shutdown()
     if not np.array_equal(solved.result.theta, local.theta):

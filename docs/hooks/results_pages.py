@@ -8,8 +8,8 @@ are its file's.
 - `benchmark`: a benchmark.json's table and its aggregate across tasks;
 - `headline`: the best entry per problem of a benchmark.json, short;
 - `real_time`: a real-time benchmark.json's rows, either mode, with what each records;
-- `targets`: the planners' held-out targets (`_TARGETS` here) against a benchmark.json's
-  best planner row per problem;
+- `targets`: the planners' held-out targets (`targets.json`, typed by `targets.py`)
+  against a benchmark.json's best planner row per problem;
 - `sweep`: a planner sweep's rows (`fqi-mujoco tune mpc --out FILE.json`) and the setting
   it chose per problem;
 - `leaderboard`: a leaderboard.json's table;
@@ -29,11 +29,15 @@ import pathlib
 import re
 from typing import Any
 
+import targets
+
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage import markdown
 from fqi_mujoco.studies import consistency, leaderboard
 from fqi_mujoco.studies.benchmark import study as benchmark
 from fqi_mujoco.studies.robustness import intervals as robustness_intervals
+
+_DATA = pathlib.Path(__file__).resolve().parents[1] / "results" / "data"
 
 __all__ = ["MARKER", "render"]
 
@@ -75,40 +79,21 @@ def _sweep(payload: dict[str, Any]) -> str:
   )
 
 
-# problem -> (what, the check, its text): the planners' targets, on the held-out runs.
-_TARGETS: dict[str, tuple[str, Any, str]] = {
-  "acrobot/swingup": ("mean", lambda r: r["mean"] >= 450 and r["min"] >= 100,
-                      ">= 450, no episode below 100"),
-  "two_link_arm/stabilize": ("successes", lambda r: r["successes"] >= 29,
-                             ">= 29 of 31 starts held"),
-  "pendulum/swingup": ("mean", lambda r: r["mean"] >= 800 and r["min"] > 0,
-                       ">= 800, no episode at 0"),
-  "cartpole/swingup": ("mean", lambda r: r["mean"] >= 850, ">= 850"),
-  "cartpole/balance": ("mean", lambda r: r["mean"] >= 995, ">= 995"),
-  "point_mass/easy": ("mean", lambda r: r["mean"] >= 900, ">= 900"),
-}  # fmt: skip
-_PLANNERS = ("mpc", "cem", "ilqg")
-
-
 def _targets(payload: dict[str, Any]) -> str:
-  rows = [r for r in payload["rows"] if r["controller"] in _PLANNERS]
+  """Each target of `targets.json` against the best planner row of its problem (or its
+  named entry's row); a problem the file has no row of is left out."""
+  rows = [r for r in payload["rows"] if r["controller"] in targets.PLANNERS]
   out = []
-  for problem, (what, check, text) in _TARGETS.items():
-    mine = [r for r in rows if r["problem"] == problem]
+  for target in targets.load(_DATA / "targets.json"):
+    mine = [
+      r for r in rows
+      if r["problem"] == target.problem and target.entry in (None, r["controller"])
+    ]  # fmt: skip
     if not mine:
       continue
-    best = max(mine, key=lambda r: r[what])
-    shown = f"{best['successes']}/{len(best['starts'])}" if what == "successes" else (
-      f"{best['mean']:.1f} (min {best['min']:.1f})")  # fmt: skip
-    out.append((problem, text, best["controller"], shown, "met" if check(best) else "**missed**"))
-  ilqg = [r for r in rows if r["controller"] == "ilqg" and r["problem"] == "two_link_arm/stabilize"]
-  if ilqg:
-    held = ilqg[0]["starts"][0]["time_to_goal_s"]
-    out.append((
-      "two_link_arm/stabilize", "iLQG from x0 in the goal for good by 3.0 s", "ilqg",
-      "never" if held is None else f"at {held:.2f} s",
-      "met" if held is not None and held <= 3.0 else "**missed**",
-    ))  # fmt: skip
+    best = max(mine, key=target.rank)
+    verdict = "met" if target.met(best) else "**missed**"
+    out.append((target.problem, target.text(), best["controller"], target.measured(best), verdict))
   return markdown.table("problem | target | best planner | measured | verdict", out)
 
 

@@ -52,7 +52,7 @@ class Target:
     if self.min_at_least is not None:
       parts.append(f"no episode below {self.min_at_least:g}")
     if self.min_above is not None:
-      parts.append(f"no episode at {self.min_above:g} or below")
+      parts.append(f"every episode above {self.min_above:g}")
     return ", ".join(parts)
 
   def rank(self, row: dict[str, Any]) -> float:

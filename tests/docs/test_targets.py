@@ -28,7 +28,7 @@ def test_the_committed_targets_load_and_name_registered_problems():
 
 def test_a_mean_target_is_met_only_when_every_bound_holds():
   target = targets.Target(problem="pendulum/swingup", mean_at_least=800, min_above=0)
-  assert target.text() == ">= 800, no episode at 0 or below"
+  assert target.text() == ">= 800, every episode above 0"
   assert target.met({"mean": 800.0, "min": 0.5})
   assert not target.met({"mean": 900.0, "min": 0.0})  # Its worst episode fails the bound.
   assert not target.met({"mean": 799.9, "min": 500.0})

@@ -14,6 +14,8 @@ are its file's.
   it chose per problem;
 - `leaderboard`: a leaderboard.json's table;
 - `robustness`: a robustness.json's scores per problem, then their 95% intervals;
+- `robustness_shared`: a coarser robustness.json (the planners' grid) beside the other
+  entries of `robustness/robustness.json`, each score over the values both grids ran;
 - `consistency`: the consistency study's study.json, its table of cells;
 - `reproduction`: a `reproduce` run's results.json beside the paper's claims;
 - `published`: other methods' published scores on the same tasks, each with its source;
@@ -36,6 +38,7 @@ from fqi_mujoco.storage import markdown
 from fqi_mujoco.studies import consistency, leaderboard
 from fqi_mujoco.studies.benchmark import study as benchmark
 from fqi_mujoco.studies.robustness import intervals as robustness_intervals
+from fqi_mujoco.studies.robustness.scores import FILTERED, NOMINAL, markdown_tables, scores
 
 _DATA = pathlib.Path(__file__).resolve().parents[1] / "results" / "data"
 
@@ -137,6 +140,41 @@ def _machine(payload: dict[str, Any]) -> str:
   )
 
 
+def _value_key(value: float) -> int:
+  # A value in millionths: how a run's seed names it, so that the same value of two grids
+  # (0.1 of 0.0-0.2 in 3 steps and in 5) is one key, as their runs are the same runs.
+  return round(value * 1_000_000)
+
+
+def _robustness_shared(payload: dict[str, Any]) -> str:
+  """A coarser grid's scores beside the main grid's other entries, every score over the
+  values both grids ran (and the same starts and seeds, so the shared runs are the same
+  runs): a 3-step grid's 0.5, 1 and 1.5 against a 5-step grid's five values would not
+  compare like with like."""
+  main = json.loads((_DATA / "robustness" / "robustness.json").read_text())
+  criteria = payload["criteria"]
+  if payload["seed"] != main["seed"] or payload["starts"] != main["starts"]:
+    raise ValidationError("robustness_shared: the two grids must share their seed and starts")
+  shared = {}
+  for c in criteria:
+    mine = {_value_key(v) for v in payload["values"][c]}
+    theirs = {_value_key(v) for v in main["values"].get(c, [])}
+    if not mine <= theirs:
+      raise ValidationError(f"robustness_shared: {c}'s values are not all in the main grid")
+    shared[c] = mine
+  shared[FILTERED] = shared.get("measurement_noise", set())
+  own = {r["controller"] for r in payload["runs"]}
+  problems = {r["problem"] for r in payload["runs"]}
+
+  def kept(r: dict[str, Any]) -> bool:
+    if r["controller"] in own or r["problem"] not in problems:
+      return False
+    return r["criterion"] == NOMINAL or _value_key(r["value"]) in shared[r["criterion"]]
+
+  rows = scores([*filter(kept, main["runs"]), *payload["runs"]], criteria)
+  return markdown_tables(rows, criteria)
+
+
 def _reproduction(payload: dict[str, Any]) -> str:
   """The paper's claims (Section VI) beside a `reproduce` run's results.json."""
   serial, parallel, loop = payload["serial"], payload["parallel"], payload["closed_loop"]
@@ -195,6 +233,7 @@ _KINDS = {
   "robustness": lambda payload: robustness_intervals.markdown_report(
     payload["scores"], payload["intervals"], payload["criteria"]
   ),
+  "robustness_shared": _robustness_shared,
   "headline": _headline,
   "sweep": _sweep,
   "targets": _targets,

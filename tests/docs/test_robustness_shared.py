@@ -3,15 +3,13 @@ values both grids ran, so a 3-step grid's row compares like with like."""
 
 import json
 import pathlib
-import sys
 
 import pytest
+import results_pages
 
 from fqi_mujoco.errors import ValidationError
 
 _ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(_ROOT / "docs" / "hooks"))  # The site's renderer lives beside it.
-import results_pages  # noqa: E402
 
 _MAIN = _ROOT / "docs" / "results" / "data" / "robustness" / "robustness.json"
 

@@ -12,15 +12,14 @@ import re
 import subprocess
 import sys
 
+import pages
 from PIL import Image
 import pytest
+import results_pages
 
 from support import browser
 
 _ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(_ROOT / "docs" / "hooks"))  # The site's renderer lives beside it.
-import pages  # noqa: E402
-import results_pages  # noqa: E402
 
 _DATA = _ROOT / "docs" / "results" / "data"
 

@@ -3,15 +3,13 @@ check and shown number all come from a target's bounds."""
 
 import json
 import pathlib
-import sys
 
 import pytest
+import targets
 
 from fqi_mujoco.errors import ValidationError
 
 _ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(_ROOT / "docs" / "hooks"))  # The site's renderer lives beside it.
-import targets  # noqa: E402
 
 
 def _write(tmp_path, rows):

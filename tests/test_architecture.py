@@ -19,6 +19,7 @@ _PACKAGE = _ROOT / "fqi_mujoco"
 _RANKS = {
   "errors": 0,
   "deprecation": 0,  # The old paths of moved modules, for one release.
+  "validation": 0,  # The checks of a given count or number, written once.
   "models": 0,
   "algorithm": 1,
   "tasks": 1,  # The domains: ordinary dm_control code, apart from the solver.
@@ -65,13 +66,14 @@ def _part_of(module: str) -> str | None:
     return None
   if len(names) == 1:
     return "face"  # `from fqi_mujoco import X` of a name that is not a module of ours.
-  if names[1] in ("errors", "deprecation"):  # The two modules at the package's top.
+  if names[1] in ("errors", "deprecation", "validation"):  # The modules at the package's top.
     return names[1]
   return names[1] if names[1] in _RANKS else None
 
 
 def _known_modules() -> set[str]:
-  return {_module_of(p) for folder in _SOURCES.values() for p in folder.rglob("*.py")}
+  top = {f"fqi_mujoco.{p.stem}" for p in _PACKAGE.glob("*.py") if p.stem != "__init__"}
+  return top | {_module_of(p) for folder in _SOURCES.values() for p in folder.rglob("*.py")}
 
 
 def _imports(path: pathlib.Path, known: set[str]) -> list[str]:

@@ -6,6 +6,7 @@ import itertools
 from dm_env import specs
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.errors import ValidationError
 
 __all__ = ["action_grid", "bound_levels"]
@@ -32,8 +33,7 @@ def bound_levels(action_spec: specs.BoundedArray, n_levels: int = 3) -> np.ndarr
   With n_levels = 3 and symmetric bounds these are the paper's {-max, 0, +max} per joint.
   Returns (n_levels**n_actuators, n_actuators).
   """
-  if not isinstance(n_levels, int) or n_levels < 2:
-    raise ValidationError(f"n_levels must be an integer >= 2, got {n_levels!r}")
+  n_levels = validation.integer("n_levels", n_levels, low=2)
   low = np.broadcast_to(action_spec.minimum, action_spec.shape)
   high = np.broadcast_to(action_spec.maximum, action_spec.shape)
   if not (np.isfinite(low).all() and np.isfinite(high).all()):

@@ -12,6 +12,7 @@ from dm_control.rl import control
 import mujoco
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm import actions as actions_lib
 from fqi_mujoco.algorithm import durations, memory, representable, state
 from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel, assemble
@@ -39,10 +40,8 @@ def check_build(
       model (with its rollout buffers) too large for this machine's memory.
   """
   representable.check_state_is_qpos_qvel(env)
-  if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
-    raise ValidationError(f"action_repeat must be a positive integer, got {action_repeat!r}")
-  if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
-    raise ValidationError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+  action_repeat = validation.integer("action_repeat", action_repeat, low=1)
+  chunk_size = validation.integer("chunk_size", chunk_size, low=1)
   dim = state.state_size(env.physics.model)
   if partition.ndim != dim:
     raise ValidationError(

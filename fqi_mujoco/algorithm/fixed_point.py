@@ -12,6 +12,7 @@ import dataclasses
 
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm import sweeps
 from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
 from fqi_mujoco.errors import ValidationError
@@ -73,8 +74,7 @@ def fixed_point(
   """
   if not 0.0 <= gamma < 1.0:
     raise ValidationError(f"gamma must satisfy 0 <= gamma < 1, got {gamma}")
-  if not (np.isfinite(residual_tol) and residual_tol > 0):
-    raise ValidationError(f"residual_tol must be a positive finite number, got {residual_tol}")
+  validation.number("residual_tol", residual_tol, above=0, finite=True)
   shape = (model.n_sets, model.n_actions)
   theta = np.zeros(shape) if theta0 is None else np.array(theta0, dtype=np.float64, order="C")
   if theta.shape != shape or not np.isfinite(theta).all():

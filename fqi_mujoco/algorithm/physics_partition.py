@@ -18,6 +18,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm import state
 from fqi_mujoco.algorithm.partition import ProductPartition, TriangularPartition
 from fqi_mujoco.errors import ValidationError
@@ -188,8 +189,7 @@ def partition_from_physics(
       )
       k += dim.velocity
       continue
-    if not (isinstance(size, (int, np.integer)) and size >= 2):
-      raise ValidationError(f"sizes: {dim.name} needs at least 2 cores, got {size!r}")
+    size = validation.integer(f"sizes: {dim.name}", size, low=2, note="cores")
     bound = float(v_bounds[k]) if dim.velocity else None
     k += dim.velocity
     low, high, cyclic = _range(dim, bound, position_bounds)

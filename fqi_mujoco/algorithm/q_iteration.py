@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm import sweeps
 from fqi_mujoco.algorithm.fuzzy_model import FuzzyModel
 from fqi_mujoco.errors import ValidationError
@@ -120,17 +121,11 @@ def q_iteration(
     raise ValidationError(
       f"algorithm must be one of {[a.value for a in Algorithm]}, got {algorithm!r}"
     ) from None
-  gamma, eps = float(gamma), float(eps)
-  if not 0.0 <= gamma < 1.0:
+  gamma = float(validation.number("gamma", gamma, low=0))
+  if not gamma < 1.0:  # An open bound: the contraction needs gamma < 1.
     raise ValidationError(f"gamma must satisfy 0 <= gamma < 1, got {gamma}")
-  if not (np.isfinite(eps) and eps > 0):
-    raise ValidationError(f"eps must be a positive finite number, got {eps}")
-  if (
-    isinstance(max_iterations, bool)
-    or not isinstance(max_iterations, (int, np.integer))
-    or max_iterations < 1
-  ):
-    raise ValidationError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
+  eps = float(validation.number("eps", eps, above=0, finite=True))
+  max_iterations = validation.integer("max_iterations", max_iterations, low=1)
   shape = (model.n_sets, model.n_actions)
   if theta0 is None:
     theta = np.zeros(shape)

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm import sweep_loops
 from fqi_mujoco.errors import ValidationError
 
@@ -173,14 +174,11 @@ def kernels(
     ValidationError: n_actions is not a positive integer, an unknown layout, or no folder
       for the generated module is writable (set FQI_MUJOCO_CACHE).
   """
-  if isinstance(n_actions, bool) or not isinstance(n_actions, int) or n_actions < 1:
-    raise ValidationError(f"n_actions must be a positive integer, got {n_actions!r}")
+  n_actions = validation.integer("n_actions", n_actions, low=1)
   if layout not in ("csr", "factored"):
     raise ValidationError(f"layout must be one of csr, factored, got {layout!r}")
-  if layout == "factored" and not (isinstance(n_dims, int) and 1 <= n_dims <= _MAX_DIMS):
-    raise ValidationError(
-      f"n_dims must be an integer from 1 to {_MAX_DIMS} for the factored layout, got {n_dims!r}"
-    )
+  if layout == "factored":
+    validation.integer("n_dims", n_dims, low=1, high=_MAX_DIMS, note="the factored layout's")
   with _compile_lock:
     return _kernels(n_actions, layout, n_dims if layout == "factored" else 0)
 
@@ -309,8 +307,7 @@ def threads(n: int | None) -> Iterator[None]:
   import numba  # noqa: PLC0415  # Loaded by kernels() already; imported here for its config.
 
   limit = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # Set at import.
-  if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= limit:
-    raise ValidationError(f"n_threads must be an integer from 1 to {limit}, got {n!r}")
+  n = validation.integer("n_threads", n, low=1, high=limit)
   previous = numba.get_num_threads()
   numba.set_num_threads(n)
   try:

@@ -25,6 +25,7 @@ from typing import Any
 from dm_control.rl import control
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm.action_check import BadAction
 from fqi_mujoco.controllers import watchdog
 from fqi_mujoco.controllers.interface import Preparation, json_safe
@@ -72,14 +73,6 @@ def checked_controller(name: str, controller: Any, made_by: str) -> Any:
   return controller
 
 
-def _whole(value: Any, what: str) -> int:
-  if isinstance(value, np.integer):
-    value = int(value)
-  if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-    raise ValidationError(f"{what} must be a whole number >= 0, got {value!r}")
-  return value
-
-
 def checked_preparation(prepared: Any) -> Preparation:
   """prepare's result as a Preparation with JSON-safe settings (None: no offline work).
 
@@ -98,14 +91,16 @@ def checked_preparation(prepared: Any) -> Preparation:
     raise ValidationError(f"Preparation.files must be paths, got {prepared.files!r:.60}")
   if not isinstance(prepared.settings, dict):
     raise ValidationError(f"Preparation.settings must be a dict, got {prepared.settings!r:.60}")
-  earlier = prepared.earlier_offline_s
-  if isinstance(earlier, bool) or not isinstance(earlier, (int, float, np.floating)):
-    raise ValidationError(f"Preparation.earlier_offline_s must be seconds, got {earlier!r}")
+  earlier = validation.number(
+    "Preparation.earlier_offline_s", prepared.earlier_offline_s, unit="seconds"
+  )
   return dataclasses.replace(
     prepared,
-    offline_transitions=_whole(prepared.offline_transitions, "Preparation.offline_transitions"),
-    online_steps_per_control_step=_whole(
-      prepared.online_steps_per_control_step, "Preparation.online_steps_per_control_step"
+    offline_transitions=validation.integer(
+      "Preparation.offline_transitions", prepared.offline_transitions, low=0
+    ),
+    online_steps_per_control_step=validation.integer(
+      "Preparation.online_steps_per_control_step", prepared.online_steps_per_control_step, low=0
     ),
     settings=json_safe(prepared.settings, "Preparation.settings"),
     earlier_offline_s=float(earlier),

@@ -17,6 +17,7 @@ from typing import Any
 from dm_control.rl import control
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm.physics_partition import Spacing
 from fqi_mujoco.algorithm.policy import GreedyPolicy, InterpolatedPolicy, PolicyKind
 from fqi_mujoco.controllers.interface import EntryOptions, Preparation
@@ -63,9 +64,8 @@ class Settings:
       if bad:
         raise ValidationError(f"fqi: spacing must be even or packed, got {bad[0]!r}")
     for key in ("action_levels", "action_repeat"):
-      value = given.get(key)
-      if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
-        raise ValidationError(f"fqi: {key} must be a positive integer, got {value!r}")
+      if given.get(key) is not None:
+        given[key] = validation.integer(f"fqi: {key}", given[key], low=1)
     return problem.with_overrides(**given)
 
 

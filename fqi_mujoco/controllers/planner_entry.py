@@ -25,6 +25,7 @@ from typing import Any
 from dm_control.rl import control
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm import durations, model_rewards
 from fqi_mujoco.algorithm.planners.planning import Cost, Terminal
 from fqi_mujoco.algorithm.planners.terminal_value import FuzzyValue
@@ -86,8 +87,7 @@ def rollouts_for_budget(budget: int, steps_per_rollout: int, *, least: int = 2) 
     ValidationError: a budget that is not a positive integer.
     InfeasibleBudget: it holds fewer than `least`.
   """
-  if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
-    raise ValidationError(f"budget must be a positive integer (physics steps), got {budget!r}")
+  budget = validation.integer("budget", budget, low=1, note="physics steps")
   count = budget // steps_per_rollout
   if count < least:
     raise InfeasibleBudget(
@@ -154,9 +154,7 @@ class PlannerEntry:
       raise ValidationError(f"terminal: {self.why_no_terminal}")
     if settings.terminal == "fqi" and problem is None:
       raise ValidationError("terminal 'fqi' needs the problem whose fixed point it is")
-    weight = settings.terminal_weight
-    if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not weight >= 0:
-      raise ValidationError(f"terminal_weight must be a number >= 0, got {weight!r}")
+    validation.number("terminal_weight", settings.terminal_weight, low=0)
     self.settings: Any = settings  # The entry's own type (`mpc.Settings`).
     self.horizon_s, self.cost, self.budget = settings.horizon_s, settings.cost, settings.budget
     self.goal, self.problem = goal, problem

@@ -30,6 +30,7 @@ from typing import Any
 from dm_control.rl import control
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.controllers.interface import (
   DEFAULT_TRAIN_STEPS,
   EntryOptions,
@@ -163,8 +164,7 @@ class SoftActorCritic:
       raise ValidationError("reuse_from needs a model_path to copy the reused model to")
     if reuse_from is not None and not reuse_from.is_dir():
       raise ValidationError(f"models: {str(reuse_from)!r} is not a folder")
-    if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
-      raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
+    train_steps = validation.integer("train_steps", train_steps, low=1)
     self.hyperparameters = check_hyperparameters({} if hyperparameters is None else hyperparameters)
     check_available()
     self.problem, self.train_steps, self.seed = problem, train_steps, seed

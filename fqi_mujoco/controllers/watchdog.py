@@ -25,7 +25,8 @@ import time
 from types import FrameType
 from typing import NamedTuple
 
-from fqi_mujoco.errors import EntryError, ValidationError
+from fqi_mujoco import validation
+from fqi_mujoco.errors import EntryError
 
 __all__ = ["CallTimeout", "WARN_AFTER_S", "begin", "check_timeout", "end", "where"]
 
@@ -46,13 +47,7 @@ def check_timeout(timeout_s: float | None) -> float | None:
   """
   if timeout_s is None:
     return None
-  if (
-    isinstance(timeout_s, bool)
-    or not isinstance(timeout_s, (int, float))
-    or not 0 < timeout_s < float("inf")
-  ):
-    raise ValidationError(f"call_timeout must be seconds > 0, got {timeout_s!r}")
-  return float(timeout_s)
+  return float(validation.number("call_timeout", timeout_s, above=0, finite=True, unit="seconds"))
 
 
 class _Call(NamedTuple):

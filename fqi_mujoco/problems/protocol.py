@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm import closed_loop, state
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.errors import ValidationError
@@ -74,8 +75,7 @@ class Protocol:
     if not self.fixed:
       return [Run(k, seed + k, None) for k in range(count)]
     starts = self.tuning_starts if tuning else self.starts
-    if not 1 <= count <= len(starts):
-      raise ValidationError(f"starts must be an integer from 1 to {len(starts)}, got {count!r}")
+    count = validation.integer("starts", count, low=1, high=len(starts))
     return [Run(k, seed + k, starts[k]) for k in range(count)]
 
   def score(self, trajectory: closed_loop.Trajectory) -> float:

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems.goals import wrap_angle
 
@@ -58,21 +59,14 @@ class Success:
   def __post_init__(self) -> None:
     if self.kind not in _KINDS:
       raise ValidationError(f"success kind must be one of {tuple(_KINDS)}, got {self.kind!r}")
-    if isinstance(self.final_s, bool) or not (
-      isinstance(self.final_s, (int, float)) and 0 <= self.final_s < float("inf")
-    ):
-      raise ValidationError(f"success final_s must be seconds >= 0, got {self.final_s!r}")
+    validation.number("success final_s", self.final_s, low=0, finite=True, unit="seconds")
     if (self.kind == "reward") != (self.reward is not None):
       raise ValidationError(
         f"success reward must be given for the kind 'reward', and only for it; got kind "
         f"{self.kind!r} with reward {self.reward!r}"
       )
-    if self.reward is not None and (
-      isinstance(self.reward, bool)
-      or not isinstance(self.reward, (int, float))
-      or not np.isfinite(self.reward)
-    ):
-      raise ValidationError(f"success reward must be a finite number, got {self.reward!r}")
+    if self.reward is not None:
+      validation.number("success reward", self.reward, finite=True)
     if (self.kind == "condition") != (self.condition is not None):
       raise ValidationError(
         f"success condition must be given for the kind 'condition', and only for it; got "

@@ -30,6 +30,7 @@ from typing import Any
 from dm_control.rl import control
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm import builder, model_rewards, representable, sweeps
 from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.algorithm.q_iteration import (
@@ -170,15 +171,12 @@ def solve(
   """
   import ray  # noqa: PLC0415  # The optional extra.
 
-  if isinstance(blocks, bool) or not isinstance(blocks, int) or blocks < 1:
-    raise ValidationError(f"blocks must be a positive integer, got {blocks!r}")
-  gamma, eps = float(gamma), float(eps)
-  if not 0.0 <= gamma < 1.0:
+  blocks = validation.integer("blocks", blocks, low=1)
+  gamma = float(validation.number("gamma", gamma, low=0))
+  if not gamma < 1.0:  # An open bound: the contraction needs gamma < 1.
     raise ValidationError(f"gamma must satisfy 0 <= gamma < 1, got {gamma}")
-  if not (np.isfinite(eps) and eps > 0):
-    raise ValidationError(f"eps must be a positive finite number, got {eps}")
-  if isinstance(max_iterations, bool) or not isinstance(max_iterations, int) or max_iterations < 1:
-    raise ValidationError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
+  eps = float(validation.number("eps", eps, above=0, finite=True))
+  max_iterations = validation.integer("max_iterations", max_iterations, low=1)
   if not ray.is_initialized():
     raise ValidationError("ray is not initialised: call ray.init() (or give a cluster's address)")
   env = make_env()

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm.policy import PolicyKind
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import environments
@@ -94,10 +95,8 @@ def check_protocol(*, episodes: int, seed: int) -> None:
   Raises:
     ValidationError: episodes < 1, seed < 0, or a last seed past MAX_SEED.
   """
-  if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
-    raise ValidationError(f"episodes must be a positive integer, got {episodes!r}")
-  if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-    raise ValidationError(f"seed must be a non-negative integer, got {seed!r}")
+  episodes = validation.integer("episodes", episodes, low=1)
+  seed = validation.integer("seed", seed, low=0)
   if seed + episodes - 1 > MAX_SEED:
     raise ValidationError(
       f"seed + `episodes` - 1 must be at most {MAX_SEED} (episode k is seeded with "

@@ -17,6 +17,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm.planners import control_spline, planning
 from fqi_mujoco.algorithm.planners.planning import Cost
 from fqi_mujoco.algorithm.planners.rollouts import Rollouts
@@ -80,16 +81,16 @@ class CrossEntropyPlanner:
     samples, noise, min_noise = settings.samples, settings.noise, settings.min_noise
     elite_fraction, knots, spline = settings.elite_fraction, settings.knots, settings.spline
     iterations, seed = settings.iterations, settings.seed
-    planning.check_positive(
-      samples=samples, horizon=horizon, n_substeps=n_substeps, iterations=iterations
-    )
-    planning.check_fraction("noise", noise)
-    planning.check_fraction("min_noise", min_noise)
-    planning.check_fraction("elite_fraction", elite_fraction, low=1e-9, high=1.0)
+    samples = validation.integer("samples", samples, low=1)
+    horizon = validation.integer("horizon", horizon, low=1)
+    n_substeps = validation.integer("n_substeps", n_substeps, low=1)
+    iterations = validation.integer("iterations", iterations, low=1)
+    validation.number("noise", noise, low=0)
+    validation.number("min_noise", min_noise, low=0)
+    validation.number("elite_fraction", elite_fraction, low=1e-9, high=1.0)
     if samples < 2:
       raise ValidationError(f"samples must be at least 2 (the mean and a variant), got {samples}")
-    if isinstance(knots, bool) or not isinstance(knots, int) or not 2 <= knots <= max(2, horizon):
-      raise ValidationError(f"knots must be an integer from 2 to the horizon, got {knots!r}")
+    knots = validation.integer("knots", knots, low=2, high=max(2, horizon))
     if spline not in control_spline.ORDERS:
       raise ValidationError(f"spline must be one of {list(control_spline.ORDERS)}, got {spline!r}")
     self.cost, self.terminal = cost, terminal

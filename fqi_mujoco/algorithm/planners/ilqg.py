@@ -36,6 +36,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm.planners import control_spline, finite_differences, planning
 from fqi_mujoco.algorithm.planners.planning import Cost
 from fqi_mujoco.algorithm.planners.rollouts import Rollouts
@@ -152,15 +153,14 @@ class ILQG:
   ):
     iterations, replan_every = settings.iterations, settings.replan_every
     step_sizes = settings.step_sizes
-    planning.check_positive(
-      horizon=horizon, n_substeps=n_substeps, iterations=iterations, replan_every=replan_every
-    )
-    if not step_sizes or any(
-      isinstance(s, bool) or not isinstance(s, (int, float)) or not 0 <= s <= 1 for s in step_sizes
-    ):
-      raise ValidationError(
-        f"step_sizes must be numbers from 0 to 1, at least one, got {step_sizes!r}"
-      )
+    horizon = validation.integer("horizon", horizon, low=1)
+    n_substeps = validation.integer("n_substeps", n_substeps, low=1)
+    iterations = validation.integer("iterations", iterations, low=1)
+    replan_every = validation.integer("replan_every", replan_every, low=1)
+    if not step_sizes:
+      raise ValidationError(f"step_sizes must hold at least one number, got {step_sizes!r}")
+    for size in step_sizes:
+      validation.number("step_sizes: each", size, low=0, high=1)
     self.cost = cost
     self.low, self.high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     self.horizon, self.iterations, self.replan_every = horizon, iterations, replan_every

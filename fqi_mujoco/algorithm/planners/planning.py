@@ -14,7 +14,7 @@ import dataclasses
 
 import numpy as np
 
-from fqi_mujoco.errors import ValidationError
+from fqi_mujoco import validation
 
 __all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
@@ -47,8 +47,7 @@ class Plan:
     """(nu,) the control `steps` control steps after the plan's state, at state (D,) x:
     its control there (its last one past the horizon), plus the feedback on x's deviation
     from the state it expects, clipped to the bounds."""
-    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
-      raise ValidationError(f"steps must be an integer >= 0, got {steps!r}")
+    steps = validation.integer("steps", steps, low=0)
     t = min(steps, len(self.controls) - 1)
     u = self.controls[t]
     if self.gains is None or self.states is None:
@@ -85,24 +84,3 @@ def plan_costs(
     end = np.asarray(terminal(after[:, -1]), dtype=float)
     total = total + np.where(np.isfinite(end), end, np.inf)
   return total
-
-
-def check_positive(**values: object) -> None:
-  """Refuses any of the named values that is not a positive integer.
-
-  Raises:
-    ValidationError: naming the first one that is not.
-  """
-  for name, value in values.items():
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-      raise ValidationError(f"{name} must be a positive integer, got {value!r}")
-
-
-def check_fraction(name: str, value: float, *, low: float = 0.0, high: float = np.inf) -> None:
-  """Refuses a value that is not a number in [low, high].
-
-  Raises:
-    ValidationError: naming it.
-  """
-  if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
-    raise ValidationError(f"{name} must be a number from {low:g} to {high:g}, got {value!r}")

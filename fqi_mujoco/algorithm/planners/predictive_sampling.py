@@ -18,6 +18,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm.planners import control_spline, planning
 from fqi_mujoco.algorithm.planners.planning import Cost
 from fqi_mujoco.algorithm.planners.rollouts import Rollouts
@@ -84,11 +85,12 @@ class PredictiveSampler:
       settings.spline,
     )
     keep_nominal, temperature, seed = settings.keep_nominal, settings.temperature, settings.seed
-    planning.check_positive(samples=samples, horizon=horizon, n_substeps=n_substeps)
-    planning.check_fraction("noise", noise)
-    planning.check_fraction("temperature", temperature)
-    if isinstance(knots, bool) or not isinstance(knots, int) or not 2 <= knots <= max(2, horizon):
-      raise ValidationError(f"knots must be an integer from 2 to the horizon, got {knots!r}")
+    samples = validation.integer("samples", samples, low=1)
+    horizon = validation.integer("horizon", horizon, low=1)
+    n_substeps = validation.integer("n_substeps", n_substeps, low=1)
+    validation.number("noise", noise, low=0)
+    validation.number("temperature", temperature, low=0)
+    knots = validation.integer("knots", knots, low=2, high=max(2, horizon))
     if spline not in control_spline.ORDERS:
       raise ValidationError(f"spline must be one of {list(control_spline.ORDERS)}, got {spline!r}")
     if keep_nominal and samples < 2:

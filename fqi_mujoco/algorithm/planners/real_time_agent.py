@@ -29,6 +29,7 @@ from typing import Protocol
 
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm.planners.planning import Plan
 from fqi_mujoco.errors import ValidationError
 
@@ -93,8 +94,7 @@ class RealTimeAgent:
     high: np.ndarray,
     clock: Callable[[], float] = time.perf_counter,
   ):
-    if isinstance(period, bool) or not isinstance(period, (int, float)) or not period > 0:
-      raise ValidationError(f"period must be a positive number of seconds, got {period!r}")
+    validation.number("period", period, above=0, finite=True, unit="seconds")
     low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     if low.shape != high.shape or low.ndim != 1:
       raise ValidationError(f"low and high must be (nu,) arrays, got {low.shape}, {high.shape}")

@@ -7,6 +7,7 @@ problem is found before any run, so that it is not run and the manifest says why
 
 from collections.abc import Sequence
 
+from fqi_mujoco import validation
 from fqi_mujoco.controllers import Entry
 from fqi_mujoco.controllers.planner_entry import InfeasibleBudget, PlannerEntry
 from fqi_mujoco.errors import ValidationError
@@ -24,8 +25,7 @@ def with_budgets(controllers: Sequence[Entry], budgets: Sequence[int]) -> list[E
       that has a budget already.
   """
   for budget in budgets:
-    if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
-      raise ValidationError(f"budgets must be positive integers (physics steps), got {budget!r}")
+    validation.integer("budgets: each", budget, low=1, note="physics steps")
   if len(set(budgets)) < len(budgets):
     raise ValidationError(f"budgets must be listed once each, got {list(budgets)}")
   out = list(controllers)

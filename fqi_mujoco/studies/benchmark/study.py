@@ -22,6 +22,7 @@ from typing import Any
 
 from dm_control.rl import control
 
+from fqi_mujoco import validation
 from fqi_mujoco.controllers import (
   DEFAULT_TRAIN_STEPS,
   Entry,
@@ -188,24 +189,19 @@ def _check(
     if twice:
       raise ValidationError(f"{what} must be listed once each, got {', '.join(twice)} twice")
   check_entries(controllers, problems)
-  if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
-    raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
+  validation.integer("train_steps", train_steps, low=1)
   seeds = list(train_seeds) if isinstance(train_seeds, (list, tuple)) else None
-  if not seeds or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in seeds):
-    raise ValidationError(
-      f"train_seeds must be a non-empty list of non-negative integers, got {train_seeds!r}"
-    )
+  if not seeds:
+    raise ValidationError(f"train_seeds must be a non-empty list of integers, got {train_seeds!r}")
+  for seed in seeds:
+    validation.integer("train_seeds: each", seed, low=0)
   if len(set(seeds)) < len(seeds):
     raise ValidationError(f"train_seeds must be listed once each, got {seeds}")
   evaluation.check_protocol(episodes=episodes, seed=seed)
   fixed = [len(p.protocol.starts) for p in problems if p.protocol.fixed]
   n_starts = min(fixed) if fixed else None
-  if (
-    starts is not None
-    and n_starts is not None
-    and (isinstance(starts, bool) or not isinstance(starts, int) or not 1 <= starts <= n_starts)
-  ):
-    raise ValidationError(f"starts must be an integer from 1 to {n_starts}, got {starts!r}")
+  if starts is not None and n_starts is not None:
+    validation.integer("starts", starts, low=1, high=n_starts)
   if models is not None and not models.is_dir():
     raise ValidationError(f"models must be a folder of trained models, got {str(models)!r}")
 

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm import state
 from fqi_mujoco.algorithm.batch_task import BatchTask
 from fqi_mujoco.errors import ValidationError
@@ -97,9 +98,7 @@ class Delay(Wrapper):
 
   def __init__(self, env: Any, *, physics_steps: int):
     super().__init__(env)
-    if isinstance(physics_steps, bool) or not isinstance(physics_steps, int) or physics_steps < 0:
-      raise ValidationError(f"physics_steps must be an integer >= 0, got {physics_steps!r}")
-    self.physics_steps = physics_steps
+    self.physics_steps = validation.integer("physics_steps", physics_steps, low=0)
     self._history: list[np.ndarray] = []
     physics = env.physics
     task = env.task

@@ -25,6 +25,7 @@ import pathlib
 from typing import Any
 
 from fqi_mujoco import problems as problem_registry
+from fqi_mujoco import validation
 from fqi_mujoco.algorithm import closed_loop
 from fqi_mujoco.controllers import Entry, EntryOptions, as_entry, check_entries, file_name, watchdog
 from fqi_mujoco.controllers.contract import in_context
@@ -193,14 +194,10 @@ def _check(
         f"problems: {problem.name} has no success rule in its registry entry, so it has no "
         f"robustness score"
       )
-  if isinstance(steps, bool) or not isinstance(steps, int) or steps < 3 or steps % 2 == 0:
-    raise ValidationError(
-      f"steps must be an odd integer >= 3 (the nominal value among them), got {steps!r}"
-    )
+  validation.integer("steps", steps, low=3, odd=True, note="the nominal value among them")
   fixed = [len(p.protocol.starts) for p in problems if p.protocol.fixed]
   limit = min(fixed) if fixed else 10**6
-  if isinstance(starts, bool) or not isinstance(starts, int) or not MIN_STARTS <= starts <= limit:
-    raise ValidationError(f"starts must be an integer from {MIN_STARTS} to {limit}, got {starts!r}")
+  validation.integer("starts", starts, low=MIN_STARTS, high=limit)
 
 
 def _trained(entry: Entry, problem: Problem, models: pathlib.Path | None) -> bool:

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from fqi_mujoco import problems
+from fqi_mujoco import problems, validation
 from fqi_mujoco.controllers import Entry, EntryOptions, file_name
 from fqi_mujoco.controllers.interface import DEFAULT_TRAIN_STEPS, Controller
 from fqi_mujoco.controllers.lqr import LQR
@@ -143,8 +143,7 @@ def sweep(
     given = "models" if models is not None else "train_steps"
     raise ValidationError(f"{given} applies only to the entries that train ({', '.join(LEARNED)})")
   train_steps = DEFAULT_TRAIN_STEPS if train_steps is None else train_steps
-  if isinstance(train_steps, bool) or not isinstance(train_steps, int) or train_steps < 1:
-    raise ValidationError(f"train_steps must be a positive integer, got {train_steps!r}")
+  train_steps = validation.integer("train_steps", train_steps, low=1)
   if models is not None:
     _check_writable_folder(models)
   make, grid, names = GRIDS[name]

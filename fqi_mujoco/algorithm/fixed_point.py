@@ -49,7 +49,9 @@ def bellman_residual(model: FuzzyModel, theta: np.ndarray, *, gamma: float) -> f
   _, parallel_sweep = sweeps.kernels(model.n_actions, model.layout, model.partition.ndim)
   theta = np.ascontiguousarray(theta, dtype=np.float64)
   return float(
-    parallel_sweep(theta, np.empty_like(theta), model.rewards, gamma, *model.sweep_arrays())
+    parallel_sweep(
+      theta, np.empty_like(theta), model.rewards, gamma, *model.sweep_arrays(), model.sweep_order()
+    )
   )
 
 

@@ -9,6 +9,7 @@ import warnings
 
 import numpy as np
 
+from fqi_mujoco.algorithm import sweep_order
 from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.algorithm.transitions import Block, concatenate_compressed
 from fqi_mujoco.errors import ValidationError
@@ -89,6 +90,11 @@ class FuzzyModel:
       return self.lower, self.upper, geometry
     assert self.indptr is not None and self.indices is not None and self.degrees is not None
     return self.indptr, self.indices, self.degrees
+
+  def sweep_order(self) -> np.ndarray:
+    """(N,) int64 the order the parallel sweep visits the sets in: tile by tile of the
+    grid (`sweep_order.tiled`), so that each tile's corner rows of theta stay in cache."""
+    return sweep_order.tiled(tuple(self.partition.shape))
 
   @property
   def nbytes(self) -> int:

@@ -154,6 +154,7 @@ def _iterate(
   serial_sweep, parallel_sweep = sweeps.kernels(model.n_actions, model.layout, model.partition.ndim)
   spare = np.empty_like(theta)
   args = (model.rewards, gamma, *model.sweep_arrays())
+  order = model.sweep_order()
   log = []
   status = Status.MAX_ITERATIONS
   start = time.perf_counter()
@@ -161,7 +162,7 @@ def _iterate(
     if algorithm is Algorithm.SERIAL:
       delta = serial_sweep(theta, *args)
     else:
-      delta = parallel_sweep(theta, spare, *args)
+      delta = parallel_sweep(theta, spare, *args, order)
       theta, spare = spare, theta
     log.append(IterationLog(iteration, float(delta), time.perf_counter() - start))
     if callback is not None:

@@ -167,8 +167,10 @@ def kernels(
     entry used at once by the updates after it. rewards: (N, M); (a, b, c): the model's
     memberships, `FuzzyModel.sweep_arrays()` (CSR: indptr, indices, degrees; factored:
     lower, upper, geometry). Returns max |theta_new - theta_old|.
-  parallel_sweep(theta, out, rewards, gamma, a, b, c) -> delta
-    Algorithm 1, one sweep: out = T(theta) from theta alone, rows split across threads.
+  parallel_sweep(theta, out, rewards, gamma, a, b, c, order) -> delta
+    Algorithm 1, one sweep: out = T(theta) from theta alone, rows split across threads
+    and visited in `order`, (N,) int64 a permutation of the rows (`FuzzyModel.sweep_order()`,
+    tile by tile; any permutation gives the same out to the last bit).
 
   Raises:
     ValidationError: n_actions is not a positive integer, an unknown layout, or no folder
@@ -259,7 +261,8 @@ def _load_machine_code(module: Any, n_actions: int, layout: str, n_dims: int) ->
       np.ones(n_actions),
     )
   module.serial_sweep(theta, rewards, 0.5, *arrays)
-  module.parallel_sweep(theta, np.empty_like(theta), rewards, 0.5, *arrays)
+  order = np.zeros(1, dtype=np.int64)
+  module.parallel_sweep(theta, np.empty_like(theta), rewards, 0.5, *arrays, order)
   module.block_sweep(theta, np.empty_like(theta), rewards, 0.5, *arrays, 0)
 
 

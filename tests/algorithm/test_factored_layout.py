@@ -60,8 +60,8 @@ def test_factored_sweeps_equal_the_csr_sweeps_and_the_reference_exactly():
     np.testing.assert_array_equal(b, slow)
     assert delta_f == delta == delta_slow
     out, out_f = np.empty_like(theta), np.empty_like(theta)
-    parallel(theta, out, csr.rewards, _GAMMA, *csr.sweep_arrays())
-    parallel_f(theta, out_f, csr.rewards, _GAMMA, *compact.sweep_arrays())
+    parallel(theta, out, csr.rewards, _GAMMA, *csr.sweep_arrays(), csr.sweep_order())
+    parallel_f(theta, out_f, csr.rewards, _GAMMA, *compact.sweep_arrays(), compact.sweep_order())
     np.testing.assert_array_equal(out_f, out)
     theta = out
 

@@ -65,8 +65,8 @@ def test_composite_mapping_is_a_gamma_contraction():
   for _ in range(20):
     a, b = rng.normal(0, 20, (2, model.n_sets, model.n_actions))
     ta, tb = np.empty_like(a), np.empty_like(b)
-    parallel_sweep(a, ta, *args)
-    parallel_sweep(b, tb, *args)
+    parallel_sweep(a, ta, *args, model.sweep_order())
+    parallel_sweep(b, tb, *args, model.sweep_order())
     assert np.abs(ta - tb).max() <= _GAMMA * np.abs(a - b).max() * (1 + 1e-12)
 
 
@@ -83,7 +83,7 @@ def test_compiled_sweeps_equal_the_reference_exactly():
     np.testing.assert_array_equal(fast, slow)
     assert fast_delta == slow_delta
     out = np.empty_like(theta)
-    parallel(theta, out, *args)
+    parallel(theta, out, *args, model.sweep_order())
     np.testing.assert_array_equal(out, reference.parallel_sweep(model, theta, _GAMMA))
     theta = out
 

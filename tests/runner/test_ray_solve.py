@@ -39,7 +39,7 @@ def test_block_sweeps_side_by_side_are_the_parallel_sweep_bit_for_bit():
   theta = np.random.default_rng(0).normal(size=(model.n_sets, m))
   _, parallel = sweeps.kernels(m)
   full = np.empty_like(theta)
-  delta = parallel(theta, full, model.rewards, 0.98, *model.sweep_arrays())
+  delta = parallel(theta, full, model.rewards, 0.98, *model.sweep_arrays(), model.sweep_order())
   block = sweeps.block_kernel(m)
   pieces, deltas = [], []
   for first, stop in [(0, 1000), (1000, 5001), (5001, model.n_sets)]:

@@ -29,7 +29,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import paper_setup
 from fqi_mujoco.storage import provenance
 from fqi_mujoco.studies.speed import planners as planner_speed
-from fqi_mujoco.studies.speed.timing import median_seconds
+from fqi_mujoco.studies.speed.timing import alternate_medians, median_seconds
 
 __all__ = ["run"]
 
@@ -142,13 +142,14 @@ def _sweep_section(model: fuzzy_model.FuzzyModel, repeats: int, log: Log) -> dic
   scipy_out = (r + gamma * (f @ theta).max(axis=1)).reshape(n, m)
   compiled_out = np.empty_like(theta)
   args = (model.rewards, gamma, model.indptr, model.indices, model.degrees)
-  parallel(theta, compiled_out, *args)
+  order = model.sweep_order()
+  parallel(theta, compiled_out, *args, order)
   if not np.allclose(scipy_out, compiled_out, rtol=0, atol=1e-12):
     raise RuntimeError("the scipy baseline does not compute the parallel sweep")
   work = theta.copy()
   scipy_s = median_seconds(lambda: (r + gamma * (f @ theta).max(axis=1)).reshape(n, m), repeats)
   serial_s = median_seconds(lambda: serial(work, *args), repeats)
-  parallel_s = median_seconds(lambda: parallel(theta, compiled_out, *args), repeats)
+  parallel_s = median_seconds(lambda: parallel(theta, compiled_out, *args, order), repeats)
   return {
     "scipy_ms": scipy_s * 1e3,
     "serial_ms": serial_s * 1e3,
@@ -194,7 +195,12 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   theta = np.zeros((model.n_sets, model.n_actions))
   args = (model.rewards, paper_setup.GAMMA, model.indptr, model.indices, model.degrees)
   out = np.empty_like(theta)
-  parallel_s = median_seconds(lambda: parallel(theta, out, *args), 3)
+  # The parallel sweep visits the sets tile by tile (`sweep_order`); the partition's own
+  # order is timed beside it, alternately, for the same out to the last bit.
+  tiled, in_order = model.sweep_order(), np.arange(model.n_sets, dtype=np.int64)
+  parallel_s, plain_s = alternate_medians(
+    lambda: parallel(theta, out, *args, tiled), lambda: parallel(theta, out, *args, in_order), 3
+  )
   result = q_iteration.serial_q_iteration(model, gamma=paper_setup.GAMMA, eps=eps)
   # The same transitions in the factored layout, its sweeps timed beside the CSR ones (a
   # median of 3 sweeps from zero each, one after the other, in this process).
@@ -203,7 +209,11 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   serial_f, parallel_f = sweeps.kernels(len(acts), "factored", partition.ndim)
   args_f = (model.rewards, paper_setup.GAMMA, *compact.sweep_arrays())
   factored_serial = median_seconds(lambda: serial_f(np.zeros_like(theta), *args_f), 3)
-  factored_parallel = median_seconds(lambda: parallel_f(theta, out, *args_f), 3)
+  factored_parallel, factored_plain = alternate_medians(
+    lambda: parallel_f(theta, out, *args_f, tiled),
+    lambda: parallel_f(theta, out, *args_f, in_order),
+    3,
+  )
   bandwidth = _copy_bandwidth()
   # What a factored sweep must move at least: its model streamed once, theta written once;
   # and, if every corner's row of theta came from memory, 2**D rows of M floats a backup.
@@ -217,6 +227,7 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
     "us_per_transition": build / model.n_transitions * 1e6,
     "serial_sweep_ms": result.solve_seconds / result.iterations * 1e3,
     "parallel_sweep_ms": parallel_s * 1e3,
+    "parallel_sweep_in_order_ms": plain_s * 1e3,
     "iterations_to_eps": result.iterations,
     "converged": result.converged,
     "solve_s": result.solve_seconds,
@@ -226,8 +237,10 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
     "csr_serial_sweep_ms": csr_serial * 1e3,
     "factored_serial_sweep_ms": factored_serial * 1e3,
     "factored_parallel_sweep_ms": factored_parallel * 1e3,
+    "factored_parallel_sweep_in_order_ms": factored_plain * 1e3,
     "parallel_backups_per_s": model.n_transitions / parallel_s,
     "factored_parallel_backups_per_s": model.n_transitions / factored_parallel,
+    "factored_in_order_backups_per_s": model.n_transitions / factored_plain,
     "copy_gb_s": bandwidth / 1e9,
     "stream_floor_ms": streamed / bandwidth * 1e3,
     "corner_rows_floor_ms": corner_rows / bandwidth * 1e3,

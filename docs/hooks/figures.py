@@ -7,8 +7,9 @@ chart is drawn reaches the pages without rerunning the hours of runs behind it.
 Each figure is the one its study writes into its run's folder (the same function on the
 same rows): `assets/benchmark/` from `results/data/benchmark/benchmark.json`,
 `assets/planners/` from `results/data/planners/benchmark.json`, `assets/robustness/`
-from `results/data/robustness/robustness.json` (and `assets/robustness-planners/` from
-the planners' grid beside it); `assets/gallery/` filmed from the
+from `results/data/robustness/robustness.json` (and `assets/robustness-planners/` and
+`assets/robustness-planners-cartpole/` from the planners' grids beside it);
+`assets/gallery/` filmed from the
 trajectories the gallery's benchmark runs kept (`results/data/gallery/*/trajectories/`).
 """
 
@@ -32,7 +33,7 @@ def draw() -> list[pathlib.Path]:
     rows = json.loads((_DATA / run / "benchmark.json").read_text())["rows"]
     out.append(charts.benchmark_returns_figure(rows, _ASSETS / run / "returns.png"))
     out.append(charts.compute_figure(rows, _ASSETS / run / "compute.png"))
-  for run in ("robustness", "robustness-planners"):
+  for run in ("robustness", "robustness-planners", "robustness-planners-cartpole"):
     payload = json.loads((_DATA / run / "robustness.json").read_text())
     for problem in dict.fromkeys(r["problem"] for r in payload["runs"]):
       mine = [r for r in payload["runs"] if r["problem"] == problem]

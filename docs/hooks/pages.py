@@ -131,8 +131,8 @@ def _two_commands() -> str:
 
 # The committed runs whose rows name each task's best entries (benchmark.json files).
 _BEST_FROM = (
-  "planners", "planner-terminal", "planner-terminal-wide", "benchmark", "fqi-scale/acrobot",
-  "fqi-scale/cartpole",
+  "planners", "planner-terminal", "planner-terminal-wide", "planner-terminal-pendulum",
+  "planner-terminal-cartpole", "benchmark", "fqi-scale/acrobot", "fqi-scale/cartpole",
 )  # fmt: skip
 
 
@@ -204,6 +204,7 @@ def _task(problem_name: str) -> str:
 
 _PAGE_OF_RUN = {
   "planners": "planners", "planner-terminal": "planners", "planner-terminal-wide": "planners",
+  "planner-terminal-pendulum": "planners", "planner-terminal-cartpole": "planners",
   "benchmark": "benchmark",
 }  # fmt: skip
 

@@ -92,9 +92,9 @@ class FuzzyModel:
     return self.indptr, self.indices, self.degrees
 
   def sweep_order(self) -> np.ndarray:
-    """(N,) int64 the order the parallel sweep visits the sets in: tile by tile of the
-    grid (`sweep_order.tiled`), so that each tile's corner rows of theta stay in cache."""
-    return sweep_order.tiled(tuple(self.partition.shape))
+    """(N,) int64 the order the parallel sweep visits the sets in: the partition's own,
+    which the benchmark measured faster than tile by tile (`sweep_order` says where)."""
+    return sweep_order.partition_order(self.n_sets)
 
   @property
   def nbytes(self) -> int:

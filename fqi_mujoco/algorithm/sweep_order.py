@@ -1,16 +1,23 @@
-"""The order in which Algorithm 1's sweep visits the cores: tile by tile of the grid.
+"""The order in which Algorithm 1's sweep visits the cores: the partition's own, or tile
+by tile of the grid.
 
 A backup of core i reads the rows of theta at the corners of f(x_i, u_j), which lie near
 core i in the grid. In the partition's own order (the first dimension fastest) two cores
 that are neighbours in the last dimension are a whole slab of the grid apart, so by the
-time the sweep comes back to a row it has left every cache: at about 3 M sets every
-corner row comes from memory. Visiting the cores tile by tile (`TILE` cores a side) keeps
-each tile's corner rows, about (TILE + 2)**D of them, in cache while the tile is swept.
+time the sweep comes back to a row it may have left every cache. Visiting the cores tile
+by tile (`TILE` cores a side) keeps each tile's corner rows, about (TILE + 2)**D of them,
+in cache while the tile is swept; but it reads the model's own arrays out of order, which
+the memory's prefetching no longer follows.
 
 The parallel sweep computes every row from the last iteration's theta alone, so the order
-it visits them in changes no bit of the result (tested, and the benchmark times both
-orders side by side). The serial sweep (Algorithm 2) keeps the partition's order: there
-each update reads the ones before it, so its order is part of the algorithm.
+it visits them in changes no bit of the result (tested). `fqi-mujoco bench` times both
+orders side by side at each growth point. In its run of 2026-12-22 on the arm's grids the
+tiled order was the slower one from 7,056 to 944,784 sets on both layouts (the partition's
+order took 0.65 to 0.88 of its time), and at 2,965,284 sets it was faster on the CSR
+layout only (2.03 times) and slower on the factored one (0.91): so the sweep keeps the
+partition's order (`FuzzyModel.sweep_order`), and the tiled one stays measured beside it.
+The serial sweep (Algorithm 2) always keeps the partition's order: there each update reads
+the ones before it, so its order is part of the algorithm.
 """
 
 import functools
@@ -19,9 +26,21 @@ import numpy as np
 
 from fqi_mujoco import validation
 
-__all__ = ["TILE", "tiled"]
+__all__ = ["TILE", "partition_order", "tiled"]
 
 TILE = 4  # 4**4 = 256 cores a tile at D = 4: about 95 KB of theta rows, inside L2.
+
+
+@functools.lru_cache(maxsize=8)
+def partition_order(n_sets: int) -> np.ndarray:
+  """(n_sets,) int64 0, 1, ..., n_sets - 1, read-only: the partition's own order.
+
+  Raises:
+    ValidationError: n_sets is not a positive integer.
+  """
+  order = np.arange(validation.integer("n_sets", n_sets, low=1), dtype=np.int64)
+  order.flags.writeable = False
+  return order
 
 
 @functools.lru_cache(maxsize=8)

@@ -39,6 +39,8 @@ def test_tiled_order_is_the_loops_twin(shape, tile):
 
 def test_a_tile_of_one_is_the_partitions_own_order():
   np.testing.assert_array_equal(sweep_order.tiled((3, 4, 5), tile=1), np.arange(60))
+  np.testing.assert_array_equal(sweep_order.partition_order(60), np.arange(60))
+  assert not sweep_order.partition_order(60).flags.writeable
 
 
 @pytest.mark.parametrize(("shape", "tile", "needle"), [((3, 0), 2, "shape"), ((3, 4), 0, "tile")])
@@ -56,10 +58,11 @@ def test_any_order_gives_the_same_sweep_to_the_last_bit(layout):
   args = (model.rewards, _GAMMA, *model.sweep_arrays())
   expected = reference.parallel_sweep(model, theta, _GAMMA)
   orders = [
-    model.sweep_order(),
-    np.arange(model.n_sets, dtype=np.int64),
+    model.sweep_order(),  # The solver's: the partition's own.
+    sweep_order.tiled(tuple(model.partition.shape)),
     rng.permutation(model.n_sets).astype(np.int64),
   ]
+  np.testing.assert_array_equal(orders[0], np.arange(model.n_sets))
   assert not np.array_equal(orders[0], orders[1])  # The tiled order is another order.
   deltas = []
   for order in orders:

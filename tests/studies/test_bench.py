@@ -72,9 +72,9 @@ def test_quick_bench_reports_every_key(tmp_path):
     assert g["factored_parallel_sweep_ms"] > 0
     assert f"| {g['sets']:,} | {g['csr_bytes_per_transition']:.1f} | 56.0 |" in result.stdout
     # The parallel sweep's two orders side by side, with their ratio as printed.
-    assert g["parallel_sweep_in_order_ms"] > 0 and g["factored_parallel_sweep_in_order_ms"] > 0
-    ratio = g["factored_parallel_sweep_in_order_ms"] / g["factored_parallel_sweep_ms"]
-    assert f" | {g['factored_parallel_sweep_in_order_ms']:.2f} | {ratio:.2f} | " in result.stdout
+    assert g["parallel_sweep_tiled_ms"] > 0 and g["factored_parallel_sweep_tiled_ms"] > 0
+    ratio = g["factored_parallel_sweep_tiled_ms"] / g["factored_parallel_sweep_ms"]
+    assert f" | {g['factored_parallel_sweep_tiled_ms']:.2f} | {ratio:.2f} | " in result.stdout
 
 
 def test_bad_sizes_are_a_one_line_error():

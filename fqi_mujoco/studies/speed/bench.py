@@ -23,7 +23,15 @@ import scipy.sparse
 
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import actions as actions_lib
-from fqi_mujoco.algorithm import builder, durations, fuzzy_model, q_iteration, state, sweeps
+from fqi_mujoco.algorithm import (
+  builder,
+  durations,
+  fuzzy_model,
+  q_iteration,
+  state,
+  sweep_order,
+  sweeps,
+)
 from fqi_mujoco.algorithm.partition import ProductPartition
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import paper_setup
@@ -195,11 +203,12 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   theta = np.zeros((model.n_sets, model.n_actions))
   args = (model.rewards, paper_setup.GAMMA, model.indptr, model.indices, model.degrees)
   out = np.empty_like(theta)
-  # The parallel sweep visits the sets tile by tile (`sweep_order`); the partition's own
-  # order is timed beside it, alternately, for the same out to the last bit.
-  tiled, in_order = model.sweep_order(), np.arange(model.n_sets, dtype=np.int64)
-  parallel_s, plain_s = alternate_medians(
-    lambda: parallel(theta, out, *args, tiled), lambda: parallel(theta, out, *args, in_order), 3
+  # The parallel sweep in the partition's own order (the solver's), and tile by tile
+  # (`sweep_order.tiled`) beside it, alternately: the same out to the last bit.
+  tiled = sweep_order.tiled(tuple(partition.shape))
+  in_order = model.sweep_order()
+  parallel_s, tiled_s = alternate_medians(
+    lambda: parallel(theta, out, *args, in_order), lambda: parallel(theta, out, *args, tiled), 3
   )
   result = q_iteration.serial_q_iteration(model, gamma=paper_setup.GAMMA, eps=eps)
   # The same transitions in the factored layout, its sweeps timed beside the CSR ones (a
@@ -209,9 +218,9 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   serial_f, parallel_f = sweeps.kernels(len(acts), "factored", partition.ndim)
   args_f = (model.rewards, paper_setup.GAMMA, *compact.sweep_arrays())
   factored_serial = median_seconds(lambda: serial_f(np.zeros_like(theta), *args_f), 3)
-  factored_parallel, factored_plain = alternate_medians(
-    lambda: parallel_f(theta, out, *args_f, tiled),
+  factored_parallel, factored_tiled = alternate_medians(
     lambda: parallel_f(theta, out, *args_f, in_order),
+    lambda: parallel_f(theta, out, *args_f, tiled),
     3,
   )
   bandwidth = _copy_bandwidth()
@@ -227,7 +236,7 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
     "us_per_transition": build / model.n_transitions * 1e6,
     "serial_sweep_ms": result.solve_seconds / result.iterations * 1e3,
     "parallel_sweep_ms": parallel_s * 1e3,
-    "parallel_sweep_in_order_ms": plain_s * 1e3,
+    "parallel_sweep_tiled_ms": tiled_s * 1e3,
     "iterations_to_eps": result.iterations,
     "converged": result.converged,
     "solve_s": result.solve_seconds,
@@ -237,10 +246,10 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
     "csr_serial_sweep_ms": csr_serial * 1e3,
     "factored_serial_sweep_ms": factored_serial * 1e3,
     "factored_parallel_sweep_ms": factored_parallel * 1e3,
-    "factored_parallel_sweep_in_order_ms": factored_plain * 1e3,
+    "factored_parallel_sweep_tiled_ms": factored_tiled * 1e3,
     "parallel_backups_per_s": model.n_transitions / parallel_s,
     "factored_parallel_backups_per_s": model.n_transitions / factored_parallel,
-    "factored_in_order_backups_per_s": model.n_transitions / factored_plain,
+    "factored_tiled_backups_per_s": model.n_transitions / factored_tiled,
     "copy_gb_s": bandwidth / 1e9,
     "stream_floor_ms": streamed / bandwidth * 1e3,
     "corner_rows_floor_ms": corner_rows / bandwidth * 1e3,

@@ -88,24 +88,24 @@ def format_table(report: dict[str, Any]) -> str:
       ],
     ).rstrip(),
   ]
-  ordered = [g for g in report["growth"] if "factored_parallel_sweep_in_order_ms" in g]
+  ordered = [g for g in report["growth"] if "factored_parallel_sweep_tiled_ms" in g]
   if ordered:  # Reports from before the tiled order have no such column.
     lines += [
-      "the parallel sweep's order: tile by tile against the partition's own (alternately,"
-      " median of 3; the same theta to the last bit)",
+      "the parallel sweep's order: the partition's own (the solver's) against tile by tile"
+      " (alternately, median of 3; the same theta to the last bit)",
       markdown.table(
-        "sets | csr tiled ms | in order ms | in order / tiled | factored tiled ms"
-        " | in order ms | in order / tiled | factored tiled M backups/s",
+        "sets | csr in order ms | tiled ms | tiled / in order | factored in order ms"
+        " | tiled ms | tiled / in order | factored tiled M backups/s",
         [
           (
             f"{g['sets']:,}",
             f"{g['parallel_sweep_ms']:.2f}",
-            f"{g['parallel_sweep_in_order_ms']:.2f}",
-            f"{g['parallel_sweep_in_order_ms'] / g['parallel_sweep_ms']:.2f}",
+            f"{g['parallel_sweep_tiled_ms']:.2f}",
+            f"{g['parallel_sweep_tiled_ms'] / g['parallel_sweep_ms']:.2f}",
             f"{g['factored_parallel_sweep_ms']:.2f}",
-            f"{g['factored_parallel_sweep_in_order_ms']:.2f}",
-            f"{g['factored_parallel_sweep_in_order_ms'] / g['factored_parallel_sweep_ms']:.2f}",
-            f"{g['factored_parallel_backups_per_s'] / 1e6:.1f}",
+            f"{g['factored_parallel_sweep_tiled_ms']:.2f}",
+            f"{g['factored_parallel_sweep_tiled_ms'] / g['factored_parallel_sweep_ms']:.2f}",
+            f"{g['factored_tiled_backups_per_s'] / 1e6:.1f}",
           )
           for g in ordered
         ],

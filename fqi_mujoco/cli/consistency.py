@@ -5,6 +5,7 @@ import pathlib
 from typing import Any
 
 from fqi_mujoco.cli import options
+from fqi_mujoco.cli.parser import Parser
 from fqi_mujoco.cli.reporter import Reporter
 from fqi_mujoco.cli.subcommands import HELP
 from fqi_mujoco.errors import ValidationError
@@ -15,9 +16,7 @@ MANIFEST = "study.json"
 def add(sub: Any) -> None:
   """The `study` subcommand's options."""
   p = sub.add_parser("study", help=HELP["study"])
-  studies = p.add_subparsers(
-    dest="study", required=True, metavar="STUDY", parser_class=options.Parser
-  )
+  studies = p.add_subparsers(dest="study", required=True, metavar="STUDY", parser_class=Parser)
   p = studies.add_parser("consistency", help="denser cores: does the controller approach the best?")
   p.add_argument("--out", type=str, required=True, help="directory for the study's files")
   p.add_argument(

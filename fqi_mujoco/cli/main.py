@@ -35,16 +35,14 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
   that one alone, the others only named with their help line (`subcommands.HELP`), so
   that a command imports only what it runs (a subcommand's options take their defaults
   and choices from its study)."""
-  from fqi_mujoco.cli import options  # noqa: PLC0415  # After the start-up step.
+  from fqi_mujoco.cli.parser import Parser  # noqa: PLC0415  # After the start-up step.
 
-  parser = options.Parser(
+  parser = Parser(
     prog="fqi-mujoco",
     description="Fuzzy Q-iteration (Busoniu et al., 2007) on MuJoCo.",
   )
   parser.add_argument("--version", action="version", version=f"fqi-mujoco {project_version()}")
-  sub = parser.add_subparsers(
-    dest="command", required=True, metavar="COMMAND", parser_class=options.Parser
-  )
+  sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=Parser)
   for name in SUBCOMMANDS:
     if command is None or name == command:
       subcommand(name).add(sub)

@@ -6,7 +6,7 @@ from collections.abc import Callable
 import math
 import pathlib
 import tempfile
-from typing import Any, NoReturn
+from typing import Any
 
 from fqi_mujoco import problems
 from fqi_mujoco.cli.reporter import Reporter
@@ -104,17 +104,6 @@ def output_file(path: pathlib.Path, option: str) -> None:
       pass
   except OSError as e:
     raise ValidationError(f"{option} {str(path)!r} cannot be written: {e.strerror or e}") from None
-
-
-class Parser(argparse.ArgumentParser):
-  """No abbreviated options; usage errors in one line (`--help` shows the usage)."""
-
-  def __init__(self, *args: Any, **kwargs: Any) -> None:
-    kwargs["allow_abbrev"] = False  # Subcommands' parsers too, not only the top one.
-    super().__init__(*args, **kwargs)
-
-  def error(self, message: str) -> NoReturn:
-    self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def solver_options(p: argparse.ArgumentParser, d: Any) -> None:

@@ -23,16 +23,9 @@ import scipy.sparse
 
 from fqi_mujoco import tasks
 from fqi_mujoco.algorithm import actions as actions_lib
-from fqi_mujoco.algorithm import (
-  builder,
-  durations,
-  fuzzy_model,
-  q_iteration,
-  state,
-  sweep_order,
-  sweeps,
-)
+from fqi_mujoco.algorithm import builder, durations, fuzzy_model, q_iteration, state, sweeps
 from fqi_mujoco.algorithm.partition import ProductPartition
+from fqi_mujoco.algorithm.sweep_order import tiled as tiled_order
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import paper_setup
 from fqi_mujoco.storage import provenance
@@ -205,7 +198,7 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   out = np.empty_like(theta)
   # The parallel sweep in the partition's own order (the solver's), and tile by tile
   # (`sweep_order.tiled`) beside it, alternately: the same out to the last bit.
-  tiled = sweep_order.tiled(tuple(partition.shape))
+  tiled = tiled_order(tuple(partition.shape))
   in_order = model.sweep_order()
   parallel_s, tiled_s = alternate_medians(
     lambda: parallel(theta, out, *args, in_order), lambda: parallel(theta, out, *args, tiled), 3

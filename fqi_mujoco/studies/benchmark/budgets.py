@@ -25,7 +25,7 @@ def with_budgets(controllers: Sequence[Entry], budgets: Sequence[int]) -> list[E
       that has a budget already.
   """
   for budget in budgets:
-    validation.integer("budgets: each", budget, low=1, note="physics steps")
+    validation.integer("budgets", budget, low=1, note="physics steps, each budget")
   if len(set(budgets)) < len(budgets):
     raise ValidationError(f"budgets must be listed once each, got {list(budgets)}")
   out = list(controllers)

@@ -194,7 +194,7 @@ def _check(
   if not seeds:
     raise ValidationError(f"train_seeds must be a non-empty list of integers, got {train_seeds!r}")
   for seed in seeds:
-    validation.integer("train_seeds: each", seed, low=0)
+    validation.integer("train_seeds", seed, low=0, note="each seed")
   if len(set(seeds)) < len(seeds):
     raise ValidationError(f"train_seeds must be listed once each, got {seeds}")
   evaluation.check_protocol(episodes=episodes, seed=seed)

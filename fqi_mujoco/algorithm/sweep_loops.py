@@ -56,8 +56,9 @@ def serial_sweep(theta, rewards, gamma, indptr, indices, degrees):
 
 
 def parallel_sweep(theta, out, rewards, gamma, indptr, indices, degrees, order):
-  """Every row from theta alone, visited in `order` (`sweep_order.tiled`): each thread
-  takes a contiguous run of it, and no row's value depends on when it is visited."""
+  """Every row from theta alone, visited in `order` (`FuzzyModel.sweep_order()`, or
+  `sweep_order.tiled`): each thread takes a contiguous run of it, and no row's value
+  depends on when it is visited."""
   n_sets = theta.shape[0]
   row_delta = np.empty(n_sets)
   for t in prange(n_sets):

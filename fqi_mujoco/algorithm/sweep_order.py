@@ -11,11 +11,12 @@ the memory's prefetching no longer follows.
 
 The parallel sweep computes every row from the last iteration's theta alone, so the order
 it visits them in changes no bit of the result (tested). `fqi-mujoco bench` times both
-orders side by side at each growth point. In its run of 2026-12-22 on the arm's grids the
-tiled order was the slower one from 7,056 to 944,784 sets on both layouts (the partition's
-order took 0.65 to 0.88 of its time), and at 2,965,284 sets it was faster on the CSR
-layout only (2.03 times) and slower on the factored one (0.91): so the sweep keeps the
-partition's order (`FuzzyModel.sweep_order`), and the tiled one stays measured beside it.
+orders side by side at each growth point. Two runs of 2026-12-22 on the arm's grids
+disagreed: in the quieter one the tiled order took 0.86 (CSR) and 0.88 (factored) of the
+partition order's time at 2,965,284 sets and 1.00 to 1.14 of it up to 176,400 sets; in
+the other it was slower up to 944,784 sets, and at 2,965,284 sets faster on CSR only. So
+the sweep keeps the partition's order (`FuzzyModel.sweep_order`), and the tiled one stays
+measured beside it (the Performance page has both runs).
 The serial sweep (Algorithm 2) always keeps the partition's order: there each update reads
 the ones before it, so its order is part of the algorithm.
 """
@@ -60,7 +61,7 @@ def tiled(shape: tuple[int, ...], *, tile: int = TILE) -> np.ndarray:
   Raises:
     ValidationError: a size or the tile that is not a positive integer.
   """
-  sizes = tuple(validation.integer("shape: each", s, low=1) for s in shape)
+  sizes = tuple(validation.integer("shape", s, low=1, note="each size") for s in shape)
   tile = validation.integer("tile", tile, low=1)
   index = np.arange(int(np.prod(sizes)), dtype=np.int64)
   coords = np.unravel_index(index, sizes, order="F")

@@ -170,7 +170,7 @@ def kernels(
   parallel_sweep(theta, out, rewards, gamma, a, b, c, order) -> delta
     Algorithm 1, one sweep: out = T(theta) from theta alone, rows split across threads
     and visited in `order`, (N,) int64 a permutation of the rows (`FuzzyModel.sweep_order()`,
-    tile by tile; any permutation gives the same out to the last bit).
+    the partition's own; any permutation gives the same out to the last bit).
 
   Raises:
     ValidationError: n_actions is not a positive integer, an unknown layout, or no folder

@@ -3,9 +3,10 @@
 from collections.abc import Callable
 import dataclasses
 import pathlib
+import sys
 import threading
 import time
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from fqi_mujoco.studies import convergence
 from fqi_mujoco.tasks.two_link_arm import GoalFaces
 
 __all__ = ["Settings", "run"]
+
+_T = TypeVar("_T")
+_SWITCH_INTERVAL_S = 2e-4
 
 SWEEP_ORDER = (
   "sets in the partition's order (first state dimension a1 fastest, as the "
@@ -104,26 +108,34 @@ def run(
     model = builder.build_model(env, partition, acts, progress=lambda d, n: progress("model", d, n))
     build_seconds = time.perf_counter() - start
     log(f"model: {model.n_sets} sets x {model.n_actions} actions in {build_seconds:.2f} s")
-    solved = _solve_both(model, settings, log=log, progress=progress)
+
+    def closed_loop_and_figure3(star: fixed_point.FixedPoint) -> closed_loop.Trajectory:
+      trajectory = closed_loop.closed_loop(
+        env,
+        InterpolatedPolicy(partition, star.theta, acts),
+        np.array(settings.x0, dtype=float),
+        seconds=settings.seconds,
+        gamma=settings.gamma,
+      )
+      goal = trajectory.time_to_goal_s
+      log(
+        "closed loop from x0: "
+        + (
+          "not in the goal for good" if goal is None else f"in the goal for good from {goal:.2f} s"
+        )
+      )
+      _write_figure3(results, settings, model, trajectory)
+      return trajectory
+
+    solved, trajectory = _solve_both(
+      model, settings, log=log, progress=progress, meanwhile=closed_loop_and_figure3
+    )
     for name, r in solved.by_name.items():
       if not r.converged:
         warn(
           f"warning: {name} fuzzy Q-iteration did not converge within max_iterations "
           f"{settings.max_iterations} (last step {r.deltas[-1]:.3g} > eps {settings.eps:g})"
         )
-    policy = InterpolatedPolicy(partition, solved.star.theta, acts)
-    trajectory = closed_loop.closed_loop(
-      env,
-      policy,
-      np.array(settings.x0, dtype=float),
-      seconds=settings.seconds,
-      gamma=settings.gamma,
-    )
-    goal = trajectory.time_to_goal_s
-    log(
-      "closed loop from x0: "
-      + ("not in the goal for good" if goal is None else f"in the goal for good from {goal:.2f} s")
-    )
     to_tolerance = {
       name: iterations_to_tolerance(d, settings.tolerance) for name, d in solved.distances.items()
     }
@@ -196,14 +208,19 @@ def _solve_both(
   *,
   log: Callable[[str], object],
   progress: Callable[[str, int, int | None], object],
-) -> _Solved:
-  """Algorithms 2 and 1 from theta_0 = 0, and theta* from the serial result.
+  meanwhile: Callable[[fixed_point.FixedPoint], _T],
+) -> tuple[_Solved, _T]:
+  """Algorithms 2 and 1 from theta_0 = 0, theta* from the serial result, and
+  meanwhile(theta*)'s value.
 
   The serial sweep runs on one core, so the parallel solve runs beside it on a second
   thread, its sweeps on one core too (two would wait at every sweep's end for the core the
   serial solve holds): the kernels release the GIL, and neither solve reads the other's
-  arrays, so the results are bit for bit those of one after the other. Both keep their
-  steps in float32; their distances to theta* are summed backwards once theta* is known.
+  arrays, so the results are bit for bit those of one after the other. The parallel solve
+  needs more sweeps than the serial one and theta* together, so `meanwhile` (the closed
+  loop and Fig. 3, which need theta* alone) runs on this thread before it is waited for.
+  Both keep their steps in float32; their distances to theta* are summed backwards once
+  theta* is known.
   """
   solve: dict[str, Any] = dict(
     gamma=settings.gamma, eps=settings.eps, max_iterations=settings.max_iterations
@@ -227,10 +244,19 @@ def _solve_both(
   star = fixed_point.fixed_point(model, gamma=settings.gamma, theta0=serial.theta)
   star_seconds = time.perf_counter() - start
   log(f"theta*: Bellman residual {star.residual:.1e} after {star.sweeps} more serial sweeps")
+  # The parallel solve's thread needs the GIL for a moment after each of its sweeps (its
+  # callback), and Python hands it over only every switch interval (5 ms by default, two
+  # sweeps' time), so the interval is shortened while this thread runs Python meanwhile.
+  interval = sys.getswitchinterval()
+  sys.setswitchinterval(_SWITCH_INTERVAL_S)
+  try:
+    also = meanwhile(star)
+  finally:
+    sys.setswitchinterval(interval)
   parallel = parallel_run.result()
   log(f"parallel: {_outcome(parallel)}")
   distances = {name: recorder.distances_to(star.theta) for name, recorder in steps.items()}
-  return _Solved(serial, parallel, star, star_seconds, distances)
+  return _Solved(serial, parallel, star, star_seconds, distances), also
 
 
 def _write_files(
@@ -243,17 +269,9 @@ def _write_files(
   to_tolerance: dict[str, int | None],
   progress: Callable[[str, int, int | None], object],
 ) -> None:
-  """Figs. 3 and 4, both solutions, and the video."""
-  # Imported here: the start-up step imports matplotlib on a second thread meanwhile.
-  from fqi_mujoco.rendering import figures  # noqa: PLC0415
+  """Fig. 4, both solutions, and the video (Fig. 3 is written before them)."""
+  from fqi_mujoco.rendering import figures  # noqa: PLC0415  # See _write_figure3.
 
-  title = (
-    f"Interpolated policy of theta* from x0 = {_format_state(settings.x0)} ({model.n_sets} sets)"
-  )
-  results.add(
-    "figure3",
-    figures.trajectory_figure(trajectory, results.path("figure3_trajectory.png"), title=title),
-  )
   results.add(
     "figure4",
     figures.convergence_figure(
@@ -285,6 +303,22 @@ def _write_files(
       progress=lambda d, n: progress("video", d, n),
     )
     results.add("video", path)
+
+
+def _write_figure3(
+  results: ResultsDirectory, settings: Settings, model: Any, trajectory: closed_loop.Trajectory
+) -> None:
+  """Fig. 3, the closed loop's trajectory."""
+  # Imported here: the start-up step imports matplotlib on a second thread meanwhile.
+  from fqi_mujoco.rendering import figures  # noqa: PLC0415
+
+  title = (
+    f"Interpolated policy of theta* from x0 = {_format_state(settings.x0)} ({model.n_sets} sets)"
+  )
+  results.add(
+    "figure3",
+    figures.trajectory_figure(trajectory, results.path("figure3_trajectory.png"), title=title),
+  )
 
 
 def _payload(

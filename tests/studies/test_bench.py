@@ -117,3 +117,16 @@ def test_the_startup_section_times_both_installations_alternately():
   text = table.startup_table(section)
   assert f"| fqi-mujoco --help | {section['help']['ours_s']:.2f} |" in text
   assert "| fqi-mujoco reproduce --no-video --quiet --out DIR |" in text
+
+
+def test_the_startup_section_lets_both_installations_run_from_bytecode(monkeypatch):
+  # A checkout run with PYTHONDONTWRITEBYTECODE compiles its modules at every start, which
+  # an installed release (compiled by pip) never does: the ratio would time the compiler.
+  from fqi_mujoco.studies.speed import startup
+
+  monkeypatch.setenv("PYTHONDONTWRITEBYTECODE", "1")
+  monkeypatch.setenv("PYTHONPATH", "/somewhere/else")
+  monkeypatch.setenv("FQI_MUJOCO_PROBE", "kept")
+  found = startup._clean_environment()
+  assert "PYTHONDONTWRITEBYTECODE" not in found and "PYTHONPATH" not in found
+  assert found["FQI_MUJOCO_PROBE"] == "kept"

@@ -31,11 +31,20 @@ COMMANDS = {
 }
 
 
+# Left out of both Pythons' environment: PYTHONPATH (the command line puts its current
+# folder there, which would make the other Python import this checkout), so that each
+# imports its own installation; and PYTHONDONTWRITEBYTECODE, so that both run from
+# bytecode. pip compiles an installed release's bytecode when it installs it, but a
+# checkout (an editable install) gets its own only when Python may write it: without it
+# every run compiles again the checkout's modules it imports (63 for `reproduce`, about
+# 65 ms here), and the ratio would time the compiler, not the start-up. The untimed
+# first run writes it.
+_LEFT_OUT = ("PYTHONPATH", "PYTHONDONTWRITEBYTECODE")
+
+
 def _clean_environment() -> dict[str, str]:
-  """The environment both Pythons run in: without PYTHONPATH (the command line puts its
-  current folder there, which would make the other Python import this checkout), so
-  that each imports its own installation."""
-  return {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+  """The environment both Pythons run in: this one's, less `_LEFT_OUT`."""
+  return {k: v for k, v in os.environ.items() if k not in _LEFT_OUT}
 
 
 def check_python(python: str) -> str:

@@ -6,7 +6,9 @@ chart is drawn reaches the pages without rerunning the hours of runs behind it.
 
 Each figure is the one its study writes into its run's folder (the same function on the
 same rows): `assets/benchmark/` from `results/data/benchmark/benchmark.json`,
-`assets/planners/` from `results/data/planners/benchmark.json`, `assets/robustness/`
+`assets/planners/` from `results/data/planners/benchmark.json` (its `budgets.png` from
+`planner-budgets/` with the terminal value's lines of `planner-budgets-terminal-*/`),
+`assets/robustness/`
 from `results/data/robustness/robustness.json` (and `assets/robustness-planners/` and
 `assets/robustness-planners-cartpole/` from the planners' grids beside it);
 `assets/gallery/` filmed from the
@@ -17,13 +19,16 @@ import json
 import pathlib
 
 from fqi_mujoco import problems
-from fqi_mujoco.rendering import charts
+from fqi_mujoco.rendering import budget_chart, charts
 from fqi_mujoco.storage import trajectory_files
 from fqi_mujoco.studies.benchmark import study as benchmark
 
 _DOCS = pathlib.Path(__file__).resolve().parents[1]
 _DATA = _DOCS / "results" / "data"
 _ASSETS = _DOCS / "assets"
+# The sampler with fuzzy Q-iteration's terminal value at the same budgets and seeds, one
+# run a problem (each with its own tuned settings): lines beside the planners' own.
+_TERMINAL_BUDGET_RUNS = ("planner-budgets-terminal-pendulum", "planner-budgets-terminal-cartpole")
 
 
 def draw() -> list[pathlib.Path]:
@@ -33,6 +38,13 @@ def draw() -> list[pathlib.Path]:
     rows = json.loads((_DATA / run / "benchmark.json").read_text())["rows"]
     out.append(charts.benchmark_returns_figure(rows, _ASSETS / run / "returns.png"))
     out.append(charts.compute_figure(rows, _ASSETS / run / "compute.png"))
+  budget_runs = ["planner-budgets", *_TERMINAL_BUDGET_RUNS]
+  rows = [
+    r
+    for run in budget_runs
+    for r in json.loads((_DATA / run / "benchmark.json").read_text())["rows"]
+  ]
+  out.append(budget_chart.budget_figure(rows, _ASSETS / "planners" / "budgets.png"))
   for run in ("robustness", "robustness-planners", "robustness-planners-cartpole"):
     payload = json.loads((_DATA / run / "robustness.json").read_text())
     for problem in dict.fromkeys(r["problem"] for r in payload["runs"]):

@@ -30,7 +30,7 @@ import inspect
 from typing import Any
 
 from fqi_mujoco.controllers import code_identity, contract
-from fqi_mujoco.controllers.entry_text import file_name, split_names, split_settings
+from fqi_mujoco.controllers.entry_text import file_name, join_settings, split_names, split_settings
 from fqi_mujoco.controllers.interface import EntryOptions
 from fqi_mujoco.controllers.maker import Maker
 from fqi_mujoco.errors import EntryError, ValidationError
@@ -103,8 +103,13 @@ class Entry:
     if twice:
       raise ValidationError(f"{self.name} has a {twice[0]} already")
     settings = (*self.settings, *more.items())
-    text = ",".join(f"{k}={v!r}" for k, v in settings)
-    return _with_settings(self, f"{self.base_name}[{text}]", settings)
+    return _with_settings(self, join_settings(self.base_name, settings), settings)
+
+  @property
+  def unbudgeted_name(self) -> str:
+    """Its name without a `budget` setting, as the command line writes it: the planner a
+    budgeted entry was made from ("mpc[noise=0.1]" of "mpc[noise=0.1,budget=1000]")."""
+    return join_settings(self.base_name, tuple(s for s in self.settings if s[0] != "budget"))
 
   def make(
     self,

@@ -10,7 +10,7 @@ from typing import Any
 
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["file_name", "split_names", "split_settings"]
+__all__ = ["file_name", "join_settings", "split_names", "split_settings"]
 
 
 def file_name(name: str) -> str:
@@ -49,6 +49,26 @@ def split_settings(name: str) -> tuple[str, tuple[tuple[str, Any], ...]]:
     except (ValueError, SyntaxError):
       pairs[key] = text  # A bare word: a string (cost=reward).
   return found["base"], tuple(pairs.items())
+
+
+def _value_text(value: Any) -> str:
+  """A value as the command line writes it: a bare word for a string that reads back as
+  one ("fqi"), else its literal (0.5, (1, 2), 'two words')."""
+  if isinstance(value, str):
+    try:
+      if split_settings(f"x[k={value}]")[1] == (("k", value),):
+        return value
+    except ValidationError:
+      pass  # Brackets or commas of its own: quoted.
+  return repr(value)
+
+
+def join_settings(base: str, settings: tuple[tuple[str, Any], ...]) -> str:
+  """The name split_settings reads back as (base, settings): "mpc[terminal=fqi,noise=0.1]"
+  of ("mpc", (("terminal", "fqi"), ("noise", 0.1))); the base alone without settings."""
+  if not settings:
+    return base
+  return f"{base}[{','.join(f'{k}={_value_text(v)}' for k, v in settings)}]"
 
 
 def _top_level(text: str, pairs: dict[str, int]) -> list[str]:

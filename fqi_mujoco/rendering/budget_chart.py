@@ -13,11 +13,26 @@ from fqi_mujoco.rendering.charts import save
 
 __all__ = ["budget_figure"]
 
+_MARKERS = ("o", "s", "^", "D", "v")
+_STYLES = ("-", "-.", ":")  # "--" is the fixed entries'.
+
+
+def _label(planner: str, points: Sequence[Mapping[str, Any]]) -> str:
+  """A legend's name: the planner's own; one that plans with fuzzy Q-iteration's value at
+  the horizon's end as "mpc + fqi V", its other settings left to the table (they would
+  not fit a panel's legend)."""
+  terminal = points[0].get("settings", {}).get("terminal", "none")
+  if terminal in (None, "none"):
+    return planner
+  return f"{planner.partition('[')[0]} + {terminal} V"
+
 
 def budget_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]) -> pathlib.Path:
-  """A panel per problem: one line per planner, its IQM with the 95% interval at each
-  budget (log x), and the entries with no online simulation (fuzzy Q-iteration's policy,
-  LQR's gain: a constant online cost) as dashed horizontal lines at their IQM."""
+  """A panel per problem: one line per planner (the entry a budgeted row was made from,
+  `row["planner"]`), its IQM with the 95% interval at each budget (log x), marked and
+  styled apart; a planner with fuzzy Q-iteration's terminal value is named so. The
+  entries with no online simulation (fuzzy Q-iteration's policy, LQR's gain: a constant
+  online cost) are dashed horizontal lines at their IQM."""
   budgeted = [r for r in rows if r.get("budget") is not None]
   problems = list(dict.fromkeys(r["problem"] for r in budgeted))
   columns = min(3, max(1, len(problems)))
@@ -36,7 +51,8 @@ def budget_figure(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike[str
       iqm = np.array([r["iqm"] for r in points])
       low = [r["ci95"][0] for r in points]
       high = [r["ci95"][1] for r in points]
-      ax.semilogx(x, iqm, "o-", color=f"C{i}", label=name)
+      marker, style = _MARKERS[i % len(_MARKERS)], _STYLES[i % len(_STYLES)]
+      ax.semilogx(x, iqm, marker=marker, ls=style, color=f"C{i}", label=_label(name, points))
       ax.fill_between(x, low, high, color=f"C{i}", alpha=0.2)
     fixed = [
       r for r in rows

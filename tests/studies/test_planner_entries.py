@@ -6,6 +6,7 @@ import json
 import pytest
 
 from fqi_mujoco import controllers, problems
+from fqi_mujoco.controllers import entry_text
 from fqi_mujoco.errors import EntryError, ValidationError
 from fqi_mujoco.studies.benchmark import study as benchmark
 from support.cli import run
@@ -24,6 +25,24 @@ def test_settings_in_brackets_are_parsed_as_literals():
     "mpc[horizon_s=2,noise=0.25]",
     "cem",
   ]
+
+
+@pytest.mark.parametrize(
+  "name",
+  ["lqr", "mpc[terminal=fqi,terminal_weight=10.0,horizon_s=0.2]", "fqi[sizes=(3, 5, 5, 5)]"],
+)
+def test_settings_are_written_back_as_the_command_line_reads_them(name):
+  base, settings = controllers.split_settings(name)
+  assert entry_text.join_settings(base, settings) == name
+  assert controllers.split_settings(entry_text.join_settings(base, settings)) == (base, settings)
+
+
+def test_a_budgeted_entry_names_the_planner_it_was_made_from():
+  budgeted = controllers.entry("mpc[terminal=fqi,noise=0.1]").with_settings(budget=1000)
+  assert budgeted.name == "mpc[terminal=fqi,noise=0.1,budget=1000]"
+  assert budgeted.given == {"terminal": "fqi", "noise": 0.1, "budget": 1000}
+  assert budgeted.unbudgeted_name == "mpc[terminal=fqi,noise=0.1]"
+  assert controllers.entry("mpc").with_settings(budget=1000).unbudgeted_name == "mpc"
 
 
 @pytest.mark.parametrize(
@@ -76,6 +95,8 @@ def test_budgets_score_each_planner_at_each_budget(tmp_path):
   }
   assert rows["mpc[horizon_s=0.5,budget=8000]"]["online_steps_per_control_step"] == 8000
   assert rows["mpc[horizon_s=0.5,budget=8000]"]["budget"] == 8000
+  # Each budgeted row's line is the entry it was made from, its settings kept.
+  assert rows["mpc[horizon_s=0.5,budget=8000]"]["planner"] == "mpc[horizon_s=0.5]"
   assert rows["mpc[horizon_s=0.5,budget=1000]"]["settings"]["samples"] == 20  # 1000 / (10 x 5).
   assert "budgets" in payload["files"] and payload["budgets"] == [1000, 8000]
 

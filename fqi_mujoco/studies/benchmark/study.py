@@ -133,7 +133,9 @@ class EntryCell:
       real_time=self.real_time,
     )
     if "budget" in entry.given:
-      row["planner"], row["budget"] = entry.base_name, entry.given["budget"]
+      # The line is the entry it was made from, settings and all: "mpc" and "mpc[noise=0.1]"
+      # at the same budgets are two planners.
+      row["planner"], row["budget"] = entry.unbudgeted_name, entry.given["budget"]
     trajectory_file = f"trajectories/{self.key}.npz"
     path = root / trajectory_file
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from fqi_mujoco import problems
-from fqi_mujoco.controllers import entries
+from fqi_mujoco.controllers import entries, entry_text
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.scoring import score as scoring
 from fqi_mujoco.storage import json_file, markdown, provenance
@@ -148,8 +148,7 @@ _ONE_PREPARATION = {"fqi": 10}
 def _name(entry: str, settings: dict[str, Any]) -> str:
   """The entry's name with the settings, as the command line writes it (the sweep's key
   mapped to its entry: "mpc-terminal" sweeps "mpc")."""
-  base = _ENTRY_OF.get(entry, entry)
-  return f"{base}[{','.join(f'{k}={v!r}' for k, v in settings.items())}]"
+  return entry_text.join_settings(_ENTRY_OF.get(entry, entry), tuple(settings.items()))
 
 
 def _tuning_return(name: str, problem: problems.Problem) -> tuple[float, dict[str, Any]]:

@@ -52,8 +52,8 @@ def split_settings(name: str) -> tuple[str, tuple[tuple[str, Any], ...]]:
 
 
 def _value_text(value: Any) -> str:
-  """A value as the command line writes it: a bare word for a string that reads back as
-  one ("fqi"), else its literal (0.5, (1, 2), 'two words')."""
+  """A value as the command line writes it: bare, for a string that reads back as itself
+  ("fqi"), else its literal (0.5, (1, 2), and '0.5' for the string "0.5")."""
   if isinstance(value, str):
     try:
       if split_settings(f"x[k={value}]")[1] == (("k", value),):

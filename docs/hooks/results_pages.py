@@ -19,7 +19,9 @@ are its file's.
 - `consistency`: the consistency study's study.json, its table of cells;
 - `reproduction`: a `reproduce` run's results.json beside the paper's claims;
 - `published`: other methods' published scores on the same tasks, each with its source;
-- `bench`: a `fqi-mujoco bench --json` report, as the command prints it.
+- `bench`: a `fqi-mujoco bench --json` report, as the command prints it;
+- `per_seed`: a one-problem benchmark.json's returns seed by seed, each entry a numbered
+  column, with the best return any of them reached from each seed.
 
 Each kind is the same function the study writes its own `.md` with, so a page shows what
 the run's folder shows. It lives beside the site, not in the package: it renders this
@@ -219,6 +221,35 @@ def _published(payload: dict[str, Any]) -> str:
   return markdown.table("task | method | score | model | runs | budget | source", rows)
 
 
+def _per_seed(payload: dict[str, Any]) -> str:
+  """Each seed's return under each entry (numbered columns, named beneath, since entry
+  names are too long for headers), the best of them per seed, and each column's mean and
+  minimum. The best column bounds from below what any controller can reach from those
+  starts; its mean is the best mean these entries show together.
+
+  Raises:
+    ValidationError: rows of more than one problem, or entries scored on different seeds.
+  """
+  rows = [r for r in payload["rows"] if r.get("budget") is None]
+  if len({r["problem"] for r in rows}) != 1:
+    raise ValidationError("per_seed: the file must hold the rows of exactly one problem")
+  seeds = rows[0]["seeds"]
+  if any(r["seeds"] != seeds for r in rows):
+    raise ValidationError("per_seed: every entry must be scored on the same seeds")
+  columns = [r["returns"] for r in rows]
+  best = [max(values) for values in zip(*columns, strict=True)]
+  columns.append(best)
+
+  def summary(name: str, of: Any) -> tuple[str, ...]:
+    return (f"**{name}**", *(f"**{of(c):.1f}**" for c in columns))
+
+  cells = [(str(s), *(f"{c[i]:.1f}" for c in columns)) for i, s in enumerate(seeds)]
+  cells += [summary("mean", lambda c: sum(c) / len(c)), summary("min", min)]
+  header = " | ".join(["seed", *(f"({i + 1})" for i in range(len(rows))), "best of them"])
+  legend = "\n".join(f"- ({i + 1}) `{r['controller']}`" for i, r in enumerate(rows))
+  return f"{markdown.table(header, cells)}\n{legend}\n"
+
+
 def _bench(payload: dict[str, Any]) -> str:
   """A `fqi-mujoco bench --json` report, as the command prints it."""
   from fqi_mujoco.studies.speed import table as speed_table  # noqa: PLC0415  # scipy: here only.
@@ -241,6 +272,7 @@ _KINDS = {
   "reproduction": _reproduction,
   "published": _published,
   "bench": _bench,
+  "per_seed": _per_seed,
 }
 
 

@@ -26,9 +26,15 @@ from fqi_mujoco.studies.benchmark import study as benchmark
 _DOCS = pathlib.Path(__file__).resolve().parents[1]
 _DATA = _DOCS / "results" / "data"
 _ASSETS = _DOCS / "assets"
-# The sampler with fuzzy Q-iteration's terminal value at the same budgets and seeds, one
-# run a problem (each with its own tuned settings): lines beside the planners' own.
-_TERMINAL_BUDGET_RUNS = ("planner-budgets-terminal-pendulum", "planner-budgets-terminal-cartpole")
+# The sampler and the cross-entropy planner with fuzzy Q-iteration's terminal value at the
+# same budgets and seeds, one run a planner and problem (each with its own tuned settings):
+# lines beside the planners' own.
+_TERMINAL_BUDGET_RUNS = (
+  "planner-budgets-terminal-pendulum",
+  "planner-budgets-terminal-cartpole",
+  "planner-budgets-terminal-cem-pendulum",
+  "planner-budgets-terminal-cem-cartpole",
+)
 
 
 def draw() -> list[pathlib.Path]:

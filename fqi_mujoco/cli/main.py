@@ -25,7 +25,7 @@ from fqi_mujoco.cli import startup
 from fqi_mujoco.cli.reporter import Reporter
 from fqi_mujoco.cli.subcommands import HELP, SUBCOMMANDS, renders, subcommand
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.storage.provenance import project_version
+from fqi_mujoco.storage import provenance
 
 __all__ = ["main", "build_parser"]
 
@@ -41,7 +41,9 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     prog="fqi-mujoco",
     description="Fuzzy Q-iteration (Busoniu et al., 2007) on MuJoCo.",
   )
-  parser.add_argument("--version", action="version", version=f"fqi-mujoco {project_version()}")
+  parser.add_argument(
+    "--version", action="version", version=f"fqi-mujoco {provenance.project_version()}"
+  )
   sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=Parser)
   for name in SUBCOMMANDS:
     if command is None or name == command:
@@ -76,6 +78,7 @@ def main(argv: list[str] | None = None) -> int:
   # Only the named subcommand's options are built: `--help` and `--version` name each
   # subcommand and import none of their studies.
   args = build_parser(command if command in SUBCOMMANDS else "").parse_args(argv)
+  provenance.read_commit_at_start()  # What its results file names (`provenance.record`).
   from fqi_mujoco.cli import options  # noqa: PLC0415  # Imported by the start-up step.
 
   try:

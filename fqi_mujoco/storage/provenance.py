@@ -5,7 +5,9 @@ the versions of Python and of the libraries a result depends on, and one SHA-256
 project's installed code (its .py files and MJCF models), so that a cell computed by other
 code, an edited checkout's or another release's, is computed again, never reused.
 `record()` is what a results file says of its making: the versions, the command, its
-dates and wall time, the machine and the commit.
+dates and wall time, the machine and the commit. The command line reads the commit as it
+starts (`read_commit_at_start`): a checkout can move on during a run of hours, and the
+record must name the code the run loaded, not the one it finished beside.
 """
 
 import datetime
@@ -19,6 +21,7 @@ import platform
 import shlex
 import subprocess
 import sys
+import threading
 import time
 from typing import Any
 
@@ -132,6 +135,35 @@ def _commit() -> str | None:
   return head + ("+dirty" if dirty else "")
 
 
+# The commit read as this process started, once `read_commit_at_start` has been called.
+_AT_START: dict[str, str | None] = {}
+_READER: list[threading.Thread] = []
+
+
+def read_commit_at_start() -> None:
+  """Reads the commit (and whether the code differs from it) now, on a thread of its own,
+  since its two git calls take some 20 ms that a run's start need not wait for; `record`
+  names that commit. Called by the command line before a subcommand runs; a second call
+  does nothing."""
+  if _READER:
+    return
+  read = _commit  # Bound now: the thread may run after this module's names are rebound.
+  reader = threading.Thread(
+    target=lambda: _AT_START.setdefault("commit", read()), name="fqi-commit", daemon=True
+  )
+  _READER.append(reader)
+  reader.start()
+
+
+def _run_commit() -> str | None:
+  """The commit read at the start where it was, else the checkout's now (a study run from
+  Python, whose start this module does not see)."""
+  if not _READER:
+    return _commit()
+  _READER[0].join()
+  return _AT_START.get("commit")
+
+
 def _command() -> str | None:
   """The command as typed, where this process is the command line, else None."""
   program = pathlib.Path(sys.argv[0]).name if sys.argv else ""
@@ -160,6 +192,6 @@ def record() -> dict[str, Any]:
     "wall_s": None if started is None else round(now - started, 1),
     "cpu": found["cpu"],
     "cores": found["cores"],
-    "commit": _commit(),
+    "commit": _run_commit(),
   }
   return {"versions": versions(), "run": run}

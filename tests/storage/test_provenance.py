@@ -30,3 +30,20 @@ def test_the_commit_is_the_checkouts_where_the_code_is_one():
     ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
   ).stdout.strip()
   assert commit.removesuffix("+dirty") == head[:12]
+
+
+def test_the_record_names_the_commit_read_at_the_start_not_the_one_at_the_end(monkeypatch):
+  # A checkout that moves on during a run: the record must name the code the run loaded.
+  monkeypatch.setattr(provenance, "_AT_START", {})
+  monkeypatch.setattr(provenance, "_READER", [])
+  monkeypatch.setattr(provenance, "_commit", lambda: "aaaaaaaaaaaa")
+  provenance.read_commit_at_start()
+  monkeypatch.setattr(provenance, "_commit", lambda: "bbbbbbbbbbbb+dirty")
+  provenance.read_commit_at_start()  # A second call reads nothing again.
+  assert provenance.record()["run"]["commit"] == "aaaaaaaaaaaa"
+
+
+def test_without_a_start_the_record_reads_the_commit_when_it_is_made(monkeypatch):
+  monkeypatch.setattr(provenance, "_READER", [])
+  monkeypatch.setattr(provenance, "_commit", lambda: "cccccccccccc")
+  assert provenance.record()["run"]["commit"] == "cccccccccccc"

@@ -33,6 +33,8 @@ import sys
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))  # Its renderer, beside it.
 import results_pages
 
+from fqi_mujoco.errors import ValidationError
+
 _ROOT = pathlib.Path(__file__).resolve().parents[2]
 _DATA = _ROOT / "docs" / "results" / "data"
 
@@ -132,7 +134,8 @@ def _two_commands() -> str:
 # The committed runs whose rows name each task's best entries (benchmark.json files).
 _BEST_FROM = (
   "planners", "planner-terminal", "planner-terminal-wide", "planner-terminal-pendulum",
-  "planner-terminal-cartpole", "benchmark", "fqi-scale/acrobot", "fqi-scale/cartpole",
+  "planner-terminal-cartpole", "benchmark", "fqi-scale/acrobot", "fqi-scale/acrobot-4m",
+  "fqi-scale/cartpole", "pendulum-per-seed",
 )  # fmt: skip
 
 
@@ -193,7 +196,7 @@ def _task(problem_name: str) -> str:
   best.sort(key=lambda found: -found[0])
   lines = [
     f"| {r['controller']} | {r['mean']:.1f} | {r['min']:.1f} | {len(r['returns'])} | "
-    f"[{run}](../results/{_PAGE_OF_RUN.get(run, 'benchmark')}.md) |"
+    f"[{run}](../results/{_page_of_run(run)}) |"
     for _, r, run in best[:5]
   ]
   entries = "\n".join(
@@ -202,11 +205,18 @@ def _task(problem_name: str) -> str:
   return f"{table}\n\nIts best entries in the committed runs, held out:\n\n{entries}"
 
 
-_PAGE_OF_RUN = {
-  "planners": "planners", "planner-terminal": "planners", "planner-terminal-wide": "planners",
-  "planner-terminal-pendulum": "planners", "planner-terminal-cartpole": "planners",
-  "benchmark": "benchmark",
-}  # fmt: skip
+def _page_of_run(run: str) -> str:
+  """The results page that renders a run's benchmark.json (the first, in the pages'
+  order), found by its marker, so that a task page links where the run is shown.
+
+  Raises:
+    ValidationError: no results page renders the run.
+  """
+  marker = f"<!-- results:benchmark:{run}/benchmark.json -->"
+  for page in sorted((_ROOT / "docs" / "results").glob("*.md")):
+    if marker in page.read_text():
+      return page.name
+  raise ValidationError(f"no results page renders {run}/benchmark.json")
 
 
 def _gallery() -> str:

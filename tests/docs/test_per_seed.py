@@ -51,7 +51,7 @@ def test_the_pendulums_low_seeds_are_the_ones_that_start_hanging():
   # The planners' page explains the pendulum's lowest returns by their starts: the seeds
   # whose best return is below 780 are those that start more than 120 degrees from
   # upright, between 121 and 177. A rerun of the committed file must keep that true.
-  from fqi_mujoco.problems import registry
+  from fqi_mujoco.problems import goals, registry
 
   path = results_pages._DATA / "pendulum-per-seed" / "benchmark.json"
   rows = json.loads(path.read_text())["rows"]
@@ -61,8 +61,8 @@ def test_the_pendulums_low_seeds_are_the_ones_that_start_hanging():
   for seed in best:
     env = problem.environment(random=seed)
     env.reset()
-    angle = np.degrees(env.physics.data.qpos[0])  # 0 is upright.
-    from_upright[seed] = abs((angle + 180.0) % 360.0 - 180.0)
+    # 0 is upright; wrapped as every cost and rule here wraps an angle.
+    from_upright[seed] = abs(np.degrees(goals.wrap_angle(env.physics.data.qpos[0])))
     assert env.physics.data.qvel[0] == 0.0  # At rest.
   low = {s for s, b in best.items() if b < 780}
   assert low == {s for s, a in from_upright.items() if a > 120}

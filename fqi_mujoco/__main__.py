@@ -2,6 +2,6 @@
 
 import sys
 
-from fqi_mujoco.cli.main import main
+from fqi_mujoco.cli.main import console
 
-sys.exit(main())
+sys.exit(console())

@@ -27,7 +27,7 @@ from fqi_mujoco.cli.subcommands import HELP, SUBCOMMANDS, renders, subcommand
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage import provenance
 
-__all__ = ["main", "build_parser"]
+__all__ = ["build_parser", "console", "main"]
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
@@ -64,8 +64,17 @@ def _current_directory_importable() -> None:
     os.environ["PYTHONPATH"] = os.pathsep.join([here, *paths])
 
 
+def console() -> int:
+  """The `fqi-mujoco` program and `python -m fqi_mujoco`: `main` on the process's arguments,
+  then the start-up module's `end`, since the process exits next. Returns the exit status."""
+  status = main()
+  startup.end()
+  return status
+
+
 def main(argv: list[str] | None = None) -> int:
-  """Runs one subcommand; returns the exit status."""
+  """Runs one subcommand; returns the exit status. A process that ends next calls
+  `console` instead."""
   argv = list(sys.argv[1:] if argv is None else argv)
   _current_directory_importable()
   command = next((a for a in argv if not a.startswith("-")), "")

@@ -9,10 +9,12 @@ The steps, in order, and why each is here rather than in the code that benefits:
 4. SIGTERM is made to act as Ctrl-C, so a terminated run cleans up the same way.
 5. The command's own module is imported, with the heavy modules it needs (no other
    subcommand's: `--help` and `--version` import none of them).
-6. A second thread loads numba's machine code for the sweeps and imports matplotlib, while
-   the main thread builds the model with the GIL released.
+6. A second thread loads numba's machine code for the sweeps, imports matplotlib and reads
+   the installed versions, while the main thread builds the model with the GIL released.
 7. Python warnings (a model whose next states leave the partition's bounds) print as one
    line, "warning: ...", like the command line's own.
+
+`end` is the last step, when the command line (not Python code calling `main`) is done.
 """
 
 from collections.abc import Callable
@@ -47,10 +49,13 @@ def _terminate_as_interrupt(signum: int, frame: FrameType | None) -> None:
 
 
 def _warm_up_reproduce() -> None:
-  """What `reproduce` needs after the model build: the sweep kernels and matplotlib."""
+  """What `reproduce` needs after the model build: the sweep kernels, matplotlib and the
+  installed versions its record names."""
   from fqi_mujoco.algorithm import sweeps  # noqa: PLC0415
   from fqi_mujoco.problems import paper_setup  # noqa: PLC0415
+  from fqi_mujoco.storage import provenance  # noqa: PLC0415
 
+  provenance.versions()
   # A failure here (an unwritable kernel cache) is reported by the main thread's own call.
   with contextlib.suppress(Exception):
     sweeps.kernels(paper_setup.N_ACTIONS)
@@ -93,3 +98,16 @@ def prepare(*, command: str, rendering: bool, log: Callable[[str], object]) -> N
     gc.freeze()
   finally:
     gc.enable()
+
+
+def end() -> None:
+  """The process's last step: every object it holds is frozen before Python exits.
+
+  Python's finalization would run the cyclic garbage collector over every object the run
+  left (numba's, matplotlib's, dm_control's and the run's own), about 0.3 s after
+  `reproduce` on 2 cores, only for the process to hand all its memory back to the OS a
+  moment later; frozen objects are skipped. It changes nothing else: `atexit` handlers and
+  `weakref.finalize` callbacks still run, and every file a subcommand writes is closed
+  before it returns. Only for a process that ends next: frozen objects are never collected.
+  """
+  gc.freeze()

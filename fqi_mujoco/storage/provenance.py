@@ -39,7 +39,15 @@ def project_version() -> str:
 
 
 def versions() -> dict[str, str]:
-  """The Python version and the installed versions of the packages a result depends on."""
+  """The Python version and the installed versions of the packages a result depends on,
+  as installed when this process first asked (a new dict each call)."""
+  return dict(_installed_versions())
+
+
+@functools.cache
+def _installed_versions() -> dict[str, str]:
+  # Read once a process: each read scans the installed distributions (some 35 ms here), and
+  # a run's record asks twice; nothing a run does installs a package into its own Python.
   out = {"python": platform.python_version()}
   for name in _PACKAGES:
     try:

@@ -1,7 +1,10 @@
 """The command line's contract: no abbreviations, one exit-status rule, errors that name options."""
 
 import argparse
+import importlib.metadata
 import json
+import subprocess
+import sys
 
 import pytest
 
@@ -172,3 +175,20 @@ def test_library_parameter_names_become_the_options_typed():
   )
   assert cli._as_options("seconds must be a multiple", args) == "--seconds must be a multiple"
   assert cli._as_options("the model diverged", args) == "the model diverged"
+
+
+def test_the_program_is_main_then_the_process_end():
+  """The installed `fqi-mujoco` and `python -m fqi_mujoco` both run `console`: main's exit
+  status, with every object frozen for the exit that follows (`startup.end`)."""
+  (script,) = importlib.metadata.entry_points(group="console_scripts", name="fqi-mujoco")
+  assert script.value == "fqi_mujoco.cli.main:console"
+  # A run that returns 2 (a missing file); `main` alone leaves some 370 objects unfrozen.
+  code = (
+    "import gc, sys; from fqi_mujoco.cli import main; "
+    "sys.argv = ['fqi-mujoco', 'rollout', 'missing.npz']; "
+    "status = main.console(); print(status, len(gc.get_objects()), gc.isenabled())"
+  )
+  done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+  status, unfrozen, enabled = done.stdout.split()
+  assert (status, enabled) == ("2", "True"), done.stderr
+  assert int(unfrozen) < 50, f"{unfrozen} objects left for the exit's collection"

@@ -17,6 +17,7 @@ are its file's.
 - `robustness_shared`: a coarser robustness.json (the planners' grid) beside the other
   entries of `robustness/robustness.json`, each score over the values both grids ran;
 - `consistency`: the consistency study's study.json, its table of cells;
+- `cluster_time`: `study cluster-time`'s projection.json, its projection and calibration;
 - `reproduction`: a `reproduce` run's results.json beside the paper's claims;
 - `published`: other methods' published scores on the same tasks, each with its source;
 - `bench`: a `fqi-mujoco bench --json` report, as the command prints it;
@@ -37,7 +38,7 @@ import targets
 
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage import markdown
-from fqi_mujoco.studies import consistency, leaderboard
+from fqi_mujoco.studies import cluster_time, consistency, leaderboard
 from fqi_mujoco.studies.benchmark import study as benchmark
 from fqi_mujoco.studies.robustness import intervals as robustness_intervals
 from fqi_mujoco.studies.robustness.scores import FILTERED, NOMINAL, markdown_tables, scores
@@ -260,6 +261,7 @@ def _bench(payload: dict[str, Any]) -> str:
 _KINDS = {
   "benchmark": _benchmark,
   "consistency": lambda payload: consistency.markdown_table(payload["cells"]),
+  "cluster_time": cluster_time.markdown_table,
   "leaderboard": lambda payload: leaderboard.markdown_table(payload["rows"]),
   "robustness": lambda payload: robustness_intervals.markdown_report(
     payload["scores"], payload["intervals"], payload["criteria"]

@@ -44,7 +44,7 @@ from fqi_mujoco.algorithm.q_iteration import (
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.runner import ray_engine
 
-__all__ = ["RaySolve", "block_rows", "solve"]
+__all__ = ["RaySolve", "block_rows", "sample_blocks", "solve"]
 
 
 def block_rows(n_sets: int, n_actions: int, blocks: int, chunk_size: int) -> list[tuple[int, int]]:
@@ -114,6 +114,15 @@ class _Block:
     """Its rows of T(theta), and their largest change."""
     delta = self.kernel(theta, self.out, self.rewards, gamma, *self.arrays, self.first)
     return self.out, float(delta)
+
+  def timed_sweeps(self, theta: np.ndarray, gamma: float, sweeps: int) -> list[float]:
+    """The wall seconds of each of `sweeps` sweeps of its rows, timed here: no exchange."""
+    seconds = []
+    for _ in range(sweeps):
+      start = time.perf_counter()
+      self.kernel(theta, self.out, self.rewards, gamma, *self.arrays, self.first)
+      seconds.append(time.perf_counter() - start)
+    return seconds
 
 
 @dataclasses.dataclass(frozen=True)
@@ -227,3 +236,78 @@ def solve(
     iterations_per_s=len(log) / max(result.solve_seconds, 1e-12),
     clipped=outside / (n_sets * n_actions),
   )
+
+
+def sample_blocks(
+  make_env: Callable[[], control.Environment],
+  partition: ProductPartition,
+  actions: np.ndarray,
+  *,
+  blocks: int,
+  sample: int,
+  gamma: float,
+  sweeps: int = 5,
+  chunk_size: int = builder.DEFAULT_CHUNK,
+  layout: str = "factored",
+) -> list[dict[str, Any]]:
+  """Builds `sample` of the `blocks` blocks a solve of this grid would make, and times them.
+
+  For a grid too large to solve here: its per-block rates, measured as a cluster's workers
+  would meet them. The sampled blocks are evenly spread over the rows, one Ray actor each,
+  all at once (they share this machine's memory bandwidth as a node's workers would), each
+  built as `solve` builds it, then swept `sweeps` times against one full-size theta put in
+  the object store (so its reads span the whole grid's theta). Ray must be initialised.
+
+  Returns:
+    One dict per sampled block: rows [first, stop), transitions, build_s, bytes (what it
+    holds), sweep_s (each sweep's seconds, timed in the actor) and round_s (each round's
+    seconds seen from the driver: every sampled block's sweep and its rows' return).
+
+  Raises:
+    ValidationError: a bad argument, naming it.
+  """
+  import ray  # noqa: PLC0415  # The optional extra.
+
+  blocks = validation.integer("blocks", blocks, low=1)
+  sample = validation.integer("sample", sample, low=1)
+  if sample > blocks:
+    raise ValidationError(f"sample must be at most blocks ({blocks}), got {sample}")
+  gamma = float(validation.number("gamma", gamma, low=0))
+  sweeps = validation.integer("sweeps", sweeps, low=1)
+  if not ray.is_initialized():
+    raise ValidationError("ray is not initialised: call ray.init() (or give a cluster's address)")
+  env = make_env()
+  actions = builder.check_build(
+    env, partition, actions, action_repeat=1, chunk_size=chunk_size, layout=layout
+  )
+  representable.reset_for_building(env)
+  rows = block_rows(partition.n_sets, len(actions), blocks, chunk_size)
+  picked = sorted({int(round(i)) for i in np.linspace(0, len(rows) - 1, sample)})
+  actor: Any = ray.remote(num_cpus=1)(_Block)  # Ray's types do not follow it.
+  workers = [
+    actor.remote(make_env, partition, actions, rows[i], 1, None, chunk_size, layout) for i in picked
+  ]
+  facts = ray.get([w.facts.remote() for w in workers])
+  # Values of theta's scale, so that the max over actions branches as in a real sweep.
+  theta = np.random.default_rng(0).uniform(-1 / (1 - gamma), 0, (partition.n_sets, len(actions)))
+  shared = ray.put(theta)
+  del theta
+  rounds = []
+  for _ in range(sweeps):
+    start = time.perf_counter()
+    ray.get([w.sweep.remote(shared, gamma) for w in workers])
+    rounds.append(time.perf_counter() - start)
+  timed = ray.get([w.timed_sweeps.remote(shared, gamma, sweeps) for w in workers])
+  for w in workers:
+    ray.kill(w)
+  return [
+    {
+      "rows": list(rows[i]),
+      "transitions": (rows[i][1] - rows[i][0]) * len(actions),
+      "build_s": f["build_s"],
+      "bytes": int(f["bytes"]),
+      "sweep_s": seconds,
+      "round_s": rounds,
+    }
+    for i, f, seconds in zip(picked, facts, timed)
+  ]

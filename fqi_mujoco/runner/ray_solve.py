@@ -115,14 +115,11 @@ class _Block:
     delta = self.kernel(theta, self.out, self.rewards, gamma, *self.arrays, self.first)
     return self.out, float(delta)
 
-  def timed_sweeps(self, theta: np.ndarray, gamma: float, sweeps: int) -> list[float]:
-    """The wall seconds of each of `sweeps` sweeps of its rows, timed here: no exchange."""
-    seconds = []
-    for _ in range(sweeps):
-      start = time.perf_counter()
-      self.kernel(theta, self.out, self.rewards, gamma, *self.arrays, self.first)
-      seconds.append(time.perf_counter() - start)
-    return seconds
+  def timed_sweep(self, theta: np.ndarray, gamma: float) -> tuple[np.ndarray, float]:
+    """Its rows of T(theta), and the seconds of the sweep alone, timed here."""
+    start = time.perf_counter()
+    self.kernel(theta, self.out, self.rewards, gamma, *self.arrays, self.first)
+    return self.out, time.perf_counter() - start
 
 
 @dataclasses.dataclass(frozen=True)
@@ -253,15 +250,17 @@ def sample_blocks(
   """Builds `sample` of the `blocks` blocks a solve of this grid would make, and times them.
 
   For a grid too large to solve here: its per-block rates, measured as a cluster's workers
-  would meet them. The sampled blocks are evenly spread over the rows, one Ray actor each,
-  all at once (they share this machine's memory bandwidth as a node's workers would), each
-  built as `solve` builds it, then swept `sweeps` times against one full-size theta put in
-  the object store (so its reads span the whole grid's theta). Ray must be initialised.
+  would meet them. The sampled blocks are full-size ones (the last block may be shorter)
+  evenly spread over the rows, one Ray actor each, all at once (they share this machine's
+  memory bandwidth as a node's workers would), each built as `solve` builds it, then swept
+  `sweeps` times against one full-size theta put in the object store (so its reads span the
+  whole grid's theta), every round as `solve`'s: all blocks' sweeps and their rows'
+  return. Ray must be initialised.
 
   Returns:
     One dict per sampled block: rows [first, stop), transitions, build_s, bytes (what it
-    holds), sweep_s (each sweep's seconds, timed in the actor) and round_s (each round's
-    seconds seen from the driver: every sampled block's sweep and its rows' return).
+    holds), sweep_s (each round's sweep of this block alone, timed in its actor) and
+    round_s (each round's seconds seen from the driver, the same for every block).
 
   Raises:
     ValidationError: a bad argument, naming it.
@@ -282,7 +281,12 @@ def sample_blocks(
   )
   representable.reset_for_building(env)
   rows = block_rows(partition.n_sets, len(actions), blocks, chunk_size)
-  picked = sorted({int(round(i)) for i in np.linspace(0, len(rows) - 1, sample)})
+  full = [i for i, (a, b) in enumerate(rows) if b - a == rows[0][1] - rows[0][0]]
+  if sample > len(full):
+    raise ValidationError(
+      f"sample must be at most the grid's {len(full)} full-size blocks, got {sample}"
+    )
+  picked = [full[int(round(k))] for k in np.linspace(0, len(full) - 1, sample)]
   actor: Any = ray.remote(num_cpus=1)(_Block)  # Ray's types do not follow it.
   workers = [
     actor.remote(make_env, partition, actions, rows[i], 1, None, chunk_size, layout) for i in picked
@@ -292,12 +296,14 @@ def sample_blocks(
   theta = np.random.default_rng(0).uniform(-1 / (1 - gamma), 0, (partition.n_sets, len(actions)))
   shared = ray.put(theta)
   del theta
-  rounds = []
+  rounds: list[float] = []
+  timed: list[list[float]] = [[] for _ in workers]
   for _ in range(sweeps):
     start = time.perf_counter()
-    ray.get([w.sweep.remote(shared, gamma) for w in workers])
+    parts = ray.get([w.timed_sweep.remote(shared, gamma) for w in workers])
     rounds.append(time.perf_counter() - start)
-  timed = ray.get([w.timed_sweeps.remote(shared, gamma, sweeps) for w in workers])
+    for seconds, (_, s) in zip(timed, parts):
+      seconds.append(s)
   for w in workers:
     ray.kill(w)
   return [

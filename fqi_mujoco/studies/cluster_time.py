@@ -69,16 +69,16 @@ def iteration_bound(gamma: float, max_reward: float, eps: float = _EPS) -> int:
 
 def _rates(samples: Sequence[dict[str, Any]]) -> dict[str, float]:
   """Seconds a transition (one core) of the build and of a sweep, and bytes a transition,
-  over the sampled blocks; the round is the median sweep round seen from the driver."""
-  transitions = sum(s["transitions"] for s in samples)
+  over the sampled blocks (all of one size). A sweep is its round's slowest block, a round
+  the driver's: both their medians over the rounds, so the first rounds' page faults on
+  the new theta count no more than the rest."""
+  transitions = samples[0]["transitions"]
+  slowest = np.max([s["sweep_s"] for s in samples], axis=0)
   return {
-    "build_s_per_transition": sum(s["build_s"] for s in samples) / transitions,
-    "sweep_s_per_transition": float(
-      np.mean([np.median(s["sweep_s"]) / s["transitions"] for s in samples])
-    ),
-    "round_s_per_transition": float(np.median(samples[0]["round_s"]))
-    / max(s["transitions"] for s in samples),
-    "bytes_per_transition": sum(s["bytes"] for s in samples) / transitions,
+    "build_s_per_transition": sum(s["build_s"] for s in samples) / (len(samples) * transitions),
+    "sweep_s_per_transition": float(np.median(slowest)) / transitions,
+    "round_s_per_transition": float(np.median(samples[0]["round_s"])) / transitions,
+    "bytes_per_transition": sum(s["bytes"] for s in samples) / (len(samples) * transitions),
   }
 
 
@@ -95,7 +95,7 @@ def project(
   """One row per cluster size, and one for this machine's cores (see the module's text)."""
   total = n_sets * n_actions
   theta_bytes = total * 8
-  rows = []
+  rows: list[dict[str, Any]] = []
   for w in [local_cores, *workers]:
     local = w == local_cores and not rows
     build = total * rates["build_s_per_transition"] / w
@@ -145,16 +145,18 @@ def run(
   level: int = 3,
   blocks: int = 64,
   sample: int = 2,
-  sweeps: int = 5,
+  sweeps: int = 7,
   workers: Sequence[int] = DEFAULT_WORKERS,
   bandwidth: float = DEFAULT_BANDWIDTH,
   calibrate: Sequence[int] = (0, 1),
+  chunk_size: int = builder.DEFAULT_CHUNK,
   log: Callable[[str], object] = lambda _: None,
 ) -> dict[str, Any]:
   """Measures a level's per-block rates on a local Ray cluster and projects its solve.
 
   Starts (and shuts down) a local Ray cluster of `sample` CPUs. Writes `out`/projection.json
-  (samples, rates, calibration, rows and the run's record) and projection.md.
+  (samples, rates, calibration, rows and the run's record) and projection.md. The blocks
+  start on multiples of `chunk_size` transitions, as a solve's (`ray_solve.block_rows`).
 
   Raises:
     ValidationError: a bad argument, naming it; Ray not installed.
@@ -188,7 +190,14 @@ def run(
   ray.init(num_cpus=sample, include_dashboard=False, log_to_driver=False)
   try:
     samples = ray_solve.sample_blocks(
-      make, part, acts, blocks=blocks, sample=sample, gamma=paper_setup.GAMMA, sweeps=sweeps
+      make,
+      part,
+      acts,
+      blocks=blocks,
+      sample=sample,
+      gamma=paper_setup.GAMMA,
+      sweeps=sweeps,
+      chunk_size=chunk_size,
     )
   finally:
     ray.shutdown()
@@ -217,6 +226,7 @@ def run(
     "sets": part.n_sets,
     "actions": len(acts),
     "blocks": blocks,
+    "chunk_size": chunk_size,
     "bandwidth": bandwidth,
     "samples": samples,
     "rates": rates,

@@ -84,19 +84,23 @@ def test_a_small_projection_on_a_local_ray_cluster(tmp_path):
       pytest.fail("Ray is not installed on this CI machine: install the project with '.[ray]'")
     pytest.skip("Ray is not installed (pip install -e '.[ray]'): the optional engine is untested")
   payload = cluster_time.run(
-    tmp_path / "p", level=1, blocks=8, sample=2, sweeps=2, workers=[4], calibrate=(0,)
-  )
+    tmp_path / "p", level=1, blocks=8, sample=2, sweeps=2, workers=[4], calibrate=(0,),
+    chunk_size=1 << 12,  # Blocks of 12,288 rows: 8 of them, 7 full-size.
+  )  # fmt: skip
   written = json.loads((tmp_path / "p" / cluster_time.MANIFEST).read_text())
   assert check_listed_files(tmp_path / "p", manifest=cluster_time.MANIFEST) == []
   assert written["run"]["wall_s"] is None or written["run"]["wall_s"] > 0
   first, last = payload["samples"]
-  assert first["rows"][0] == 0 and last["rows"][1] == consistency.partition_sizes(1)
+  assert first["rows"][0] == 0 and last["rows"][0] > first["rows"][1]  # Spread, apart.
+  assert first["transitions"] == last["transitions"]  # Full-size blocks only.
   # The factored layout holds a reward and D (int32, float64) pairs a transition.
   assert payload["rates"]["bytes_per_transition"] == 8 + 12 * 4
   assert all(len(s["sweep_s"]) == len(s["round_s"]) == 2 for s in payload["samples"])
   (calibrated,) = payload["calibration"]
   assert calibrated["level"] == 0 and calibrated["iterations"] <= calibrated["bound"] == 913
   fixed, refined = payload["cells"]
+  here = fixed["rows"][0]
+  assert here["where"] == "this machine" and here["exchange_s"] >= 0  # A round holds its sweeps.
   assert [r["iterations"] for r in fixed["rows"]] == [913, 913]
   assert refined["gamma"] == 0.98**0.5  # Level 1's refined Ts, 0.025 s.
   assert [r["iterations"] for r in refined["rows"]] == [1825, 1825]

@@ -1,10 +1,11 @@
 """The time a cluster would need for a level of the consistency study, from per-block rates
 measured on a local Ray cluster of this machine's cores.
 
-Level 3 (22,127,616 sets, 199 M transitions a Ts mode) is days of one machine's work. The
-solve a cluster runs is Algorithm 1 on Ray (`runner.ray_solve`): every worker builds and
-keeps one block of whole rows and sweeps it from theta, put once an iteration in the object
-store. This study measures what that costs per transition here, then scales it:
+Level 3 (22,127,616 sets, 199 M transitions a Ts mode) is a day or more of one machine's
+work (the projection's own row for this machine says how much). The solve a cluster runs
+is Algorithm 1 on Ray (`runner.ray_solve`): every worker builds and keeps one block of
+whole rows and sweeps it from theta, put once an iteration in the object store. This study
+measures what that costs per transition here, then scales it:
 
 - Measured: `sample` of the level's `blocks` blocks (`ray_solve.sample_blocks`), built and
   swept at once, one Ray actor a core, each against a full-size theta; and, on lower
@@ -97,7 +98,7 @@ def project(
   theta_bytes = total * 8
   rows: list[dict[str, Any]] = []
   for w in [local_cores, *workers]:
-    local = w == local_cores and not rows
+    local = not rows  # The first row: this machine's cores.
     build = total * rates["build_s_per_transition"] / w
     compute = total * rates["sweep_s_per_transition"] / w
     moved = (w + 1) * theta_bytes

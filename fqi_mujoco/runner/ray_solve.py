@@ -272,6 +272,8 @@ def sample_blocks(
   if sample > blocks:
     raise ValidationError(f"sample must be at most blocks ({blocks}), got {sample}")
   gamma = float(validation.number("gamma", gamma, low=0))
+  if not gamma < 1.0:  # theta's scale, 1 / (1 - gamma), needs it.
+    raise ValidationError(f"gamma must satisfy 0 <= gamma < 1, got {gamma}")
   sweeps = validation.integer("sweeps", sweeps, low=1)
   if not ray.is_initialized():
     raise ValidationError("ray is not initialised: call ray.init() (or give a cluster's address)")

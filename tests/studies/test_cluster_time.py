@@ -75,6 +75,15 @@ def test_a_bad_argument_is_named_before_any_work(tmp_path):
   with pytest.raises(ValidationError, match="levels must be among"):
     cluster_time.run(tmp_path / "p", level=4)
   assert not (tmp_path / "p").exists()
+  if cells.ray_available():  # Refused before Ray is asked for anything.
+    from fqi_mujoco.runner import ray_solve
+
+    env = tasks.load("two_link_arm", "stabilize")
+    acts = actions.bound_levels(env.action_spec())
+    with pytest.raises(ValidationError, match="gamma must satisfy 0 <= gamma < 1, got 1.0"):
+      ray_solve.sample_blocks(
+        lambda: env, consistency.partition(0), acts, blocks=4, sample=2, gamma=1.0
+      )
 
 
 @pytest.mark.slow

@@ -51,7 +51,7 @@ def add(sub: Any) -> None:
   )
   p.add_argument("--out", type=str, required=True, help="directory for projection.json and .md")
   p.add_argument(
-    "--level", type=options.levels, default=(3,), metavar="L", help="the level (default 3)"
+    "--level", type=options.level, default=3, metavar="L", help="the level (default 3)"
   )
   p.add_argument(
     "--blocks",
@@ -113,11 +113,9 @@ def run(args: argparse.Namespace, reporter: Reporter) -> int:
 def _cluster_time(args: argparse.Namespace, reporter: Reporter) -> int:
   from fqi_mujoco.studies import cluster_time  # noqa: PLC0415
 
-  if len(args.level) != 1:
-    raise ValidationError(f"--level takes one level, got {list(args.level)}")
   payload = cluster_time.run(
     pathlib.Path(args.out),
-    level=args.level[0],
+    level=args.level,
     blocks=args.blocks,
     sample=args.sample,
     workers=args.workers or cluster_time.DEFAULT_WORKERS,

@@ -72,6 +72,8 @@ non_negative_int = int_where(lambda v: v >= 0, ">= 0")
 
 levels = ints_where(lambda v: v in (0, 1, 2, 3), "levels 0 to 3")
 
+level = int_where(lambda v: v in (0, 1, 2, 3), "a level 0 to 3")
+
 sizes = ints_where(lambda v: v >= 2, "all >= 2")
 
 

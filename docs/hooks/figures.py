@@ -9,8 +9,8 @@ same rows): `assets/benchmark/` from `results/data/benchmark/benchmark.json`,
 `assets/planners/` from `results/data/planners/benchmark.json` (its `budgets.png` from
 `planner-budgets/` with the terminal value's lines of `planner-budgets-terminal-*/`),
 `assets/robustness/`
-from `results/data/robustness/robustness.json` (and `assets/robustness-planners/` and
-`assets/robustness-planners-cartpole/` from the planners' grids beside it);
+from `results/data/robustness/robustness.json` (and `assets/robustness-planners*/` from
+the planners' grids beside it, each a folder of the same name);
 `assets/gallery/` filmed from the
 trajectories the gallery's benchmark runs kept (`results/data/gallery/*/trajectories/`).
 """
@@ -51,7 +51,13 @@ def draw() -> list[pathlib.Path]:
     for r in json.loads((_DATA / run / "benchmark.json").read_text())["rows"]
   ]
   out.append(budget_chart.budget_figure(rows, _ASSETS / "planners" / "budgets.png"))
-  for run in ("robustness", "robustness-planners", "robustness-planners-cartpole"):
+  robustness_runs = (
+    "robustness",
+    "robustness-planners",
+    "robustness-planners-cartpole",
+    "robustness-planners-cem-ilqg",
+  )
+  for run in robustness_runs:
     payload = json.loads((_DATA / run / "robustness.json").read_text())
     for problem in dict.fromkeys(r["problem"] for r in payload["runs"]):
       mine = [r for r in payload["runs"] if r["problem"] == problem]

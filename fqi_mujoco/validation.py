@@ -18,7 +18,7 @@ import numpy as np
 
 from fqi_mujoco.errors import ValidationError
 
-__all__ = ["integer", "number"]
+__all__ = ["discount", "integer", "number"]
 
 
 def integer(
@@ -122,3 +122,16 @@ def number(
   if not ok:
     raise wrong
   return value  # type: ignore[return-value]  # A Real as given: an int stays an int.
+
+
+def discount(name: str, value: object) -> float:
+  """`value` checked to be a discount in [0, 1), as a float: the open upper bound is what
+  makes Algorithm 1's mapping a contraction (Prop. 1) and 1 / (1 - gamma) finite.
+
+  Raises:
+    ValidationError: not a real number, negative, or not below 1.
+  """
+  gamma = float(number(name, value, low=0))
+  if not gamma < 1.0:
+    raise ValidationError(f"{name} must satisfy 0 <= {name} < 1, got {gamma}")
+  return gamma

@@ -74,8 +74,7 @@ def fixed_point(
     FixedPointError: the step stopped shrinking (floating point's floor) with the residual
       still above residual_tol, or max_sweeps were done.
   """
-  if not 0.0 <= gamma < 1.0:
-    raise ValidationError(f"gamma must satisfy 0 <= gamma < 1, got {gamma}")
+  gamma = validation.discount("gamma", gamma)
   validation.number("residual_tol", residual_tol, above=0, finite=True)
   shape = (model.n_sets, model.n_actions)
   theta = np.zeros(shape) if theta0 is None else np.array(theta0, dtype=np.float64, order="C")

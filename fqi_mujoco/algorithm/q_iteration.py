@@ -121,9 +121,7 @@ def q_iteration(
     raise ValidationError(
       f"algorithm must be one of {[a.value for a in Algorithm]}, got {algorithm!r}"
     ) from None
-  gamma = float(validation.number("gamma", gamma, low=0))
-  if not gamma < 1.0:  # An open bound: the contraction needs gamma < 1.
-    raise ValidationError(f"gamma must satisfy 0 <= gamma < 1, got {gamma}")
+  gamma = validation.discount("gamma", gamma)
   eps = float(validation.number("eps", eps, above=0, finite=True))
   max_iterations = validation.integer("max_iterations", max_iterations, low=1)
   shape = (model.n_sets, model.n_actions)

@@ -178,9 +178,7 @@ def solve(
   import ray  # noqa: PLC0415  # The optional extra.
 
   blocks = validation.integer("blocks", blocks, low=1)
-  gamma = float(validation.number("gamma", gamma, low=0))
-  if not gamma < 1.0:  # An open bound: the contraction needs gamma < 1.
-    raise ValidationError(f"gamma must satisfy 0 <= gamma < 1, got {gamma}")
+  gamma = validation.discount("gamma", gamma)
   eps = float(validation.number("eps", eps, above=0, finite=True))
   max_iterations = validation.integer("max_iterations", max_iterations, low=1)
   if not ray.is_initialized():
@@ -271,9 +269,7 @@ def sample_blocks(
   sample = validation.integer("sample", sample, low=1)
   if sample > blocks:
     raise ValidationError(f"sample must be at most blocks ({blocks}), got {sample}")
-  gamma = float(validation.number("gamma", gamma, low=0))
-  if not gamma < 1.0:  # theta's scale, 1 / (1 - gamma), needs it.
-    raise ValidationError(f"gamma must satisfy 0 <= gamma < 1, got {gamma}")
+  gamma = validation.discount("gamma", gamma)
   sweeps = validation.integer("sweeps", sweeps, low=1)
   if not ray.is_initialized():
     raise ValidationError("ray is not initialised: call ray.init() (or give a cluster's address)")

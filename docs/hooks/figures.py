@@ -56,6 +56,7 @@ def draw() -> list[pathlib.Path]:
     "robustness-planners",
     "robustness-planners-cartpole",
     "robustness-planners-cem-ilqg",
+    "robustness-planners-mpc",
     "robustness-planners-mpc-budget",
   )
   for run in robustness_runs:

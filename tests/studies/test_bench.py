@@ -1,6 +1,7 @@
 """`fqi-mujoco bench --quick` runs and reports every documented figure (no timing asserts)."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -32,6 +33,7 @@ def test_quick_bench_reports_every_key(tmp_path):
   )
   assert result.returncode == 0, result.stderr
   assert "build / floor" in result.stdout and "serial / scipy" in result.stdout
+  assert "s wall on" in result.stdout  # The end-to-end run's CPU time and its floor.
   report = json.loads(out.read_text())
   assert set(report["machine"]) >= {"cpu", "cores", "python", "mujoco", "numpy", "numba"}
   assert report["run"]["command"].startswith("fqi-mujoco bench --quick")  # How it was made.
@@ -49,7 +51,10 @@ def test_quick_bench_reports_every_key(tmp_path):
   sweep = report["sweep"]
   for key in ("scipy_ms", "serial_ms", "parallel_ms", "serial_over_scipy", "parallel_over_scipy"):
     assert sweep[key] > 0
-  assert report["end_to_end"]["wall_s"] > 0 and report["end_to_end"]["peak_mb"] > 0
+  end = report["end_to_end"]
+  assert end["wall_s"] > 0 and end["peak_mb"] > 0 and end["cpu_s"] > 0
+  assert end["cores"] == len(os.sched_getaffinity(0))
+  np.testing.assert_allclose(end["wall_floor_s"], end["cpu_s"] / end["cores"])
   growth = report["growth"]
   assert [g["sets"] for g in growth] == [6 * 6 * 3 * 3, 8 * 8 * 3 * 3]
   for g in growth:

@@ -53,8 +53,9 @@ _QUICK_ANGLES = "-180,-90,-5,0,5,90"  # 6 x 6 x 3 x 3 = 324 sets.
 _QUICK_VELOCITIES = "-360,0,360"
 
 
-def _child(args: list[str]) -> tuple[float, float, str]:
-  """Runs a Python child to completion: (wall seconds, peak RSS MiB, stdout)."""
+def _child(args: list[str]) -> tuple[float, float, float, str]:
+  """Runs a Python child to completion: (wall seconds, peak RSS MiB, CPU seconds, stdout),
+  its CPU time the user and system time of all its threads."""
   start = time.perf_counter()
   with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
     process = subprocess.Popen([sys.executable, *args], stdout=out, stderr=err)
@@ -65,7 +66,7 @@ def _child(args: list[str]) -> tuple[float, float, str]:
     err.seek(0)
     if process.returncode != 0:
       raise RuntimeError(f"{args} failed ({process.returncode}): {err.read()[-2000:]}")
-    return wall, usage.ru_maxrss / 1024.0, out.read()
+    return wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime, out.read()
 
 
 def _partition(size: str) -> ProductPartition:
@@ -168,17 +169,24 @@ def _end_to_end_section(quick: bool, repeats: int, log: Log) -> dict[str, Any]:
     else []
   )
   runs = []
+  cores = len(os.sched_getaffinity(0))
   with tempfile.TemporaryDirectory() as folder:
     out = os.path.join(folder, "results")
     args = ["-m", "fqi_mujoco", "reproduce", "--no-video", "--quiet", "--out", out, *extra]
     _child(args)  # Warms numba's cache, as a first run after installing does.
     for _ in range(repeats):
-      wall, peak, _ = _child(args)
-      runs.append((wall, peak))
-  walls, peaks = zip(*runs)
+      wall, peak, cpu, _ = _child(args)
+      runs.append((wall, peak, cpu))
+  walls, peaks, cpus = zip(*runs)
+  # However well its threads overlap, a run cannot take less wall time than its CPU time
+  # spread over every core: the floor that says how far the wall time can still fall.
+  cpu_s = float(np.median(cpus))
   return {
     "command": "fqi-mujoco reproduce --no-video " + " ".join(extra),
     "wall_s": float(np.median(walls)),
+    "cpu_s": cpu_s,
+    "cores": cores,
+    "wall_floor_s": cpu_s / cores,
     "peak_mb": float(max(peaks)),
     "runs": len(runs),
   }
@@ -262,7 +270,7 @@ def _growth_section(sizes: list[str], eps: float, log: Log) -> list[dict[str, An
   rows = []
   for size in sizes:
     log(f"growth: {size}")
-    wall, peak, out = _child(["-m", "fqi_mujoco.studies.speed.bench", size, repr(eps)])
+    wall, peak, _, out = _child(["-m", "fqi_mujoco.studies.speed.bench", size, repr(eps)])
     row = json.loads(out)
     row.update(wall_s=wall, peak_mb=peak)
     rows.append(row)

@@ -8,6 +8,17 @@ from fqi_mujoco.studies.speed.bench import TARGETS
 __all__ = ["format_table", "ray_table"]
 
 
+def _cpu_line(end_to_end: dict[str, Any]) -> list[str]:
+  """The end-to-end run's CPU time and the wall time it implies; none for a report made
+  before the bench measured it (the committed older reports)."""
+  if "cpu_s" not in end_to_end:
+    return []
+  return [
+    f"  CPU {end_to_end['cpu_s']:.2f} s (median), so at least "
+    f"{end_to_end['wall_floor_s']:.2f} s wall on {end_to_end['cores']} cores"
+  ]
+
+
 def format_table(report: dict[str, Any]) -> str:
   """The report as the plain-text table the command prints."""
   b, s, e = report["build"], report["sweep"], report["end_to_end"]
@@ -31,6 +42,7 @@ def format_table(report: dict[str, Any]) -> str:
     f"  {e['wall_s']:.2f} s wall (median of {e['runs']}; target <= "
     f"{t['reproduce_wall_s_max']}) | {e['peak_mb']:.0f} MB peak (target <= "
     f"{t['reproduce_peak_mb_max']:.0f})",
+    *_cpu_line(e),
     "growth",
     markdown.table(
       "sets | transitions | build s | us / transition | serial sweep ms | parallel sweep ms"

@@ -200,7 +200,7 @@ def _reproduction(payload: dict[str, Any]) -> str:
     ("cost of one iteration", "about the same for both",
      f"serial {1e3 * serial['solve_seconds'] / serial['iterations']:.2f} ms, parallel "
      f"{1e3 * parallel['solve_seconds'] / parallel['iterations']:.2f} ms (the mean sweep "
-     f"of each run; the parallel one uses every core)"),
+     f"of each run; the two solves run at once, one core each)"),
     ("same fixed point", "yes (Props. 1-2)",
      f"the two results {payload['max_abs_difference_parallel_serial']:.1e} apart; theta\\* "
      f"certified to a Bellman residual of {payload['theta_star_residual']:.1e}"),

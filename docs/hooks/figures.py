@@ -58,6 +58,7 @@ def draw() -> list[pathlib.Path]:
     "robustness-planners-cem-ilqg",
     "robustness-planners-mpc",
     "robustness-planners-mpc-budget",
+    "robustness-planners-mpc-arm",
   )
   for run in robustness_runs:
     payload = json.loads((_DATA / run / "robustness.json").read_text())

@@ -2,12 +2,14 @@
 
 import json
 import os
+import pathlib
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
+from fqi_mujoco.studies.speed import table
 from support.cli import require_gl
 
 
@@ -80,6 +82,16 @@ def test_quick_bench_reports_every_key(tmp_path):
     assert g["parallel_sweep_tiled_ms"] > 0 and g["factored_parallel_sweep_tiled_ms"] > 0
     ratio = g["factored_parallel_sweep_tiled_ms"] / g["factored_parallel_sweep_ms"]
     assert f" | {g['factored_parallel_sweep_tiled_ms']:.2f} | {ratio:.2f} | " in result.stdout
+
+
+def test_the_table_gives_the_cpu_floor_where_the_report_measured_it():
+  # A report made before the bench measured CPU time (the committed ad67b74 run) prints
+  # without the line; with the keys, the line gives the run's CPU time and its floor.
+  data = pathlib.Path(__file__).parents[2] / "docs" / "results" / "data" / "bench"
+  old = json.loads((data / "bench-ad67b74.json").read_text())
+  assert "cpu_s" not in old["end_to_end"] and "s wall on" not in table.format_table(old)
+  old["end_to_end"].update(cpu_s=5.5, cores=2, wall_floor_s=2.75)
+  assert "  CPU 5.50 s (median), so at least 2.75 s wall on 2 cores\n" in table.format_table(old)
 
 
 def test_bad_sizes_are_a_one_line_error():

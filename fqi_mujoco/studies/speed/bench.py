@@ -9,7 +9,6 @@ runs `--quick` so that this command cannot rot.
 from collections.abc import Callable
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -30,7 +29,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import paper_setup
 from fqi_mujoco.storage import provenance
 from fqi_mujoco.studies.speed import planners as planner_speed
-from fqi_mujoco.studies.speed.timing import alternate_medians, median_seconds
+from fqi_mujoco.studies.speed.timing import alternate_medians, child_run, median_seconds
 
 __all__ = ["run"]
 
@@ -51,22 +50,6 @@ _DEFAULT_SIZES = "paper,20:11,28:15,36:27"  # 7056 up to 944,784 sets.
 _QUICK_SIZES = "6:3,8:5"
 _QUICK_ANGLES = "-180,-90,-5,0,5,90"  # 6 x 6 x 3 x 3 = 324 sets.
 _QUICK_VELOCITIES = "-360,0,360"
-
-
-def _child(args: list[str]) -> tuple[float, float, float, str]:
-  """Runs a Python child to completion: (wall seconds, peak RSS MiB, CPU seconds, stdout),
-  its CPU time the user and system time of all its threads."""
-  start = time.perf_counter()
-  with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
-    process = subprocess.Popen([sys.executable, *args], stdout=out, stderr=err)
-    _, status, usage = os.wait4(process.pid, 0)
-    wall = time.perf_counter() - start
-    process.returncode = os.waitstatus_to_exitcode(status)
-    out.seek(0)
-    err.seek(0)
-    if process.returncode != 0:
-      raise RuntimeError(f"{args} failed ({process.returncode}): {err.read()[-2000:]}")
-    return wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime, out.read()
 
 
 def _partition(size: str) -> ProductPartition:
@@ -173,9 +156,9 @@ def _end_to_end_section(quick: bool, repeats: int, log: Log) -> dict[str, Any]:
   with tempfile.TemporaryDirectory() as folder:
     out = os.path.join(folder, "results")
     args = ["-m", "fqi_mujoco", "reproduce", "--no-video", "--quiet", "--out", out, *extra]
-    _child(args)  # Warms numba's cache, as a first run after installing does.
+    child_run(args)  # Warms numba's cache, as a first run after installing does.
     for _ in range(repeats):
-      wall, peak, cpu, _ = _child(args)
+      wall, peak, cpu, _ = child_run(args)
       runs.append((wall, peak, cpu))
   walls, peaks, cpus = zip(*runs)
   # However well its threads overlap, a run cannot take less wall time than its CPU time
@@ -270,7 +253,7 @@ def _growth_section(sizes: list[str], eps: float, log: Log) -> list[dict[str, An
   rows = []
   for size in sizes:
     log(f"growth: {size}")
-    wall, peak, _, out = _child(["-m", "fqi_mujoco.studies.speed.bench", size, repr(eps)])
+    wall, peak, _, out = child_run(["-m", "fqi_mujoco.studies.speed.bench", size, repr(eps)])
     row = json.loads(out)
     row.update(wall_s=wall, peak_mb=peak)
     rows.append(row)

@@ -3,8 +3,9 @@
 Predictive sampling on acrobot swingup at the tuned size (K = 32 roll-outs of 2 s): the
 median time of one `plan` (drawing, splines, roll-outs, costs, choice, shift) against the
 median time of `mujoco.rollout` alone on the same K x H physics steps, with every array
-made beforehand and the same threads. Their ratio is the planner's overhead; measured in
-one run, side by side.
+made beforehand and the same threads. Their ratio is the planner's overhead, the two timed
+alternately (a plan, the roll-outs, a plan, ...), so that a machine whose speed changes
+part-way weighs on both.
 """
 
 import os
@@ -18,7 +19,7 @@ from fqi_mujoco.algorithm import state
 from fqi_mujoco.controllers.interface import own_model
 from fqi_mujoco.controllers.mpc import SamplingMPC, Settings
 from fqi_mujoco.problems import registry
-from fqi_mujoco.studies.speed.timing import median_seconds
+from fqi_mujoco.studies.speed.timing import alternate_medians
 
 __all__ = ["planner_section"]
 
@@ -38,7 +39,6 @@ def planner_section(quick: bool, log: Any) -> dict[str, Any]:
   )
   prepared = controller.prepare(env)
   planner = controller.planner
-  plan_s = median_seconds(lambda: planner.plan(x), repeats, warm=True)
   model, _ = own_model(env)
   threads = len(os.sched_getaffinity(0))
   datas = [mujoco.MjData(model) for _ in range(threads)]
@@ -48,14 +48,16 @@ def planner_section(quick: bool, log: Any) -> dict[str, Any]:
   out = np.empty((samples, nstep, initial.shape[1]))
   sensors = np.empty((samples, nstep, model.nsensordata))
   with rollout.Rollout(nthread=threads) as pool:
-    raw_s = median_seconds(
-      lambda: pool.rollout(
+
+    def raw() -> None:
+      pool.rollout(
         [model] * samples, datas, initial, controls, nstep=nstep, skip_checks=True,
         state=out, sensordata=sensors,
-      ),
-      repeats,
-      warm=True,
-    )  # fmt: skip
+      )  # fmt: skip
+
+    planner.plan(x)  # Untimed first calls: each one's threads and buffers are set up.
+    raw()
+    plan_s, raw_s = alternate_medians(lambda: planner.plan(x), raw, repeats)
   controller.close()
   return {
     "problem": problem.name,

@@ -1,11 +1,16 @@
-"""The bench's one clock: the median wall time of a call over repeats, or of two alternately."""
+"""The bench's one clock: the median wall time of a call over repeats, or of two alternately,
+and a child process's wall time, peak memory and CPU time."""
 
 from collections.abc import Callable
+import os
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
 
-__all__ = ["alternate_medians", "median_seconds"]
+__all__ = ["alternate_medians", "child_run", "median_seconds"]
 
 
 def median_seconds(fn: Callable[[], object], repeats: int, *, warm: bool = False) -> float:
@@ -33,3 +38,19 @@ def alternate_medians(
       fn()
       record.append(time.perf_counter() - start)
   return float(np.median(times[0])), float(np.median(times[1]))
+
+
+def child_run(args: list[str]) -> tuple[float, float, float, str]:
+  """Runs a Python child to completion: (wall seconds, peak RSS MiB, CPU seconds, stdout),
+  its CPU time the user and system time of all its threads."""
+  start = time.perf_counter()
+  with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+    process = subprocess.Popen([sys.executable, *args], stdout=out, stderr=err)
+    _, status, usage = os.wait4(process.pid, 0)
+    wall = time.perf_counter() - start
+    process.returncode = os.waitstatus_to_exitcode(status)
+    out.seek(0)
+    err.seek(0)
+    if process.returncode != 0:
+      raise RuntimeError(f"{args} failed ({process.returncode}): {err.read()[-2000:]}")
+    return wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime, out.read()

@@ -58,8 +58,9 @@ class ILQGMPC(PlannerEntry):
         )
       settings = dataclasses.replace(settings, iterations=iterations)
     planner = ILQG(
-      model, cost, low, high, n_substeps=n_substeps, horizon=horizon, settings=settings
-    )
+      model, cost, low, high, n_substeps=n_substeps, horizon=horizon, settings=settings,
+      wrap=self.cost_wrap,
+    )  # fmt: skip
     return planner, {"iterations": settings.iterations}
 
 

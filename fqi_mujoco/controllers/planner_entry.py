@@ -27,6 +27,7 @@ import numpy as np
 
 from fqi_mujoco import validation
 from fqi_mujoco.algorithm import durations, model_rewards
+from fqi_mujoco.algorithm.planners.finite_differences import AngleWrap
 from fqi_mujoco.algorithm.planners.planning import Cost, Terminal
 from fqi_mujoco.algorithm.planners.terminal_value import FuzzyValue
 from fqi_mujoco.controllers.interface import Preparation, own_model
@@ -160,6 +161,8 @@ class PlannerEntry:
     self.goal, self.problem = goal, problem
     self._planner: Any = None
     self.terminal: Terminal | None = None  # Set by `prepare`, passed by `_build`.
+    # The angles the cost wraps, set by `prepare`; `ilqg` differentiates the cost by them.
+    self.cost_wrap: AngleWrap | None = None
 
   def _terminal(self) -> tuple[Terminal | None, dict[str, Any], Preparation]:
     """The terminal cost (None for none), its report, and the offline work it took."""
@@ -196,6 +199,8 @@ class PlannerEntry:
       if self.cost == "lqr":
         cost = lqr_cost(goal)
         description = f"the tuned LQR's quadratic: {LQR_Q_SCALE:g} Q, {LQR_R_SCALE:g} R"
+      if goal.angles and (self.cost == "lqr" or goal.cost_wraps_angles):
+        self.cost_wrap = AngleWrap(tuple(goal.angles), np.asarray(goal.state, dtype=float))
     else:
       assert self.problem is not None
       cost, description = reward_cost(self.problem), f"minus {self.problem.name}'s reward"

@@ -16,6 +16,7 @@ import warnings
 from dm_control.utils import rewards
 import numpy as np
 
+from fqi_mujoco.algorithm.angles import wrap_angle
 from fqi_mujoco.errors import ValidationError
 
 __all__ = ["ACROBOT", "ARM", "CARTPOLE", "Goal", "PENDULUM", "POINT_MASS", "wrapped_error"]
@@ -34,6 +35,9 @@ class Goal:
     q, r: the LQR weights, the diagonals of Q (D,) and R (nu,).
     planning_cost: the sampling planner's running cost.
     description: what the planning cost is, for the README and the report.
+    cost_wraps_angles: whether planning_cost is a function of the angle errors wrapped to
+      [-pi, pi) (the arm's box cost), and so has a kink where one crosses +-pi; a cost of
+      cosines (pendulum's, cartpole's, acrobot's) is smooth there.
   """
 
   state: tuple[float, ...]
@@ -42,12 +46,7 @@ class Goal:
   r: tuple[float, ...]
   planning_cost: PlanningCost
   description: str
-
-
-def wrap_angle(angle: np.ndarray) -> np.ndarray:
-  """Angles (rad, any shape) wrapped to [-pi, pi): the one way every cost and rule here
-  wraps them."""
-  return (angle + np.pi) % (2 * np.pi) - np.pi
+  cost_wraps_angles: bool = False
 
 
 def wrapped_error(states: np.ndarray, goal: Goal) -> np.ndarray:
@@ -139,6 +138,7 @@ ARM = Goal(
   planning_cost=_arm_box_cost,
   description="(a / 5 deg)^2 + (a' / 0.1 rad/s)^2 + 0.001 |u|^2, angles wrapped: the "
   "error in units of the goal box",
+  cost_wraps_angles=True,
 )
 CARTPOLE = Goal(
   state=(0.0, 0.0, 0.0, 0.0),

@@ -24,7 +24,9 @@ The running cost's Hessian in (x, u) is projected onto the positive semidefinite
 MPC's residual costs is by construction: a cost like 1 - cos(angle) is concave past a
 quarter turn, and its curvature there drives the value's Hessian negative over the
 horizon until no regularisation keeps Q_uu positive (the pendulum hanging down).
-The controls are clipped to the bounds in the forward pass (the "clamping" of Tassa et al.
+A cost of wrapped angle errors is differentiated on its own side of the wrap
+(`finite_differences.inside_wrap`), or iLQG never leaves a state whose error is exactly
+-pi. The controls are clipped to the bounds in the forward pass (the "clamping" of Tassa et al.
 2014, not their box-constrained QP). Between replans (`replan_every` > 1), the plan's
 feedback gains act on the observed state. The running cost is taken at the state a
 control is applied in, cost(x_t, u_t, x_t), as DDP writes it, with cost(x_H, 0, x_H) at
@@ -38,6 +40,7 @@ import numpy as np
 
 from fqi_mujoco import validation
 from fqi_mujoco.algorithm.planners import control_spline, finite_differences, planning
+from fqi_mujoco.algorithm.planners.finite_differences import AngleWrap
 from fqi_mujoco.algorithm.planners.planning import Cost
 from fqi_mujoco.algorithm.planners.rollouts import Rollouts
 from fqi_mujoco.errors import ValidationError
@@ -137,6 +140,7 @@ class ILQG:
     horizon: H, control steps.
     settings: the rest (`ILQGSettings`).
     threads: roll-out threads (default the usable cores).
+    wrap: the angles `cost` wraps (`finite_differences.AngleWrap`), None for none.
   """
 
   def __init__(
@@ -150,6 +154,7 @@ class ILQG:
     horizon: int,
     settings: ILQGSettings = ILQGSettings(),
     threads: int | None = None,
+    wrap: AngleWrap | None = None,
   ):
     iterations, replan_every = settings.iterations, settings.replan_every
     step_sizes = settings.step_sizes
@@ -161,7 +166,7 @@ class ILQG:
       raise ValidationError(f"step_sizes must hold at least one number, got {step_sizes!r}")
     for size in step_sizes:
       validation.number("step_sizes: each", size, low=0, high=1)
-    self.cost = cost
+    self.cost, self.wrap = cost, wrap
     self.low, self.high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     self.horizon, self.iterations, self.replan_every = horizon, iterations, replan_every
     self.step_sizes = np.asarray(step_sizes, dtype=float)
@@ -223,11 +228,13 @@ class ILQG:
     assert self.states is not None
     xs, us = self.states[:-1], self.controls
     a, b = finite_differences.transition_jacobians(self.rollouts, xs, us)
-    lx, lu, lxx, luu, lux = finite_differences.cost_derivatives(self.state_cost, xs, us)
+    lx, lu, lxx, luu, lux = finite_differences.cost_derivatives(
+      self.state_cost, xs, us, wrap=self.wrap
+    )
     lxx, luu, lux = convex_part(lxx, luu, lux)
     zero = np.zeros((1, len(self.low)))
     fx, _, fxx, fuu, fux = finite_differences.cost_derivatives(
-      self.state_cost, self.states[-1:], zero
+      self.state_cost, self.states[-1:], zero, wrap=self.wrap
     )
     fxx = convex_part(fxx, fuu, fux)[0]
     gains = None

@@ -59,6 +59,7 @@ def draw() -> list[pathlib.Path]:
     "robustness-planners-mpc",
     "robustness-planners-mpc-budget",
     "robustness-planners-mpc-arm",
+    "robustness-planners-cem-5",
   )
   for run in robustness_runs:
     payload = json.loads((_DATA / run / "robustness.json").read_text())

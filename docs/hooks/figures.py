@@ -60,6 +60,7 @@ def draw() -> list[pathlib.Path]:
     "robustness-planners-mpc-budget",
     "robustness-planners-mpc-arm",
     "robustness-planners-cem-5",
+    "robustness-planners-cem-cartpole",
   )
   for run in robustness_runs:
     payload = json.loads((_DATA / run / "robustness.json").read_text())

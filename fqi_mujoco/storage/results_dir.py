@@ -146,7 +146,7 @@ class ResultsDirectory:
       self._recover_previous()
       self._check_swappable()
       self._remove_leftovers()
-      self._stage = self._open_stage()
+      self._open_stage()
     except OSError as e:
       self._release()
       raise ValidationError(
@@ -223,25 +223,34 @@ class ResultsDirectory:
     if not self.resumable:
       shutil.rmtree(self._partial(), ignore_errors=True)
 
-  def _open_stage(self) -> pathlib.Path:
-    """The folder this run writes into: fresh, or a resumable run's partial one."""
+  def _own_staging(self) -> pathlib.Path:
+    return self.out.parent / f".{self.out.name}.staging-{os.getpid()}"
+
+  def _open_stage(self) -> None:
+    """Makes `_stage`, the folder this run writes into: fresh, or a resumable run's
+    partial one. Each folder is recorded before it is made, so that a Ctrl-C landing just
+    after the mkdir still finds `_release` knowing what to remove."""
     if not self.resumable:
-      stage = self.out.parent / f".{self.out.name}.staging-{os.getpid()}"
-      stage.mkdir()
-      return stage
+      self._stage = self._own_staging()
+      self._stage.mkdir()
+      return
     stage = self._partial()
     self._stage_was_there = stage.exists()
-    if not stage.exists():
-      # The previous complete run's files, so that its finished cells can be reused.
-      tmp = self.out.parent / f".{self.out.name}.staging-{os.getpid()}"
+    if not self._stage_was_there:
+      # The previous complete run's files, so that its finished cells can be reused; made
+      # in this run's own staging folder, which `_release` removes if a Ctrl-C leaves it.
+      tmp = self._own_staging()
       if self.out.is_dir():
         shutil.copytree(self.out, tmp)
         (tmp / self.manifest).unlink(missing_ok=True)
       else:
         tmp.mkdir()
+      self._stage_as_opened = manifests.snapshot(tmp)  # A rename keeps sizes and mtimes.
+      self._stage = stage
       os.rename(tmp, stage)
-    self._stage_as_opened = manifests.snapshot(stage)
-    return stage
+    else:
+      self._stage_as_opened = manifests.snapshot(stage)
+      self._stage = stage
 
   @property
   def root(self) -> pathlib.Path:
@@ -328,6 +337,10 @@ class ResultsDirectory:
     self._release()
 
   def _release(self) -> None:
+    if not self._committed:  # Only ever transient: a Ctrl-C between its mkdir and rename.
+      own = self._own_staging()
+      if own != self._stage:
+        shutil.rmtree(own, ignore_errors=True)
     if self._stage is not None:
       # The old run's files after a swap; else the new run's, kept if it can resume from
       # them: a run refused or failed before it finished anything leaves no folder.

@@ -271,3 +271,24 @@ def test_a_directory_that_cannot_be_renamed_is_refused_before_any_work(tmp_path,
   monkeypatch.undo()
   assert json.loads((out / "results.json").read_text())["marker"] == "first"
   assert _hidden(tmp_path) == []
+
+
+@pytest.mark.parametrize("resumable", [False, True], ids=["fresh", "resumable"])
+def test_a_ctrl_c_just_after_the_staging_folder_is_made_leaves_no_folder(
+  tmp_path, monkeypatch, resumable
+):
+  # The window a Ctrl-C can land in: the folder exists, the statement after it has not run.
+  made = os.mkdir
+
+  def mkdir_then_interrupt(path, *args, **kwargs):
+    made(path, *args, **kwargs)
+    if ".staging-" in os.fspath(path):
+      raise KeyboardInterrupt
+
+  monkeypatch.setattr(os, "mkdir", mkdir_then_interrupt)
+  with (
+    pytest.raises(KeyboardInterrupt),
+    ResultsDirectory(tmp_path / "new" / "out", resumable=resumable),
+  ):
+    pass
+  assert os.listdir(tmp_path) == []

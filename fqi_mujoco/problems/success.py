@@ -29,8 +29,8 @@ from typing import Any
 import numpy as np
 
 from fqi_mujoco import validation
+from fqi_mujoco.algorithm.angles import wrap_angle
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.problems.goals import wrap_angle
 
 __all__ = ["Success"]
 

@@ -102,3 +102,20 @@ def test_every_swept_horizon_is_a_whole_number_of_its_problems_control_steps():
       values = values.get(name, []) if isinstance(values, dict) else values
       for horizon in [base.get("horizon_s", 1.0), *values]:
         durations.whole_steps(horizon, period, message=f"{key} on {name}: {horizon}")
+
+
+def test_the_last_coordinate_takes_the_smallest_value_within_the_tie_except_at_a_stated_grid():
+  from fqi_mujoco.studies.tuning import planners
+
+  def tried(entry, key, means):
+    return {planners._name(entry, {key: v}): m for v, m in means.items()}
+
+  means = {16: 640.0, 32: 652.0, 128: 662.9}  # 652.0 is within 2% of 662.9; 640.0 is not.
+  for entry, last, chosen in (("mpc", True, 32), ("mpc", False, 128), ("fqi-scale", True, 128)):
+    rows = tried(entry, "samples", means)
+    assert planners._chosen(entry, {}, "samples", [16, 32, 128], rows, last) == chosen, entry
+  # The stated-grid sweep scores fuzzy Q-iteration entries, at its own base grid.
+  base, coordinates, names = planners.SWEEPS["fqi-scale"]
+  name = planners._name("fqi-scale", base)
+  assert name.startswith("fqi[") and "sizes=(21, 51, 21, 33)" in name
+  assert names == ["cartpole/swingup"] and [k for k, _ in coordinates] == ["action_levels", "gamma"]

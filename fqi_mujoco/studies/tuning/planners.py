@@ -15,6 +15,7 @@ planner is not made four times slower for a gain inside the seeds' noise (acrobo
 samples scored 662.9, 32 samples 652.0).
 
   fqi-mujoco tune mpc [--problems acrobot/swingup,...] [--out rows.json]
+  fqi-mujoco tune fqi-scale [--out rows.json]   (fuzzy Q-iteration at a stated grid)
 """
 
 from collections.abc import Callable, Sequence
@@ -99,6 +100,23 @@ SWEEPS["fqi"] = (
   ],
   ["acrobot/swingup", "cartpole/swingup"],
 )
+# Fuzzy Q-iteration at the largest grid of cartpole's `fqi` sweep (742,203 cores): what
+# the paper's method reaches there, the grid and so most of the compute fixed. From that
+# sweep's setting at the grid, the force levels, then gamma, each at its best mean (no
+# tie rule: the sweep asks for the score at a stated grid). Acrobot's largest grid takes
+# 20 minutes or more a row here, and its half of the `fqi` sweep has not run.
+SWEEPS["fqi-scale"] = (
+  {
+    "spacing": "packed",
+    "action_levels": 5,
+    "gamma": 0.99,
+    "velocity_bounds": (5.0, 15.0),
+    "action_repeat": 5,
+    "sizes": (21, 51, 21, 33),
+  },
+  [("action_levels", [5, 7, 9]), ("gamma", [0.99, 0.995])],
+  ["cartpole/swingup"],
+)
 # The sampling planners with fuzzy Q-iteration's value at the horizon's end
 # (`planner_entry.PlanSettings.terminal`): its weight first, then how short the horizon
 # can be with it, the noise and the samples. Swept as the entries `mpc` and `cem`.
@@ -139,7 +157,9 @@ SWEEPS["cem-terminal"] = (
   _TERMINAL_PROBLEMS,
 )
 # A sweep's key is its entry's name, except these, which sweep an entry under another key.
-_ENTRY_OF = {"mpc-terminal": "mpc", "cem-terminal": "cem"}
+_ENTRY_OF = {"mpc-terminal": "mpc", "cem-terminal": "cem", "fqi-scale": "fqi"}
+# The sweeps whose last coordinate also takes the best mean (see `_chosen`).
+_BEST_MEAN_ONLY = {"fqi-scale"}
 # fqi solves offline in prepare: one controller, prepared once, is scored on this many
 # seeds from 0 in one call (a planner, which prepares nothing, is made afresh per seed).
 _ONE_PREPARATION = {"fqi": 10}
@@ -174,10 +194,10 @@ def _chosen(
   entry: str, best: dict[str, Any], key: str, values: list[Any], tried: dict[str, float], last: bool
 ) -> Any:
   """The value of `key` kept: the best mean; on the last coordinate, the smallest value
-  within TIE of it."""
+  within TIE of it (in a sweep of `_BEST_MEAN_ONLY`, the best mean there too)."""
   means = {v: tried[_name(entry, {**best, key: v})] for v in values}
   top = max(means.values())
-  if not last:
+  if not last or entry in _BEST_MEAN_ONLY:
     return max(values, key=lambda v: means[v])
   return min(v for v in values if means[v] >= top - TIE * abs(top))
 

@@ -135,7 +135,7 @@ def _two_commands() -> str:
 _BEST_FROM = (
   "planners", "planner-terminal", "planner-terminal-wide", "planner-terminal-pendulum",
   "planner-terminal-cartpole", "benchmark", "fqi-scale/acrobot", "fqi-scale/acrobot-4m",
-  "fqi-scale/cartpole", "pendulum-per-seed",
+  "fqi-scale/cartpole", "fqi-scale/cartpole-levels", "pendulum-per-seed",
 )  # fmt: skip
 
 
@@ -187,11 +187,15 @@ def _task(problem_name: str) -> str:
     ("Gymnasium id", f"`{problem.gym_id}`" if problem.gym_id else "none"),
   ]  # fmt: skip
   table = "\n".join(["| | |", "|---|---|", *(f"| {k} | {v} |" for k, v in rows)])
-  best = []
+  best, seen = [], set()
   for run in _BEST_FROM:
     payload = json.loads((_DATA / run / "benchmark.json").read_text())
     for row in payload["rows"]:
-      if row["problem"] == problem_name and row.get("budget") is None:
+      # An entry run again with the same returns (a later run's side-by-side baseline) is
+      # the same result: listed once, from the first run that has it.
+      key = (row["controller"], tuple(row["returns"]))
+      if row["problem"] == problem_name and row.get("budget") is None and key not in seen:
+        seen.add(key)
         best.append((row["mean"], row, run))
   best.sort(key=lambda found: -found[0])
   lines = [

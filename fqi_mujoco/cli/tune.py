@@ -21,8 +21,8 @@ def add(sub: Any) -> None:
   p.add_argument(
     "entry",
     choices=sorted({*tuning.GRIDS, *planner_tuning.SWEEPS}),
-    help="the entry whose settings are swept (the planners mpc, cem and ilqg one setting at "
-    "a time)",
+    help="the entry whose settings are swept (lqr and sac over a grid, the others one "
+    "setting at a time; fqi-scale is fqi at cartpole swingup's largest swept grid)",
   )
   p.add_argument(
     "--out",

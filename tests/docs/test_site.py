@@ -368,6 +368,23 @@ def test_every_registered_task_has_its_page_and_every_task_page_a_task():
     assert f"<!-- task:{problem.name} -->" in text and f"`{problem.gym_id}`" in text
 
 
+def test_a_task_page_lists_each_result_once(tmp_path, monkeypatch):
+  # The same entry run again with the same returns (a side-by-side baseline) is one result;
+  # with other returns (other episodes) it is another, and both are listed.
+  row = {"controller": "fqi", "problem": "pendulum/swingup", "mean": 9.0, "min": 8.0}
+  runs = {"a": [9.0, 9.0], "b": [9.0, 9.0], "c": [8.0, 10.0]}
+  for run, returns in runs.items():
+    (tmp_path / run).mkdir()
+    (tmp_path / run / "benchmark.json").write_text(
+      json.dumps({"rows": [{**row, "returns": returns}]})
+    )
+  monkeypatch.setattr(pages, "_DATA", tmp_path)
+  monkeypatch.setattr(pages, "_BEST_FROM", tuple(runs))
+  monkeypatch.setattr(pages, "_page_of_run", lambda run: "benchmark.md")
+  listed = [line for line in pages._task("pendulum/swingup").splitlines() if "| fqi |" in line]
+  assert [line.rsplit("[", 1)[1].split("]")[0] for line in listed] == ["a", "c"]
+
+
 def test_no_page_skips_a_heading_level_and_no_two_nav_items_share_a_name():
   skips = []
   for page in pages.pages():

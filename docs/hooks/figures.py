@@ -62,6 +62,7 @@ def draw() -> list[pathlib.Path]:
     "robustness-planners-cem-5",
     "robustness-planners-cem-cartpole",
     "robustness-planners-ilqg-5",
+    "robustness-planners-ilqg-cartpole",
   )
   for run in robustness_runs:
     payload = json.loads((_DATA / run / "robustness.json").read_text())

@@ -112,7 +112,7 @@ SWEEPS["fqi-scale"] = (
     "gamma": 0.99,
     "velocity_bounds": (5.0, 15.0),
     "action_repeat": 5,
-    "sizes": (21, 51, 21, 33),
+    "sizes": dict(SWEEPS["fqi"][1])["sizes"]["cartpole/swingup"][-1],
   },
   [("action_levels", [5, 7, 9]), ("gamma", [0.99, 0.995])],
   ["cartpole/swingup"],

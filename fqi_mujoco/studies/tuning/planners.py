@@ -76,6 +76,7 @@ SWEEPS: dict[str, tuple[dict[str, Any], list[tuple[str, Values]], list[str]]] = 
 # Fuzzy Q-iteration's partition and model, on acrobot (its weakest task): spacing and actions
 # first, then the discount and the velocity bounds (the registered ones clip 14-16% of the
 # next velocities), the period, and last the grid, which multiplies the compute.
+_CARTPOLE_GRIDS = [(11, 31, 11, 21), (15, 41, 15, 27), (21, 51, 21, 33)]
 SWEEPS["fqi"] = (
   {},
   [
@@ -94,7 +95,7 @@ SWEEPS["fqi"] = (
       "sizes",
       {
         "acrobot/swingup": [(31, 31, 21, 21), (41, 41, 27, 27), (51, 51, 33, 33)],
-        "cartpole/swingup": [(11, 31, 11, 21), (15, 41, 15, 27), (21, 51, 21, 33)],
+        "cartpole/swingup": _CARTPOLE_GRIDS,
       },
     ),
   ],
@@ -112,7 +113,7 @@ SWEEPS["fqi-scale"] = (
     "gamma": 0.99,
     "velocity_bounds": (5.0, 15.0),
     "action_repeat": 5,
-    "sizes": dict(SWEEPS["fqi"][1])["sizes"]["cartpole/swingup"][-1],
+    "sizes": _CARTPOLE_GRIDS[-1],
   },
   [("action_levels", [5, 7, 9]), ("gamma", [0.99, 0.995])],
   ["cartpole/swingup"],

@@ -104,8 +104,8 @@ SWEEPS["fqi"] = (
 # Fuzzy Q-iteration at the largest grid of cartpole's `fqi` sweep (742,203 cores): what
 # the paper's method reaches there, the grid and so most of the compute fixed. From that
 # sweep's setting at the grid, the force levels, then gamma, each at its best mean (no
-# tie rule: the sweep asks for the score at a stated grid). Acrobot's largest grid takes
-# 20 minutes or more a row here, and its half of the `fqi` sweep has not run.
+# tie rule: the sweep asks for the score at a stated grid). Cartpole only: acrobot's `fqi`
+# sweep ends at its largest grid already, and a row there takes about 13 minutes here.
 SWEEPS["fqi-scale"] = (
   {
     "spacing": "packed",

@@ -47,6 +47,11 @@ def test_a_factored_build_is_the_csr_build_factored():
 def test_factored_sweeps_equal_the_csr_sweeps_and_the_reference_exactly():
   csr = small_model()
   compact = factored(csr)
+  # Both angles wrap: their last interval's upper core is core 0, which the kernel finds
+  # by a compare where the reference takes (lower + 1) mod n.
+  for d in (0, 1):
+    wraps = (compact.lower[:, d] == csr.partition.shape[d] - 1) & (compact.upper[:, d] > 0)
+    assert wraps.sum() > 100
   serial, parallel = sweeps.kernels(csr.n_actions)
   serial_f, parallel_f = sweeps.kernels(csr.n_actions, "factored", csr.partition.ndim)
   rng = np.random.default_rng(2)

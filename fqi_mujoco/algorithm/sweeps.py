@@ -99,12 +99,7 @@ def _factored_parts(n_actions: int, n_dims: int) -> dict[str, str]:
       f"  x{d}_1 = t{d}",
       f"  low{d} = lower[r, {d}]",
       f"  k{d}_0 = low{d} * geometry[1, {d}]",
-      # The upper core, (low + 1) mod n_d (it wraps on a periodic dimension only), by a
-      # compare: a 64-bit division per dimension was the backup's slowest step.
-      f"  up{d} = low{d} + 1",
-      f"  if up{d} == geometry[0, {d}]:",
-      f"    up{d} = 0",
-      f"  k{d}_1 = up{d} * geometry[1, {d}]",
+      f"  k{d}_1 = ((low{d} + 1) % geometry[0, {d}]) * geometry[1, {d}]",
     ]
   # Prefix products: p{bits of dimensions 0..d} = p{bits of 0..d-1} * x{d}_{bit d}.
   for d in range(1, n_dims):

@@ -47,8 +47,8 @@ def test_a_factored_build_is_the_csr_build_factored():
 def test_factored_sweeps_equal_the_csr_sweeps_and_the_reference_exactly():
   csr = small_model()
   compact = factored(csr)
-  # Both angles wrap: their last interval's upper core is core 0, which the kernel finds
-  # by a compare where the reference takes (lower + 1) mod n.
+  # Both angles wrap: their last interval's upper core, (lower + 1) mod n, is core 0, so
+  # the kernels' wrap is exercised beside the reference's.
   for d in (0, 1):
     wraps = (compact.lower[:, d] == csr.partition.shape[d] - 1) & (compact.upper[:, d] > 0)
     assert wraps.sum() > 100

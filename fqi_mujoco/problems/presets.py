@@ -30,8 +30,9 @@ SAC_WARM_UP: dict[str, Any] = {"hyperparameters": {"learning_starts": 10_000}}
 # samples scored 662.9, 32 scored 652.0). iLQG, by its sweep run with an earlier tie rule:
 # at every coordinate a value within 2% of the best mean that ran faster was taken
 # (pendulum's 1 s horizon, 926.3, over 2 s, 927.0; cartpole swingup's LQR cost, 809.9,
-# over the goal's, 826.2); a problem its sweep did not reach (acrobot: stopped for time)
-# keeps the class's defaults.
+# over the goal's, 826.2). Acrobot, which that sweep did not reach, keeps the class's
+# defaults: its later sweep (tuning/ilqg-acrobot.json) chose the "lqr" cost, 2 s and 2
+# iterations (25.8 against 5.8), and the committed acrobot rows are the defaults'.
 
 
 def planners(

@@ -28,9 +28,9 @@ A cost of wrapped angle errors is differentiated on its own side of the wrap
 (`finite_differences.inside_wrap`), or iLQG never leaves a state whose error is exactly
 -pi. The controls are clipped to the bounds in the forward pass (the "clamping" of
 Tassa et al. 2014, not their box-constrained QP). Between replans (`replan_every` > 1),
-the plan's feedback gains act on the observed state. The running cost is taken at the state a
-control is applied in, cost(x_t, u_t, x_t), as DDP writes it, with cost(x_H, 0, x_H) at
-the horizon's end.
+the plan's feedback gains act on the observed state. The running cost is taken at the
+state a control is applied in, cost(x_t, u_t, x_t), as DDP writes it, with
+cost(x_H, 0, x_H) at the horizon's end.
 """
 
 import dataclasses

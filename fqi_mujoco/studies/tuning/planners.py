@@ -105,7 +105,7 @@ SWEEPS["fqi"] = (
 # the paper's method reaches there, the grid and so most of the compute fixed. From that
 # sweep's setting at the grid, the force levels, then gamma, each at its best mean (no
 # tie rule: the sweep asks for the score at a stated grid). Cartpole only: acrobot's `fqi`
-# sweep ends at its largest grid already, and a row there takes about 13 minutes here.
+# sweep already chose its largest grid, where a row takes about 13 minutes here.
 SWEEPS["fqi-scale"] = (
   {
     "spacing": "packed",

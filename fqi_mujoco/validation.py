@@ -101,6 +101,8 @@ def number(
     kind = kind.replace("a number", "a finite number")
   if low is not None and high is not None:
     rule = f"{kind} from {low:g} to {high:g}"
+  elif above is not None and high is not None:
+    rule = f"{kind} > {above:g} and <= {high:g}"
   elif above is not None:
     rule = f"{kind} > {above:g}"
   elif low is not None:

@@ -21,8 +21,8 @@ are its file's.
 - `reproduction`: a `reproduce` run's results.json beside the paper's claims;
 - `published`: other methods' published scores on the same tasks, each with its source;
 - `bench`: a `fqi-mujoco bench --json` report, as the command prints it;
-- `per_seed`: a one-problem benchmark.json's returns seed by seed, each entry a numbered
-  column, with the best return any of them reached from each seed.
+- `per_seed`: a one-problem benchmark.json's returns seed by seed (or start by start),
+  each entry a numbered column, with the best return any of them reached from each.
 
 Each kind is the same function the study writes its own `.md` with, so a page shows what
 the run's folder shows. It lives beside the site, not in the package: it renders this
@@ -222,21 +222,30 @@ def _published(payload: dict[str, Any]) -> str:
   return markdown.table("task | method | score | model | runs | budget | source", rows)
 
 
+def _runs_of(row: dict[str, Any]) -> list[str]:
+  """How a row's runs are named: their seeds, or with fixed starts each start's state."""
+  if "starts" in row:
+    return ["x0 = (" + ", ".join(f"{v:g}" for v in s["x0"]) + ")" for s in row["starts"]]
+  return [str(s) for s in row["seeds"]]
+
+
 def _per_seed(payload: dict[str, Any]) -> str:
   """Each seed's return under each entry (numbered columns, named beneath, since entry
   names are too long for headers), the best of them per seed, and each column's mean and
   minimum. The best column bounds from below what any controller can reach from those
-  starts; its mean is the best mean these entries show together.
+  starts; its mean is the best mean these entries show together. With fixed starts, a
+  line per start, named by its state.
 
   Raises:
-    ValidationError: rows of more than one problem, or entries scored on different seeds.
+    ValidationError: rows of more than one problem, or entries scored on different seeds
+      or starts.
   """
   rows = [r for r in payload["rows"] if r.get("budget") is None]
   if len({r["problem"] for r in rows}) != 1:
     raise ValidationError("per_seed: the file must hold the rows of exactly one problem")
-  seeds = rows[0]["seeds"]
-  if any(r["seeds"] != seeds for r in rows):
-    raise ValidationError("per_seed: every entry must be scored on the same seeds")
+  seeds = _runs_of(rows[0])
+  if any(_runs_of(r) != seeds for r in rows):
+    raise ValidationError("per_seed: every entry must be scored on the same seeds or starts")
   columns = [r["returns"] for r in rows]
   best = [max(values) for values in zip(*columns, strict=True)]
   columns.append(best)
@@ -244,9 +253,10 @@ def _per_seed(payload: dict[str, Any]) -> str:
   def summary(name: str, of: Any) -> tuple[str, ...]:
     return (f"**{name}**", *(f"**{of(c):.1f}**" for c in columns))
 
-  cells = [(str(s), *(f"{c[i]:.1f}" for c in columns)) for i, s in enumerate(seeds)]
+  cells = [(s, *(f"{c[i]:.1f}" for c in columns)) for i, s in enumerate(seeds)]
   cells += [summary("mean", lambda c: sum(c) / len(c)), summary("min", min)]
-  header = " | ".join(["seed", *(f"({i + 1})" for i in range(len(rows))), "best of them"])
+  run = "start" if "starts" in rows[0] else "seed"
+  header = " | ".join([run, *(f"({i + 1})" for i in range(len(rows))), "best of them"])
   legend = "\n".join(f"- ({i + 1}) `{r['controller']}`" for i, r in enumerate(rows))
   return f"{markdown.table(header, cells)}\n{legend}\n"
 

@@ -4,9 +4,11 @@ import argparse
 import pathlib
 from typing import Any
 
+from fqi_mujoco import problems
 from fqi_mujoco.cli import options
 from fqi_mujoco.cli.reporter import Reporter
 from fqi_mujoco.cli.subcommands import HELP
+from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.studies import evaluation
 
 MANIFEST = "benchmark.json"
@@ -64,6 +66,15 @@ def add(sub: Any) -> None:
     help="how many of the arm's starts, x0 first, then the study's rest states (default all)",
   )
   p.add_argument(
+    "--near-goal",
+    type=options.floats(),
+    default=None,
+    metavar="RAD,...",
+    help="start every run near the problem's goal instead: for each offset, each of the "
+    "goal's angles moved by minus and by plus it, at rest, for one of the problem's runs, "
+    "scored on its scale (whether an entry holds the goal, apart from reaching it)",
+  )
+  p.add_argument(
     "--seed", type=options.non_negative_int, default=100, help="first episode's seed (default 100)"
   )
   p.add_argument(
@@ -93,12 +104,22 @@ def add(sub: Any) -> None:
   options.quiet(p)
 
 
+def _near_goal(problem: problems.Problem, offsets: tuple[float, ...]) -> problems.Problem:
+  """The problem started near its goal, its refusal named as the option."""
+  try:
+    return problems.near_goal(problem, offsets)
+  except ValidationError as e:
+    raise ValidationError(f"--near-goal: {e}") from None
+
+
 def run(args: argparse.Namespace, reporter: Reporter) -> int:
   # scipy.stats and the controllers: only for this command.
   from fqi_mujoco import controllers  # noqa: PLC0415
   from fqi_mujoco.studies.benchmark import study as benchmark_lib  # noqa: PLC0415
 
   chosen = options.problems_of(args)
+  if args.near_goal is not None:
+    chosen = [_near_goal(p, args.near_goal) for p in chosen]
   evaluation.check_protocol(episodes=args.episodes, seed=args.seed)
   payload = benchmark_lib.run(
     pathlib.Path(args.out),

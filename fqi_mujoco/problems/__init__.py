@@ -5,10 +5,11 @@ evaluation protocol, its planning goal for model-based entries, its per-entry pr
 its Gymnasium id. Beside it: the environments' one loader (`environments`), the paper's
 settings (`paper_setup`), success rules (`success`), planning goals (`goals`), the suite's
 rewards as functions of a batch of states (`suite_rewards`), the model parameters the
-robustness criteria scale (`model_parameters`), and fuzzy Q-iteration applied to a
-problem (`solving`).
+robustness criteria scale (`model_parameters`), a problem started near its goal
+(`near_goal`), and fuzzy Q-iteration applied to a problem (`solving`).
 """
 
+from fqi_mujoco.problems.near_goal import near_goal, near_goal_starts
 from fqi_mujoco.problems.protocol import Protocol
 from fqi_mujoco.problems.registry import (
   GROUP,
@@ -38,6 +39,8 @@ __all__ = [
   "get",
   "named",
   "names",
+  "near_goal",
+  "near_goal_starts",
   "on_register",
   "register",
   "registered",

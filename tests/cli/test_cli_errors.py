@@ -38,6 +38,12 @@ _COARSE = ["--angle-cores=-180,-90,0,5,90", "--velocity-cores=-360,0,360"]
     (["rollout", "none.npz"], ["none.npz"]),
     (["benchmark", "--out", "b", "--episodes", "abc"], ["--episodes", "must be one integer"]),
     (["benchmark", "--out", ""], ["--out", "must name a directory, got ''"]),
+    (["benchmark", "--out", "b", "--near-goal", "x"], ["--near-goal", "comma-separated numbers"]),
+    (
+      ["benchmark", "--out", "b", "--near-goal", "0.1", "--problems", "point_mass/easy"],
+      ["--near-goal", "point_mass/easy", "no goal with an angle"],
+    ),
+    (["benchmark", "--out", "b", "--near-goal", "4"], ["--near-goal", "<= 3.14159", "4"]),
     (["robustness", "--out", "r", "--steps", "0"], ["--steps", "an odd integer >= 3"]),
   ],
 )

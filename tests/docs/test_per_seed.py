@@ -67,3 +67,20 @@ def test_the_pendulums_low_seeds_are_the_ones_that_start_hanging():
   low = {s for s, b in best.items() if b < 780}
   assert low == {s for s, a in from_upright.items() if a > 120}
   assert min(from_upright[s] for s in low) >= 121 and max(from_upright[s] for s in low) <= 177
+
+
+def test_fixed_starts_are_named_by_their_states(tmp_path):
+  # A run near the goal (`benchmark --near-goal`) has starts, not seeds: a line per start.
+  def fixed(controller, returns, x0s):
+    starts = [{"x0": list(x0)} for x0 in x0s]
+    return {"controller": controller, "problem": "acrobot/swingup", "starts": starts,
+            "returns": returns}  # fmt: skip
+
+  x0s = [(-0.05, 0.0, 0.0, 0.0), (0.05, 0.0, 0.0, 0.0)]
+  lines = _render(tmp_path, [fixed("lqr", [990.0, 991.0], x0s), fixed("fqi", [300.0, 320.0], x0s)])
+  lines = lines.splitlines()
+  assert lines[0] == "| start | (1) | (2) | best of them |"
+  assert "| x0 = (-0.05, 0, 0, 0) | 990.0 | 300.0 | 990.0 |" in lines
+  assert "| x0 = (0.05, 0, 0, 0) | 991.0 | 320.0 | 991.0 |" in lines
+  with pytest.raises(ValidationError, match="same seeds or starts"):
+    _render(tmp_path, [fixed("lqr", [1.0, 1.0], x0s), fixed("fqi", [1.0, 1.0], x0s[::-1])])

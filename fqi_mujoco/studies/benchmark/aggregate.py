@@ -4,9 +4,10 @@ Agarwal, Schwarzer, Castro, Courville, Bellemare, "Deep Reinforcement Learning a
 of the Statistical Precipice" (NeurIPS 2021), with their `rliable` package:
 
 - every run's score is normalised to [0, 1] (`normalised`): a suite task's return over its
-  steps (the suite's rewards lie in [0, 1] a step, so 1000 steps give return / 1000); the
-  arm's discounted box return (eq. 14) as 1 - R / R_never, 0 for never reaching the box
-  (R_never = -(1 - 0.98^200) / 0.02 = -49.1) and 1 for starting in it and staying;
+  steps (the suite's rewards lie in [0, 1] a step, so 1000 steps give return / 1000), from
+  its seeded starts or from fixed ones (`problems.near_goal`); the arm's discounted box
+  return (eq. 14) as 1 - R / R_never, 0 for never reaching the box (R_never = -(1 -
+  0.98^200) / 0.02 = -49.1) and 1 for starting in it and staying;
 - for each entry, over the tasks every entry was scored on: the IQM, median, mean and
   optimality gap of the normalised scores, each with its 95% stratified-bootstrap interval
   (`rliable.library.get_interval_estimates`: runs resampled within each task); the
@@ -55,11 +56,10 @@ def normalised(row: Mapping[str, Any], problem: Problem) -> list[float]:
   """Each run's score of a benchmark row in [0, 1] (the module docstring)."""
   returns = np.asarray(row["returns"], dtype=float)
   protocol = problem.protocol
-  if protocol.fixed:
-    steps = round(protocol.seconds / problem.environment().control_timestep())
+  steps = problem.steps_per_run(problem.environment())
+  if protocol.gamma < 1.0:
     never = -(1 - protocol.gamma**steps) / (1 - protocol.gamma)
     return (1.0 - returns / never).tolist()
-  steps = problem.steps_per_run(problem.environment())
   return (returns / steps).tolist()
 
 

@@ -6,7 +6,7 @@ import fqi_mujoco as fqi
 
 
 class PD:
-  """u = -kp * angle error - kd * velocity, one joint per actuator (the arm, the acrobot)."""
+  """u = -kp * angle error - kd * velocity, one joint per actuator (the arm, the pendulum)."""
 
   def __init__(self, kp: float = 3.0, kd: float = 1.0):
     self.kp, self.kd = kp, kd

@@ -40,6 +40,7 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.storage import markdown
 from fqi_mujoco.studies import cluster_time, consistency, leaderboard
 from fqi_mujoco.studies.benchmark import study as benchmark
+from fqi_mujoco.studies.benchmark import tables as benchmark_tables
 from fqi_mujoco.studies.robustness import intervals as robustness_intervals
 from fqi_mujoco.studies.robustness.scores import FILTERED, NOMINAL, markdown_tables, scores
 
@@ -62,7 +63,8 @@ def _headline(payload: dict[str, Any]) -> str:
   out = []
   for problem in dict.fromkeys(r["problem"] for r in rows):
     r = max((r for r in rows if r["problem"] == problem), key=lambda r: r["mean"])
-    held = f" ({r['successes']}/{len(r['starts'])} held)" if "starts" in r else ""
+    cell = benchmark_tables.success_cell(r)
+    held = f" ({cell} held)" if cell else ""
     out.append(
       (problem, r["controller"], f"{r['mean']:.1f}{held}", f"{r['min']:.1f}",
        f"{r['iqm']:.1f} [{r['ci95'][0]:.1f}, {r['ci95'][1]:.1f}]",

@@ -364,5 +364,8 @@ def score_controller(
     row["real_time"] = _agent_report(done.agent, period)
   if protocol.fixed:
     row["starts"] = done.starts
-    row["successes"] = sum(bool(s["success"]) for s in done.starts)
+    # None without a success rule: no start succeeds or fails then, and none is counted.
+    row["successes"] = (
+      None if problem.success is None else sum(bool(s["success"]) for s in done.starts)
+    )
   return row, done.first

@@ -85,3 +85,19 @@ def test_the_runs_start_where_the_starts_say_and_lqr_holds_the_cartpole_from_the
   np.testing.assert_array_equal(first.states[0], [0.0, -0.01, 0.0, 0.0])
   assert len(first.actions) == 1000
   assert min(row["returns"]) > 999.0
+
+
+def test_starts_without_a_success_rule_count_no_successes():
+  # Acrobot has no success rule: from fixed starts, no run succeeds or fails, so the row's
+  # successes are None and its table's cell is empty; the arm's rule still counts.
+  from fqi_mujoco.studies.benchmark import tables
+
+  near = problems.near_goal(problems.named("acrobot/swingup"), [0.01])
+  assert near.success is None
+  row, _ = scoring.score("lqr", near, starts=1)
+  assert row["successes"] is None and row["starts"][0]["success"] is None
+  assert tables.success_cell({**row, "controller": "lqr", "problem": near.name}) == ""
+  # A file written before this rule said 0 there: the cell is still empty.
+  assert tables.success_cell({**row, "successes": 0}) == ""
+  arm, _ = scoring.score("lqr", problems.named("two_link_arm/stabilize"), starts=2)
+  assert tables.success_cell(arm) == f"{arm['successes']}/2"

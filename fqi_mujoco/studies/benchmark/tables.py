@@ -8,13 +8,22 @@ from fqi_mujoco.rendering.labels import row_label
 from fqi_mujoco.storage import markdown
 from fqi_mujoco.studies.benchmark import aggregate
 
-__all__ = ["HEADER", "markdown_report", "markdown_table", "table_cells"]
+__all__ = ["HEADER", "markdown_report", "markdown_table", "success_cell", "table_cells"]
 
 HEADER = (
   "controller | problem | mean | min | IQM [95% CI] | success | offline s | offline transitions"
   " | online ms (median / p99) | physics steps per control step | clipped steps"
   " | real-time factor (missed deadlines)"
 )
+
+
+def success_cell(row: dict[str, Any]) -> str:
+  """The row's success cell: held/starts for fixed starts judged by a success rule; else
+  empty (a suite task's episodes, or starts on a problem without a rule, whose verdicts
+  are None: a file written before `successes` was None there says 0 for them)."""
+  if "starts" not in row or all(s.get("success") is None for s in row["starts"]):
+    return ""
+  return f"{row['successes']}/{len(row['starts'])}"
 
 
 def table_cells(rows: Sequence[dict[str, Any]]) -> list[tuple[str, ...]]:
@@ -26,7 +35,7 @@ def table_cells(rows: Sequence[dict[str, Any]]) -> list[tuple[str, ...]]:
       f"{r['mean']:.1f}",
       f"{r['min']:.1f}",
       f"{r['iqm']:.1f} [{r['ci95'][0]:.1f}, {r['ci95'][1]:.1f}]",
-      f"{r['successes']}/{len(r['starts'])}" if "starts" in r else "",
+      success_cell(r),
       f"{r['offline_s']:.1f}",
       f"{r['offline_transitions']:,}",
       f"{r['online_ms_median']:.2f} / {r['online_ms_p99']:.2f}",

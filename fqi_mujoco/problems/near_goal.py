@@ -31,9 +31,9 @@ def near_goal_starts(problem: Problem, offsets: Sequence[float]) -> np.ndarray:
       offsets that are not a non-empty list of distinct numbers in (0, pi].
   """
   if problem.goal is None or not problem.goal.angles:
+    why = "its goal is None" if problem.goal is None else "its goal's angles are ()"
     raise ValidationError(
-      f"near_goal: {problem.name} has no goal with an angle to start near "
-      f"(Problem.goal{'' if problem.goal is None else '.angles'} is empty)"
+      f"near_goal: {problem.name} has no goal with an angle to start near ({why})"
     )
   if isinstance(offsets, (str, bytes)) or not isinstance(offsets, Sequence) or not offsets:
     raise ValidationError(f"offsets must be a non-empty list of angles in rad, got {offsets!r}")

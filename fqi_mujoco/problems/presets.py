@@ -25,13 +25,15 @@ SAC_WARM_UP: dict[str, Any] = {"hyperparameters": {"learning_starts": 10_000}}
 
 # The planners' presets are written on each problem's registration (`registry`), from
 # their coordinate sweeps on the tuning seeds (`studies/tuning/planners.py`; the rows are
-# docs/results/data/tuning/{mpc,ilqg}.json). Predictive sampling: the best mean at each
-# coordinate; of the sample counts, the smallest within 2% of the best (acrobot: 128
-# samples scored 662.9, 32 scored 652.0). iLQG, by its sweep run with an earlier tie rule:
-# at every coordinate a value within 2% of the best mean that ran faster was taken
-# (pendulum's 1 s horizon, 926.3, over 2 s, 927.0; cartpole swingup's LQR cost, 809.9,
-# over the goal's, 826.2). Acrobot, which that sweep did not reach, keeps the class's
-# defaults: its later sweep (tuning/ilqg-acrobot.json) chose the "lqr" cost, 2 s and 2
+# docs/results/data/tuning/{mpc,ilqg,ilqg-arm,ilqg-acrobot}.json). Predictive sampling:
+# the best mean at each coordinate; of the sample counts, the smallest within 2% of the
+# best (acrobot: 128 samples scored 662.9, 32 scored 652.0). iLQG's presets are a first
+# sweep's, run with an earlier tie rule (at every coordinate a value within 2% of the best
+# mean that ran faster), and every committed iLQG row was scored with them. The current
+# rule, rerun, chooses the same on the arm, cartpole balance and point mass, and two
+# others: pendulum's 2 s horizon (927.0 against the preset's 926.3) and cartpole swingup's
+# goal cost (826.2 against the preset "lqr" cost's 809.9). Acrobot, which the first sweep
+# did not reach, keeps the class's defaults: its sweep chose the "lqr" cost, 2 s and 2
 # iterations (25.8 against 5.8), and the committed acrobot rows are the defaults'.
 
 

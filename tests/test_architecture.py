@@ -20,6 +20,7 @@ _RANKS = {
   "errors": 0,
   "deprecation": 0,  # The old paths of moved modules, for one release.
   "validation": 0,  # The checks of a given count or number, written once.
+  "interrupts": 0,  # Signal handlers' exceptions, raised only where Python can take them.
   "models": 0,
   "algorithm": 1,
   "tasks": 1,  # The domains: ordinary dm_control code, apart from the solver.
@@ -34,6 +35,7 @@ _RANKS = {
   "cli": 9,
   "face": 10,  # fqi_mujoco/__init__.py: imports every part (lazily); none imports it.
 }
+_TOP_MODULES = ("errors", "deprecation", "validation", "interrupts")  # At the package's top.
 _SOURCES = {
   **{part: _PACKAGE / part for part in _RANKS if (_PACKAGE / part).is_dir()},
   "tasks": _ROOT / "tasks",
@@ -66,7 +68,7 @@ def _part_of(module: str) -> str | None:
     return None
   if len(names) == 1:
     return "face"  # `from fqi_mujoco import X` of a name that is not a module of ours.
-  if names[1] in ("errors", "deprecation", "validation"):  # The modules at the package's top.
+  if names[1] in _TOP_MODULES:
     return names[1]
   return names[1] if names[1] in _RANKS else None
 

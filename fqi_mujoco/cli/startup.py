@@ -6,7 +6,9 @@ The steps, in order, and why each is here rather than in the code that benefits:
    is wasted work (the benchmark's end-to-end figure shows the start-up's share).
 2. The OpenGL backend is chosen, before mujoco is imported (it reads MUJOCO_GL once).
 3. The umask is read, once, before any thread writes a file (see `storage.atomic`).
-4. SIGTERM is made to act as Ctrl-C, so a terminated run cleans up the same way.
+4. SIGTERM is made to act as Ctrl-C, so a terminated run cleans up the same way, and
+   neither is raised where Python cannot take it (inside its import machinery, or lost in
+   a finalizer): it is sent again a moment later (`fqi_mujoco.interrupts`).
 5. The command's own module is imported, with the heavy modules it needs (no other
    subcommand's: `--help` and `--version` import none of them).
 6. A second thread loads numba's machine code for the sweeps, imports matplotlib and reads
@@ -28,6 +30,8 @@ from types import FrameType
 from typing import TextIO
 import warnings
 
+from fqi_mujoco import interrupts
+
 __all__: list[str] = []  # Internal to the package: its public face is fqi_mujoco.__all__.
 
 
@@ -43,9 +47,38 @@ def _one_line_warning(
   print(f"warning: {message}", file=file or sys.stderr, flush=True)
 
 
-def _terminate_as_interrupt(signum: int, frame: FrameType | None) -> None:
-  del signum, frame
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+  """Ctrl-C's and SIGTERM's handler: KeyboardInterrupt, where Python can take it."""
+  if not interrupts.interruptible(frame):
+    interrupts.redeliver(signum)
+    return
   raise KeyboardInterrupt
+
+
+def _on_unraisable(
+  previous: Callable[["sys.UnraisableHookArgs"], object],
+) -> Callable[["sys.UnraisableHookArgs"], None]:
+  """`sys.unraisablehook` that sends a swallowed interrupt again (one raised in a
+  finalizer or weakref callback, which Python would only report); others go to
+  `previous`."""
+
+  def hook(unraisable: "sys.UnraisableHookArgs") -> None:
+    if isinstance(unraisable.exc_value, KeyboardInterrupt):
+      interrupts.redeliver(signal.SIGINT)
+    else:
+      previous(unraisable)
+
+  hook.redelivers_interrupts = True  # type: ignore[attr-defined]  # Ours: installed once.
+  return hook
+
+
+def handle_interrupts() -> None:
+  """Installs Ctrl-C's and SIGTERM's handler and the hook for swallowed interrupts (from
+  the main thread: Python's rule for handlers)."""
+  signal.signal(signal.SIGINT, _interrupt)
+  signal.signal(signal.SIGTERM, _interrupt)
+  if not getattr(sys.unraisablehook, "redelivers_interrupts", False):  # A second `main`.
+    sys.unraisablehook = _on_unraisable(sys.unraisablehook)
 
 
 def _warm_up_reproduce() -> None:
@@ -85,7 +118,7 @@ def prepare(*, command: str, rendering: bool, log: Callable[[str], object]) -> N
     from fqi_mujoco.storage import atomic  # noqa: PLC0415
 
     atomic.file_mode()
-    signal.signal(signal.SIGTERM, _terminate_as_interrupt)
+    handle_interrupts()
     warnings.showwarning = _one_line_warning
     from fqi_mujoco.cli import subcommands  # noqa: PLC0415
 

@@ -25,7 +25,7 @@ import time
 from types import FrameType
 from typing import NamedTuple
 
-from fqi_mujoco import validation
+from fqi_mujoco import interrupts, validation
 from fqi_mujoco.errors import EntryError
 
 __all__ = ["CallTimeout", "WARN_AFTER_S", "begin", "check_timeout", "end", "where"]
@@ -88,9 +88,11 @@ class _Watcher:
     self.handler = True
 
   def _on_signal(self, signum: int, frame: FrameType | None) -> None:
-    del signum, frame
     call = self.current
     if call is not None and self.ended is call:
+      if not interrupts.interruptible(frame):  # Inside an import the entry makes.
+        interrupts.redeliver(signum)
+        return
       self.ended = None  # Raised once; the contract reports it.
       raise CallTimeout(
         f"{call.name}: {call.call} at control step {call.step} did not return within "

@@ -66,8 +66,9 @@ def one_line_error(result, *needles):
 
 def main_in_process(monkeypatch, argv):
   """`fqi-mujoco ARGV` in this process: its exit status. What the command line changes for
-  its process (the GL backend's variables, the module path, PYTHONPATH, SIGTERM's handler)
-  is put back after the test, so that later tests' child processes do not inherit it."""
+  its process (the GL backend's variables, the module path, PYTHONPATH, the handlers of
+  SIGINT and SIGTERM, the unraisable hook) is put back after the test, so that later tests
+  and their child processes do not inherit it."""
   import signal
 
   from fqi_mujoco.cli import main as cli
@@ -79,13 +80,15 @@ def main_in_process(monkeypatch, argv):
       monkeypatch.setenv(name, "")
       monkeypatch.delenv(name)
   monkeypatch.setattr(sys, "path", list(sys.path))
-  previous = signal.getsignal(signal.SIGTERM)
+  monkeypatch.setattr(sys, "unraisablehook", sys.unraisablehook)
+  previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
   try:
     return cli.main(list(argv))
   except SystemExit as e:  # argparse's own usage errors exit from inside.
     return int(e.code or 0)
   finally:
-    signal.signal(signal.SIGTERM, previous)
+    for signum, handler in previous.items():
+      signal.signal(signum, handler)
 
 
 def run_here(monkeypatch, capsys, *args):

@@ -75,13 +75,19 @@ def _headline(payload: dict[str, Any]) -> str:
   )
 
 
+def _setting(settings: dict[str, Any]) -> str:
+  """A sweep's setting as "key value, ...": a nested group (SAC's `hyperparameters`) by its
+  own keys, and "defaults" for none."""
+  items = [_setting(v) if isinstance(v, dict) else f"{k} {v}" for k, v in settings.items()]
+  return ", ".join(i for i in items if i != "defaults") or "defaults"
+
+
 def _sweep(payload: dict[str, Any]) -> str:
   entry = payload["entry"]
   rows = [
-    (r["problem"], ", ".join(f"{k} {v}" for k, v in r["settings"].items()), f"{r['mean']:.1f}",
-     f"{r['seconds']:.0f}")
+    (r["problem"], _setting(r["settings"]), f"{r['mean']:.1f}", f"{r['seconds']:.0f}")
     for r in payload["rows"]
-  ]  # fmt: skip
+  ]
   return f"`{entry}`, one setting at a time:\n\n" + markdown.table(
     "problem | settings | mean return (tuning seeds) | seconds", rows
   )

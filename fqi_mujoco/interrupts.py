@@ -7,7 +7,7 @@ the exception or worse:
 - **Python's import machinery** (`<frozen importlib._bootstrap>`) takes and releases the
   global import lock between its own bytecodes, with no `try` around every pair: an
   exception right after `_imp.acquire_lock()` in the weakref callback of a module lock
-  (`_get_module_lock`'s `cb`, Python 3.11-3.13) leaves the lock held. Every other thread's
+  (`_get_module_lock`'s `cb`, Python 3.10 to 3.13) leaves the lock held. Every other thread's
   next import then waits forever, and so does the main thread once it needs a module
   that thread is importing: a Ctrl-C that hangs the process instead of ending it.
 - **Finalizers and weakref callbacks** (`__del__`, `weakref.finalize`, that same `cb`):

@@ -79,7 +79,7 @@ def test_pythons_own_handler_there_leaks_the_import_lock_and_the_interrupt():
 
 
 _CTRL_C_IN_A_FINALIZER = """
-import gc, signal, time
+import signal, time
 {install}
 class Held:
   def __del__(self):

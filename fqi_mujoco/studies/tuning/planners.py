@@ -43,6 +43,11 @@ _PROBLEMS = [
   "acrobot/swingup",
 ]
 _HORIZONS = [0.5, 1.0, 2.0, 3.0]
+# iLQG's horizons reach below the samplers' 0.5 s: on a first grid of 0.5, 1 and 2 s its
+# best sat on an edge on three of the six problems (the arm and point mass at 0.5 s,
+# acrobot at 2 s). Its compute grows with the horizon: an iteration simulates 2 (D + nu)
+# physics steps a control step for its differences, plus one roll-out per line-search step.
+_ILQG_HORIZONS = [0.2, 0.3, 0.4, 0.5, 1.0, 2.0, 3.0]
 # entry -> (the base setting, the coordinates in the order they are searched, problems).
 Values = list[Any] | dict[str, list[Any]]
 SWEEPS: dict[str, tuple[dict[str, Any], list[tuple[str, Values]], list[str]]] = {
@@ -67,7 +72,7 @@ SWEEPS: dict[str, tuple[dict[str, Any], list[tuple[str, Values]], list[str]]] = 
   ),
   "ilqg": (
     {"cost": "goal", "horizon_s": 1.0, "iterations": 1},
-    [("cost", ["goal", "lqr"]), ("horizon_s", [0.5, 1.0, 2.0]), ("iterations", [1, 2])],
+    [("cost", ["goal", "lqr"]), ("horizon_s", _ILQG_HORIZONS), ("iterations", [1, 2])],
     _PROBLEMS,
   ),
 }

@@ -95,14 +95,10 @@ def _sweep(payload: dict[str, Any]) -> str:
 
 def _targets(payload: dict[str, Any]) -> str:
   """Each target of `targets.json` against the best planner row of its problem (or its
-  named entry's row); a problem the file has no row of is left out."""
-  rows = [r for r in payload["rows"] if r["controller"] in targets.PLANNERS]
+  named planner's best row); a problem the file has no row of is left out."""
   out = []
   for target in targets.load(_DATA / "targets.json"):
-    mine = [
-      r for r in rows
-      if r["problem"] == target.problem and target.entry in (None, r["controller"])
-    ]  # fmt: skip
+    mine = [r for r in payload["rows"] if target.judges(r)]
     if not mine:
       continue
     best = max(mine, key=target.rank)

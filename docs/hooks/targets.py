@@ -2,10 +2,12 @@
 once and checked against the problem registry, so that a target's text, its check and the
 number it shows are written once (its bounds) and cannot disagree.
 
-A target names its problem, optionally one entry (else it judges the best planner row of
+A target names its problem, optionally one planner (else it judges the best planner row of
 that problem), and its bounds: a mean and a minimum episode (`mean_at_least`,
 `min_at_least`, `min_above`), starts held in the goal (`held_at_least`, the arm), or the
-first start in the goal for good by a time (`in_goal_by_s`).
+first start in the goal for good by a time (`in_goal_by_s`). A planner's row counts with
+its settings in brackets too (`ilqg[horizon_s=0.3]`, a sweep's choice beside the preset):
+the target judges the planner, whatever settings its row names.
 """
 
 import dataclasses
@@ -14,6 +16,7 @@ import pathlib
 from typing import Any
 
 from fqi_mujoco import problem_names
+from fqi_mujoco.controllers import entry_text
 from fqi_mujoco.errors import ValidationError
 
 __all__ = ["Target", "load", "PLANNERS"]
@@ -54,6 +57,12 @@ class Target:
     if self.min_above is not None:
       parts.append(f"every episode above {self.min_above:g}")
     return ", ".join(parts)
+
+  def judges(self, row: dict[str, Any]) -> bool:
+    """Whether the row is one this target judges: its problem's, a planner's (with or
+    without settings), and the named planner's where the target names one."""
+    planner, _ = entry_text.split_settings(row["controller"])
+    return row["problem"] == self.problem and planner in PLANNERS and self.entry in (None, planner)
 
   def rank(self, row: dict[str, Any]) -> float:
     """What picks the best of a problem's planner rows for this target."""

@@ -40,6 +40,20 @@ def test_a_time_target_judges_the_first_start():
   assert target.measured({"starts": [{"time_to_goal_s": None}]}) == "never"
 
 
+def test_a_target_judges_its_planners_rows_with_or_without_settings():
+  anyone = targets.Target(problem="two_link_arm/stabilize", held_at_least=29)
+  ilqg = targets.Target(problem="two_link_arm/stabilize", entry="ilqg", in_goal_by_s=3.0)
+  arm = "two_link_arm/stabilize"
+  for controller in ("ilqg", "ilqg[horizon_s=0.3]", "mpc", "cem[samples=64]"):
+    assert anyone.judges({"controller": controller, "problem": arm})
+  assert ilqg.judges({"controller": "ilqg[horizon_s=0.3,iterations=2]", "problem": arm})
+  assert not ilqg.judges({"controller": "mpc", "problem": arm})
+  assert not ilqg.judges({"controller": "ilqg", "problem": "pendulum/swingup"})
+  # Not planners: LQR, fuzzy Q-iteration, a user's entry.
+  for controller in ("lqr", "fqi[action_levels=5]", "mine.module:make"):
+    assert not anyone.judges({"controller": controller, "problem": arm})
+
+
 @pytest.mark.parametrize(
   ("row", "words"),
   [

@@ -1,18 +1,19 @@
 """The planners' tuning sweeps: one setting at a time, on the tuning seeds and starts only.
 
 A full grid over a planner's settings (4 horizons x 4 noises x 3 knot counts x 3 sample
-counts = 144 settings a problem) does not fit a laptop at an episode of up to a minute.
-So each sweep is a coordinate search: from a base setting, it tries every value of the
-first setting, keeps the best, then every value of the next with that one fixed, and so
-on, over grids wide enough to hold the optimum the issue names (horizons to 3 s, noise
-down to 0.01, knots up to 10, samples 16 to 128). Scored like `tuning.sweep`: one episode
-of each tuning seed 0..2 on a suite task, the arm's 5 tuning starts, so nothing is tuned
-on a seed or start the benchmark scores. Each row is logged as it is measured, and the
-best setting per problem is what `problems.presets` records. "Best" is the highest mean,
-except on the last coordinate, the sample count (iLQG's: its iterations), which multiplies
-the compute: there the smallest value within 2% of the best mean's magnitude is taken, so a
-planner is not made four times slower for a gain inside the seeds' noise (acrobot: 128
-samples scored 662.9, 32 samples 652.0).
+counts = 144 settings a problem) does not fit a laptop at an episode of up to a minute. So
+each sweep is a coordinate search: from a base setting, it tries every value of the first
+setting, keeps the best, then every value of the next with that one fixed, and so on, over
+grids meant to hold each problem's best inside them (horizons 0.5 to 3 s, iLQG's from
+0.2 s, noise down to 0.01, knots up to 10, samples 16 to 128). Scored like `tuning.sweep`:
+one episode of each tuning seed 0..2 on a suite task, the arm's 5 tuning starts, so
+nothing is tuned on a seed or start the benchmark scores. Each row is logged as it is
+measured, and the best setting per problem is the preset its registration is given
+(`problems.presets` names the registrations that keep an older sweep's choice). "Best" is
+the highest mean, except on the last coordinate, the sample count (iLQG's: its
+iterations), which multiplies the compute: there the smallest value within 2% of the best
+mean's magnitude is taken, so a planner is not made four times slower for a gain inside
+the seeds' noise (acrobot: 128 samples scored 662.9, 32 samples 652.0).
 
   fqi-mujoco tune mpc [--problems acrobot/swingup,...] [--out rows.json]
   fqi-mujoco tune fqi-scale [--out rows.json]   (fuzzy Q-iteration at a stated grid)

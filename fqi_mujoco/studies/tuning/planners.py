@@ -144,13 +144,18 @@ def _per_problem(values: list[Any], acrobot: list[Any]) -> dict[str, list[Any]]:
   return {name: acrobot if name == "acrobot/swingup" else values for name in _TERMINAL_PROBLEMS}
 
 
+# The sampler's cartpole swingup reaches further too: its first sweep's bests sat at the
+# ends of its horizons and samples (1 s, 64 samples: 873.9).
 SWEEPS["mpc-terminal"] = (
   {"terminal": "fqi", "horizon_s": 0.5, "noise": 0.1, "knots": 4, "samples": 32},
   [
     ("terminal_weight", _per_problem(_TERMINAL_WEIGHTS, [*_TERMINAL_WEIGHTS, 100.0])),
-    ("horizon_s", _TERMINAL_HORIZONS),
+    ("horizon_s", {**_TERMINAL_HORIZONS, "cartpole/swingup": [0.25, 0.5, 1.0, 1.5, 2.0]}),
     ("noise", _per_problem([0.05, 0.1, 0.25], [0.05, 0.1, 0.25, 0.5])),
-    ("samples", _per_problem([16, 32, 64], [16, 32, 64, 128])),
+    (
+      "samples",
+      {**_per_problem([16, 32, 64], [16, 32, 64, 128]), "cartpole/swingup": [16, 32, 64, 128]},
+    ),
   ],
   _TERMINAL_PROBLEMS,
 )

@@ -1,9 +1,11 @@
 """What a result was computed with: package versions, this project's code, the machine.
 
 `code()` is what every stored cell is keyed on besides its settings (`runner.cells`):
-the versions of Python and of the libraries a result depends on, and one SHA-256 of this
-project's installed code (its .py files and MJCF models), so that a cell computed by other
-code, an edited checkout's or another release's, is computed again, never reused.
+the versions of Python and of the libraries a result depends on, one SHA-256 of this
+project's installed code (its .py files and MJCF models), and the CPU kernels numpy and
+OpenBLAS choose here (`kernels()`), so that a cell computed by other code, an edited
+checkout's or another release's, or on a CPU whose kernels round otherwise, is computed
+again, never reused.
 `record()` is what a results file says of its making: the versions, the command, its
 dates and wall time, the machine and the commit. The command line reads the commit as it
 starts (`read_commit_at_start`): a checkout can move on during a run of hours, and the
@@ -97,14 +99,45 @@ def own_source() -> str:
   return digest.hexdigest()
 
 
+def kernels() -> dict[str, str]:
+  """The CPU kernels this process's numeric libraries choose, which decide a result's last
+  bits: numpy's dispatch targets enabled here (its AVX-512 ones, or not), the CPU features
+  numpy reads (OpenBLAS picks its kernels from the same CPU), and the `OPENBLAS_*`
+  variables, which can force OpenBLAS's core (`OPENBLAS_CORETYPE`), its blocking and its
+  threads ("" where none is set).
+
+  A closed loop can carry a last-bit difference a long way: iLQG at a 0.5 s horizon on
+  cartpole balance, which does not hold the pole, scores 569.3 on the tuning seeds with
+  numpy's AVX-512 kernels here and 589.0 with them disabled (`NPY_DISABLE_CPU_FEATURES`).
+  This project's own arithmetic (the numba sweeps) gives the same bits on every x86-64
+  CPU, and is not named here.
+  """
+  # numpy 2's own tables of its dispatch targets and the CPU's features (no typed face).
+  tables = importlib.import_module("numpy._core._multiarray_umath")
+  features: dict[str, bool] = tables.__cpu_features__
+  enabled = sorted(name for name, on in features.items() if on)
+  return {
+    "numpy_dispatch": " ".join(t for t in tables.__cpu_dispatch__ if features.get(t)),
+    "cpu_features": " ".join(enabled),
+    "openblas_env": " ".join(
+      f"{name}={value}"
+      for name, value in sorted(os.environ.items())
+      if name.startswith("OPENBLAS_")
+    ),
+  }
+
+
 @functools.cache
 def _code() -> tuple[tuple[str, str], ...]:
-  return (*versions().items(), ("fqi_mujoco_source", own_source()))
+  return (*versions().items(), ("fqi_mujoco_source", own_source()), *kernels().items())
 
 
 def code() -> dict[str, str]:
-  """What computed a result besides its settings: `versions()` and this project's source
-  (read once a process: a cell's check asks for it at every cell)."""
+  """What computed a result besides its settings: `versions()`, this project's source and
+  the CPU's kernels (`kernels()`; read once a process: a cell's check asks at every cell).
+
+  On a Ray cluster the driver checks and stores the cells, so the record names the
+  driver's kernels: on a cluster of mixed CPUs a worker may compute with others."""
   return dict(_code())
 
 

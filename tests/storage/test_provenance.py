@@ -1,7 +1,10 @@
 """A results file's record of its making: versions, command, dates, machine, commit."""
 
 import datetime
+import json
+import os
 import subprocess
+import sys
 
 import mujoco
 
@@ -47,3 +50,30 @@ def test_without_a_start_the_record_reads_the_commit_when_it_is_made(monkeypatch
   monkeypatch.setattr(provenance, "_READER", [])
   monkeypatch.setattr(provenance, "_commit", lambda: "cccccccccccc")
   assert provenance.record()["run"]["commit"] == "cccccccccccc"
+
+
+def _kernels_in_child(env):
+  script = (
+    "import json; from fqi_mujoco.storage import provenance as p; print(json.dumps(p.kernels()))"
+  )
+  clean = {k: v for k, v in os.environ.items() if not k.startswith(("OPENBLAS_", "NPY_"))}
+  out = subprocess.run(
+    [sys.executable, "-c", script], env={**clean, **env}, capture_output=True, text=True, check=True
+  )
+  return json.loads(out.stdout)
+
+
+def test_the_kernels_are_what_numpy_and_openblas_choose_in_the_process():
+  here = _kernels_in_child({})
+  from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+
+  enabled = [t for t in __cpu_dispatch__ if __cpu_features__.get(t)]
+  assert here["numpy_dispatch"] == " ".join(enabled) and here["openblas_env"] == ""
+  assert "SSE2" in here["cpu_features"].split()  # Every x86-64 CPU's.
+  assert provenance.code().items() >= provenance.kernels().items()
+  # OpenBLAS told which core to use: other kernels, another key.
+  forced = _kernels_in_child({"OPENBLAS_CORETYPE": "Haswell"})
+  assert forced["openblas_env"] == "OPENBLAS_CORETYPE=Haswell"
+  if enabled:  # Without numpy's best dispatch target here, as on an older CPU.
+    older = _kernels_in_child({"NPY_DISABLE_CPU_FEATURES": enabled[-1]})
+    assert older["numpy_dispatch"] == " ".join(enabled[:-1])

@@ -29,11 +29,12 @@ SAC_WARM_UP: dict[str, Any] = {"hyperparameters": {"learning_starts": 10_000}}
 # the best mean at each coordinate; of the sample counts, the smallest within 2% of the
 # best (acrobot: 128 samples scored 662.9, 32 scored 652.0). iLQG's presets are a first
 # sweep's, run with an earlier tie rule (at every coordinate a value within 2% of the best
-# mean that ran faster), and every committed iLQG row was scored with them. The current
-# rule, rerun, chooses the same on the arm, cartpole balance and point mass, and two
-# others: pendulum's 2 s horizon (927.0 against the preset's 926.3) and cartpole swingup's
-# goal cost (826.2 against the preset "lqr" cost's 809.9). Acrobot, which the first sweep
-# did not reach, keeps the class's defaults: its sweep chose the "lqr" cost, 2 s and 2
+# mean that ran faster) over horizons of 0.5 to 2 s, and every committed iLQG row was
+# scored with them. The current rule over 0.2 to 3 s chooses the same on cartpole balance
+# and four others: the arm's 0.3 s horizon (-23.5 against the preset's -24.2), pendulum's
+# 2 s (927.0 against 926.3), cartpole swingup's goal cost (826.2 against the "lqr" cost's
+# 809.9) and point mass's 0.2 s (908.9 against 908.8). Acrobot, which the first sweep did
+# not reach, keeps the class's defaults: its sweep chose the "lqr" cost, 2 s and 2
 # iterations (25.8 against 5.8), and the committed acrobot rows are the defaults'.
 
 

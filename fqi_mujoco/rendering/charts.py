@@ -9,6 +9,7 @@ import os
 import pathlib
 from typing import Any
 
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 import numpy as np
 
@@ -260,6 +261,15 @@ def robustness_figure(
     if "measurement_noise" in criteria
     else axes[0].get_legend_handles_labels()
   )
-  figure.legend(handles, labels, loc="upper right", fontsize=9, ncol=min(4, len(labels)))
-  figure.suptitle(f"Robustness on {title}", x=0.02, ha="left", fontsize=12)
+  heading = figure.suptitle(f"Robustness on {title}", x=0.02, ha="left", fontsize=12)
+  # As many columns as fit beside the title: long entry names (`ilqg[horizon_s=0.3]`) in
+  # four columns would run over it.
+  renderer = FigureCanvasAgg(figure).get_renderer()  # What `save` draws with.
+  for ncol in range(min(4, len(labels)), 0, -1):
+    legend = figure.legend(handles, labels, loc="upper right", fontsize=9, ncol=ncol)
+    if ncol == 1 or not legend.get_window_extent(renderer).overlaps(
+      heading.get_window_extent(renderer)
+    ):
+      break
+    legend.remove()
   return save(figure, path)

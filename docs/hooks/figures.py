@@ -63,6 +63,7 @@ def draw() -> list[pathlib.Path]:
     "robustness-planners-cem-cartpole",
     "robustness-planners-ilqg-5",
     "robustness-planners-ilqg-cartpole",
+    "robustness-planners-ilqg-arm-horizon",
   )
   for run in robustness_runs:
     payload = json.loads((_DATA / run / "robustness.json").read_text())

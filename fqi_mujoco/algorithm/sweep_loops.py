@@ -14,6 +14,11 @@ computation with a loop over the actions, and `prange` is plain `range`: they ke
 module runnable as plain Python without importing numba (the generated module imports
 numba's prange instead).
 
+Each loop asks, PREFETCH_AHEAD rows before a row's backups, for the rows of theta they will
+read (`prefetch_corners`): the generated factored module's does it with
+`fqi_mujoco.algorithm.prefetch`, the CSR module's and the one here do nothing. A hint
+changes no value.
+
 The loops are untyped on purpose: numba infers their types from the arrays it is called
 with, and `sweeps.kernels` is the typed interface to them.
 """
@@ -21,6 +26,16 @@ with, and `sweeps.kernels` is the typed interface to them.
 import numpy as np
 
 prange = range
+
+# Rows of the sweep between asking for a row's corners and backing it up: far enough that
+# the memory has answered, near enough that the lines are still in the caches. Timed at the
+# arm's 2,965,284 sets, 2 to 8 rows ahead were all 1.5 to 2.2 times as fast as no hints,
+# and 3 to 8 were level within the machine's noise.
+PREFETCH_AHEAD = 4
+
+
+def prefetch_corners(theta, a, b, c, i):
+  """A hint that row i's backups will read some rows of theta soon; here, none."""
 
 
 def backup(theta, rewards, gamma, indptr, indices, degrees, i, j):
@@ -50,7 +65,10 @@ def update_row(theta, out, rewards, gamma, indptr, indices, degrees, i):
 
 def serial_sweep(theta, rewards, gamma, indptr, indices, degrees):
   delta = 0.0
-  for i in range(theta.shape[0]):
+  n_sets = theta.shape[0]
+  for i in range(n_sets):
+    if i + PREFETCH_AHEAD < n_sets:
+      prefetch_corners(theta, indptr, indices, degrees, i + PREFETCH_AHEAD)
     delta = max(delta, update_row(theta, theta, rewards, gamma, indptr, indices, degrees, i))
   return delta
 
@@ -62,6 +80,8 @@ def parallel_sweep(theta, out, rewards, gamma, indptr, indices, degrees, order):
   n_sets = theta.shape[0]
   row_delta = np.empty(n_sets)
   for t in prange(n_sets):
+    if t + PREFETCH_AHEAD < n_sets:
+      prefetch_corners(theta, indptr, indices, degrees, order[t + PREFETCH_AHEAD])
     i = order[t]
     row_delta[i] = update_row(theta, out, rewards, gamma, indptr, indices, degrees, i)
   return row_delta.max()
@@ -75,6 +95,8 @@ def block_sweep(theta, out, rewards, gamma, indptr, indices, degrees, first):
   n_rows = out.shape[0]
   row_delta = np.zeros(max(n_rows, 1))
   for i in prange(n_rows):
+    if i + PREFETCH_AHEAD < n_rows:
+      prefetch_corners(theta, indptr, indices, degrees, i + PREFETCH_AHEAD)
     change = 0.0
     for j in range(theta.shape[1]):
       new = backup(theta, rewards, gamma, indptr, indices, degrees, i, j)

@@ -62,6 +62,14 @@ def backup(theta, rewards, gamma, indptr, indices, degrees, i, j):
 {maximum}
   return rewards[i, j] + gamma * best
 
+
+PREFETCH_AHEAD = {ahead}
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False, inline="always")
+def prefetch_corners(theta, indptr, indices, degrees, i):
+  pass  # The CSR rows' reads are not hinted: see the module docstring.
+
 '''
 # The factored layout's backup, unrolled for D: the 2**D memberships multiplied out from the
 # D lower cores and upper degrees as prefix products in dimension order, ((x_0 x_1) x_2) ...,
@@ -75,6 +83,8 @@ import numba
 from numba import prange
 import numpy as np
 
+from fqi_mujoco.algorithm.prefetch import prefetch
+
 
 @numba.njit(cache=True, nogil=True, boundscheck=False, inline="always")
 def backup(theta, rewards, gamma, lower, upper, geometry, i, j):
@@ -86,21 +96,45 @@ def backup(theta, rewards, gamma, lower, upper, geometry, i, j):
 {maximum}
   return rewards[i, j] + gamma * best
 
+
+PREFETCH_AHEAD = {ahead}
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False, inline="always")
+def prefetch_corners(theta, lower, upper, geometry, i):
+  for j in range({M}):
+    r = i * {M} + j
+{prefetch_dims}
+{prefetches}
+
 '''
 
 
+def _corner_offsets(n_dims: int, indent: str) -> list[str]:
+  """Each dimension's two corner offsets: the lower core's k{d}_0 and the upper's k{d}_1,
+  (lower + 1) mod n as a select, since 0 <= lower < n (numba's % is Python's, an integer
+  division with a sign fix-up and a zero check: the select's sweep is the faster)."""
+  lines = []
+  for d in range(n_dims):
+    lines += [
+      f"{indent}low{d} = lower[r, {d}]",
+      f"{indent}k{d}_0 = low{d} * geometry[1, {d}]",
+      f"{indent}k{d}_1 = (low{d} + 1 if low{d} + 1 < geometry[0, {d}] else 0) * geometry[1, {d}]",
+    ]
+  return lines
+
+
+def _corner_index(corner: int, n_dims: int) -> str:
+  return " + ".join(f"k{d}_{(corner >> d) & 1}" for d in range(n_dims))
+
+
 def _factored_parts(n_actions: int, n_dims: int) -> dict[str, str]:
-  """The unrolled per-dimension set-up and the 2**D corners of the factored backup."""
+  """The unrolled per-dimension set-up and the 2**D corners of the factored backup, and
+  the prefetches of every corner's row (each cache line it spans) for all M actions."""
   dims = []
   for d in range(n_dims):
-    dims += [
-      f"  t{d} = upper[r, {d}]",
-      f"  x{d}_0 = 1.0 - t{d}",
-      f"  x{d}_1 = t{d}",
-      f"  low{d} = lower[r, {d}]",
-      f"  k{d}_0 = low{d} * geometry[1, {d}]",
-      f"  k{d}_1 = ((low{d} + 1) % geometry[0, {d}]) * geometry[1, {d}]",
-    ]
+    dims += [f"  t{d} = upper[r, {d}]", f"  x{d}_0 = 1.0 - t{d}", f"  x{d}_1 = t{d}"]
+  dims += _corner_offsets(n_dims, "  ")
   # Prefix products: p{bits of dimensions 0..d} = p{bits of 0..d-1} * x{d}_{bit d}.
   for d in range(1, n_dims):
     for corner in range(2 ** (d + 1)):
@@ -114,10 +148,21 @@ def _factored_parts(n_actions: int, n_dims: int) -> dict[str, str]:
   for corner in range(2**n_dims):
     bits = "".join(str((corner >> e) & 1) for e in range(n_dims))
     weight = f"x0_{bits}" if n_dims == 1 else f"p{bits}"
-    index = " + ".join(f"k{d}_{bits[d]}" for d in range(n_dims))
-    corners += [f"  if {weight} != 0.0:", f"    k = {index}"]
+    corners += [f"  if {weight} != 0.0:", f"    k = {_corner_index(corner, n_dims)}"]
     corners += [f"    q{a} += {weight} * theta[k, {a}]" for a in range(n_actions)]
-  return {"dims": "\n".join(dims), "corners": "\n".join(corners)}
+  # A row of M float64 spans the lines of its columns 0, 8, 16, ... and M - 1.
+  columns = sorted({*range(0, n_actions, 8), n_actions - 1})
+  prefetches = [
+    f"    prefetch(theta, {_corner_index(corner, n_dims)}, {column})"
+    for corner in range(2**n_dims)
+    for column in columns
+  ]
+  return {
+    "dims": "\n".join(dims),
+    "corners": "\n".join(corners),
+    "prefetch_dims": "\n".join(_corner_offsets(n_dims, "    ")),
+    "prefetches": "\n".join(prefetches),
+  }
 
 
 _DECORATORS = {
@@ -128,16 +173,23 @@ _DECORATORS = {
 }
 
 
-def generated_source(n_actions: int, layout: str = "csr", n_dims: int = 0) -> str:
-  """The module compiled for M = n_actions and a layout (factored: for D = n_dims too)."""
+def generated_source(
+  n_actions: int, layout: str = "csr", n_dims: int = 0, *, hints: bool = True
+) -> str:
+  """The module compiled for M = n_actions and a layout (factored: for D = n_dims too);
+  hints=False leaves out the factored sweeps' prefetches (the benchmark times both)."""
   names = [f"q{a}" for a in range(n_actions)]
   common = {
     "M": n_actions,
+    "ahead": sweep_loops.PREFETCH_AHEAD,
     "zero": "\n".join(f"  {q} = 0.0" for q in names),
     "maximum": "\n".join(f"  if {q} > best:\n    best = {q}" for q in names[1:]),
   }
   if layout == "factored":
-    header = _FACTORED_HEADER.format(D=n_dims, **common, **_factored_parts(n_actions, n_dims))
+    parts = _factored_parts(n_actions, n_dims)
+    if not hints:
+      parts.update(prefetch_dims="", prefetches="    pass")
+    header = _FACTORED_HEADER.format(D=n_dims, **common, **parts)
   else:
     accumulate = "\n".join(f"    {q} += w * theta[k, {a}]" for a, q in enumerate(names))
     header = _HEADER.format(accumulate=accumulate, **common)
@@ -157,7 +209,7 @@ def cache_dir() -> pathlib.Path:
 
 
 def kernels(
-  n_actions: int, layout: str = "csr", n_dims: int = 0
+  n_actions: int, layout: str = "csr", n_dims: int = 0, *, hints: bool = True
 ) -> tuple[Callable[..., float], Callable[..., float]]:
   """The compiled (serial_sweep, parallel_sweep) for M = n_actions and a model layout (the
   factored layout's are unrolled for D = n_dims state dimensions too).
@@ -172,17 +224,32 @@ def kernels(
     and visited in `order`, (N,) int64 a permutation of the rows (`FuzzyModel.sweep_order()`,
     the partition's own; any permutation gives the same out to the last bit).
 
+  The factored layout's sweeps ask for the rows of theta a few rows ahead
+  (`fqi_mujoco.algorithm.prefetch`); hints=False compiles them without, for the benchmark's
+  side-by-side timing. Either gives the same values to the last bit (tested).
+
   Raises:
-    ValidationError: n_actions is not a positive integer, an unknown layout, or no folder
-      for the generated module is writable (set FQI_MUJOCO_CACHE).
+    ValidationError: n_actions is not a positive integer, an unknown layout, hints not a
+      bool, or no folder for the generated module is writable (set FQI_MUJOCO_CACHE).
   """
   n_actions = validation.integer("n_actions", n_actions, low=1)
+  if not isinstance(hints, bool):
+    raise ValidationError(f"hints must be True or False, got {hints!r}")
   if layout not in ("csr", "factored"):
     raise ValidationError(f"layout must be one of csr, factored, got {layout!r}")
   if layout == "factored":
     validation.integer("n_dims", n_dims, low=1, high=_MAX_DIMS, note="the factored layout's")
   with _compile_lock:
-    return _kernels(n_actions, layout, n_dims if layout == "factored" else 0)
+    return _kernels(n_actions, layout, n_dims if layout == "factored" else 0, hints)
+
+
+_PREFETCH_SOURCE = (pathlib.Path(__file__).parent / "prefetch.py").read_text()
+
+
+def _digest(source: str, numba_version: str) -> str:
+  """The generated module's key: what its machine code comes from, its source, numba, and
+  the prefetch intrinsic it calls (numba's cache checks only the module's own file)."""
+  return hashlib.sha256((source + numba_version + _PREFETCH_SOURCE).encode()).hexdigest()[:12]
 
 
 _MAX_DIMS = 8  # 256 corners unrolled; past that the generated backup is too long to compile.
@@ -190,13 +257,13 @@ _MAX_DIMS = 8  # 256 corners unrolled; past that the generated backup is too lon
 
 @functools.cache
 def _kernels(
-  n_actions: int, layout: str, n_dims: int
+  n_actions: int, layout: str, n_dims: int, hints: bool = True
 ) -> tuple[Callable[..., float], Callable[..., float]]:
   import numba  # noqa: PLC0415  # A slow import (see the benchmark): only when wanted.
 
-  source = generated_source(n_actions, layout, n_dims)
-  digest = hashlib.sha256((source + numba.__version__).encode()).hexdigest()[:12]
-  kind = "" if layout == "csr" else f"_{layout}_d{n_dims}"
+  source = generated_source(n_actions, layout, n_dims, hints=hints)
+  digest = _digest(source, numba.__version__)
+  kind = ("" if layout == "csr" else f"_{layout}_d{n_dims}") + ("" if hints else "_nohints")
   path = _write_once(f"sweeps{kind}_m{n_actions}_{digest}.py", source)
   name = f"fqi_mujoco._generated_sweeps{kind}_m{n_actions}"
   spec = importlib.util.spec_from_file_location(name, path)
@@ -207,7 +274,8 @@ def _kernels(
   spec.loader.exec_module(module)
   with vectorised():
     _load_machine_code(module, n_actions, layout, n_dims)
-  _BLOCK_SWEEPS[(n_actions, layout, n_dims)] = module.block_sweep
+  if hints:
+    _BLOCK_SWEEPS[(n_actions, layout, n_dims)] = module.block_sweep
   return module.serial_sweep, module.parallel_sweep
 
 

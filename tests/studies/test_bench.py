@@ -82,6 +82,10 @@ def test_quick_bench_reports_every_key(tmp_path):
     assert g["parallel_sweep_tiled_ms"] > 0 and g["factored_parallel_sweep_tiled_ms"] > 0
     ratio = g["factored_parallel_sweep_tiled_ms"] / g["factored_parallel_sweep_ms"]
     assert f" | {g['factored_parallel_sweep_tiled_ms']:.2f} | {ratio:.2f} | " in result.stdout
+    # The factored sweep with its prefetches and without, alternately, as printed.
+    with_ms, without_ms = (g[f"factored_parallel_sweep_{k}_ms"] for k in ("hinted", "unhinted"))
+    assert with_ms > 0 and without_ms > 0
+    assert f" | {without_ms:.2f} | {with_ms:.2f} | {with_ms / without_ms:.2f} | " in result.stdout
 
 
 def test_the_table_gives_the_cpu_floor_where_the_report_measured_it():

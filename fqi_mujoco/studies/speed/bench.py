@@ -207,6 +207,13 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
     lambda: parallel_f(theta, out, *args_f, tiled),
     3,
   )
+  # The same sweep compiled without its prefetches, alternately with it (`kernels`' hints).
+  _, unhinted_f = sweeps.kernels(len(acts), "factored", partition.ndim, hints=False)
+  hinted, unhinted = alternate_medians(
+    lambda: parallel_f(theta, out, *args_f, in_order),
+    lambda: unhinted_f(theta, out, *args_f, in_order),
+    3,
+  )
   bandwidth = _copy_bandwidth()
   # What a factored sweep must move at least: its model streamed once, theta written once;
   # and, if every corner's row of theta came from memory, 2**D rows of M floats a backup.
@@ -231,6 +238,8 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
     "factored_serial_sweep_ms": factored_serial * 1e3,
     "factored_parallel_sweep_ms": factored_parallel * 1e3,
     "factored_parallel_sweep_tiled_ms": factored_tiled * 1e3,
+    "factored_parallel_sweep_hinted_ms": hinted * 1e3,
+    "factored_parallel_sweep_unhinted_ms": unhinted * 1e3,
     "parallel_backups_per_s": model.n_transitions / parallel_s,
     "factored_parallel_backups_per_s": model.n_transitions / factored_parallel,
     "factored_tiled_backups_per_s": model.n_transitions / factored_tiled,

@@ -19,6 +19,22 @@ def _cpu_line(end_to_end: dict[str, Any]) -> list[str]:
   ]
 
 
+def _hints_row(g: dict[str, Any]) -> tuple[str, ...]:
+  """A growth point's factored parallel sweep with and without prefetches."""
+  with_ms, without_ms = (
+    g["factored_parallel_sweep_hinted_ms"],
+    g["factored_parallel_sweep_unhinted_ms"],
+  )
+  return (
+    f"{g['sets']:,}",
+    f"{g['transitions'] * 8 / 2**20:,.1f}",  # theta: a float64 a transition.
+    f"{without_ms:.2f}",
+    f"{with_ms:.2f}",
+    f"{with_ms / without_ms:.2f}",
+    f"{g['transitions'] / with_ms / 1e3:.1f}",
+  )
+
+
 def format_table(report: dict[str, Any]) -> str:
   """The report as the plain-text table the command prints."""
   b, s, e = report["build"], report["sweep"], report["end_to_end"]
@@ -121,6 +137,16 @@ def format_table(report: dict[str, Any]) -> str:
           )
           for g in ordered
         ],
+      ).rstrip(),
+    ]
+  hinted = [g for g in report["growth"] if "factored_parallel_sweep_unhinted_ms" in g]
+  if hinted:  # Reports from before the prefetches have no such column.
+    lines += [
+      "the factored parallel sweep with its prefetches of theta's rows and without"
+      " (alternately, median of 3, the partition's order; the same theta to the last bit)",
+      markdown.table(
+        "sets | theta MB | without ms | with ms | with / without | M backups/s with",
+        [_hints_row(g) for g in hinted],
       ).rstrip(),
     ]
   u = report["suite_build"]

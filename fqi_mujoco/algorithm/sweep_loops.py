@@ -14,10 +14,10 @@ computation with a loop over the actions, and `prange` is plain `range`: they ke
 module runnable as plain Python without importing numba (the generated module imports
 numba's prange instead).
 
-Each loop asks, PREFETCH_AHEAD rows before a row's backups, for the rows of theta they will
-read (`prefetch_corners`): the generated factored module's does it with
-`fqi_mujoco.algorithm.prefetch`, the CSR module's and the one here do nothing. A hint
-changes no value.
+Where theta is larger than HINT_FROM_BYTES, each loop asks, PREFETCH_AHEAD rows before a
+row's backups, for the rows of theta they will read (`prefetch_corners`): the generated
+factored module's does it with `fqi_mujoco.algorithm.prefetch`, the CSR module's and the
+one here do nothing. A hint changes no value.
 
 The loops are untyped on purpose: numba infers their types from the arrays it is called
 with, and `sweeps.kernels` is the typed interface to them.
@@ -32,6 +32,10 @@ prange = range
 # arm's 2,965,284 sets, 2 to 8 rows ahead were all 1.5 to 2.2 times as fast as no hints,
 # and 3 to 8 were level within the machine's noise.
 PREFETCH_AHEAD = 4
+# Below this size theta stays in the caches and the hints only cost: 1.07 to 1.30 times the
+# factored parallel sweep's time at 0.5 to 12 MB of theta here, against 0.53 at 213 MB
+# (timed alternately). 32 MiB is this machine's last-level cache.
+HINT_FROM_BYTES = 32 << 20
 
 
 def prefetch_corners(theta, a, b, c, i):
@@ -66,9 +70,10 @@ def update_row(theta, out, rewards, gamma, indptr, indices, degrees, i):
 def serial_sweep(theta, rewards, gamma, indptr, indices, degrees):
   delta = 0.0
   n_sets = theta.shape[0]
+  ahead = PREFETCH_AHEAD if theta.nbytes > HINT_FROM_BYTES else n_sets  # n_sets: no hints.
   for i in range(n_sets):
-    if i + PREFETCH_AHEAD < n_sets:
-      prefetch_corners(theta, indptr, indices, degrees, i + PREFETCH_AHEAD)
+    if i + ahead < n_sets:
+      prefetch_corners(theta, indptr, indices, degrees, i + ahead)
     delta = max(delta, update_row(theta, theta, rewards, gamma, indptr, indices, degrees, i))
   return delta
 
@@ -79,9 +84,10 @@ def parallel_sweep(theta, out, rewards, gamma, indptr, indices, degrees, order):
   depends on when it is visited."""
   n_sets = theta.shape[0]
   row_delta = np.empty(n_sets)
+  ahead = PREFETCH_AHEAD if theta.nbytes > HINT_FROM_BYTES else n_sets
   for t in prange(n_sets):
-    if t + PREFETCH_AHEAD < n_sets:
-      prefetch_corners(theta, indptr, indices, degrees, order[t + PREFETCH_AHEAD])
+    if t + ahead < n_sets:
+      prefetch_corners(theta, indptr, indices, degrees, order[t + ahead])
     i = order[t]
     row_delta[i] = update_row(theta, out, rewards, gamma, indptr, indices, degrees, i)
   return row_delta.max()
@@ -94,9 +100,10 @@ def block_sweep(theta, out, rewards, gamma, indptr, indices, degrees, first):
   iteration, put side by side, are the full parallel sweep's out to the last bit."""
   n_rows = out.shape[0]
   row_delta = np.zeros(max(n_rows, 1))
+  ahead = PREFETCH_AHEAD if theta.nbytes > HINT_FROM_BYTES else n_rows
   for i in prange(n_rows):
-    if i + PREFETCH_AHEAD < n_rows:
-      prefetch_corners(theta, indptr, indices, degrees, i + PREFETCH_AHEAD)
+    if i + ahead < n_rows:
+      prefetch_corners(theta, indptr, indices, degrees, i + ahead)
     change = 0.0
     for j in range(theta.shape[1]):
       new = backup(theta, rewards, gamma, indptr, indices, degrees, i, j)

@@ -64,6 +64,7 @@ def backup(theta, rewards, gamma, indptr, indices, degrees, i, j):
 
 
 PREFETCH_AHEAD = {ahead}
+HINT_FROM_BYTES = {hint_from}
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False, inline="always")
@@ -98,6 +99,7 @@ def backup(theta, rewards, gamma, lower, upper, geometry, i, j):
 
 
 PREFETCH_AHEAD = {ahead}
+HINT_FROM_BYTES = {hint_from}
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False, inline="always")
@@ -174,20 +176,22 @@ _DECORATORS = {
 
 
 def generated_source(
-  n_actions: int, layout: str = "csr", n_dims: int = 0, *, hints: bool = True
+  n_actions: int, layout: str = "csr", n_dims: int = 0, *, hints: bool | None = None
 ) -> str:
-  """The module compiled for M = n_actions and a layout (factored: for D = n_dims too);
-  hints=False leaves out the factored sweeps' prefetches (the benchmark times both)."""
+  """The module compiled for M = n_actions and a layout (factored: for D = n_dims too),
+  with the factored sweeps' prefetches past `sweep_loops.HINT_FROM_BYTES` of theta
+  (hints=None), always (True) or never (False: none in the source)."""
   names = [f"q{a}" for a in range(n_actions)]
   common = {
     "M": n_actions,
     "ahead": sweep_loops.PREFETCH_AHEAD,
+    "hint_from": 0 if hints else sweep_loops.HINT_FROM_BYTES,
     "zero": "\n".join(f"  {q} = 0.0" for q in names),
     "maximum": "\n".join(f"  if {q} > best:\n    best = {q}" for q in names[1:]),
   }
   if layout == "factored":
     parts = _factored_parts(n_actions, n_dims)
-    if not hints:
+    if hints is False:
       parts.update(prefetch_dims="", prefetches="    pass")
     header = _FACTORED_HEADER.format(D=n_dims, **common, **parts)
   else:
@@ -209,7 +213,7 @@ def cache_dir() -> pathlib.Path:
 
 
 def kernels(
-  n_actions: int, layout: str = "csr", n_dims: int = 0, *, hints: bool = True
+  n_actions: int, layout: str = "csr", n_dims: int = 0, *, hints: bool | None = None
 ) -> tuple[Callable[..., float], Callable[..., float]]:
   """The compiled (serial_sweep, parallel_sweep) for M = n_actions and a model layout (the
   factored layout's are unrolled for D = n_dims state dimensions too).
@@ -225,16 +229,18 @@ def kernels(
     the partition's own; any permutation gives the same out to the last bit).
 
   The factored layout's sweeps ask for the rows of theta a few rows ahead
-  (`fqi_mujoco.algorithm.prefetch`); hints=False compiles them without, for the benchmark's
-  side-by-side timing. Either gives the same values to the last bit (tested).
+  (`fqi_mujoco.algorithm.prefetch`) where theta is larger than
+  `sweep_loops.HINT_FROM_BYTES` (hints=None), always (True, for the tests) or never
+  (False, for the benchmark's side-by-side timing). All give the same values to the last
+  bit (tested).
 
   Raises:
-    ValidationError: n_actions is not a positive integer, an unknown layout, hints not a
-      bool, or no folder for the generated module is writable (set FQI_MUJOCO_CACHE).
+    ValidationError: n_actions is not a positive integer, an unknown layout, hints not
+      None, True or False, or no folder for the generated module is writable (set FQI_MUJOCO_CACHE).
   """
   n_actions = validation.integer("n_actions", n_actions, low=1)
-  if not isinstance(hints, bool):
-    raise ValidationError(f"hints must be True or False, got {hints!r}")
+  if hints is not None and not isinstance(hints, bool):
+    raise ValidationError(f"hints must be None, True or False, got {hints!r}")
   if layout not in ("csr", "factored"):
     raise ValidationError(f"layout must be one of csr, factored, got {layout!r}")
   if layout == "factored":
@@ -257,13 +263,14 @@ _MAX_DIMS = 8  # 256 corners unrolled; past that the generated backup is too lon
 
 @functools.cache
 def _kernels(
-  n_actions: int, layout: str, n_dims: int, hints: bool = True
+  n_actions: int, layout: str, n_dims: int, hints: bool | None = None
 ) -> tuple[Callable[..., float], Callable[..., float]]:
   import numba  # noqa: PLC0415  # A slow import (see the benchmark): only when wanted.
 
   source = generated_source(n_actions, layout, n_dims, hints=hints)
   digest = _digest(source, numba.__version__)
-  kind = ("" if layout == "csr" else f"_{layout}_d{n_dims}") + ("" if hints else "_nohints")
+  kind = "" if layout == "csr" else f"_{layout}_d{n_dims}"
+  kind += {None: "", True: "_hinted", False: "_unhinted"}[hints]
   path = _write_once(f"sweeps{kind}_m{n_actions}_{digest}.py", source)
   name = f"fqi_mujoco._generated_sweeps{kind}_m{n_actions}"
   spec = importlib.util.spec_from_file_location(name, path)
@@ -274,7 +281,7 @@ def _kernels(
   spec.loader.exec_module(module)
   with vectorised():
     _load_machine_code(module, n_actions, layout, n_dims)
-  if hints:
+  if hints is None:
     _BLOCK_SWEEPS[(n_actions, layout, n_dims)] = module.block_sweep
   return module.serial_sweep, module.parallel_sweep
 

@@ -17,8 +17,10 @@ def test_the_prefetches_change_no_bit_of_any_sweep():
   compact = factored(small_model())
   arrays, order = compact.sweep_arrays(), compact.sweep_order()
   n = compact.partition.ndim
-  serial, parallel = sweeps.kernels(compact.n_actions, "factored", n)
+  # hints=True: the prefetches at this small size too (the solver's start past 32 MiB).
+  serial, parallel = sweeps.kernels(compact.n_actions, "factored", n, hints=True)
   serial_plain, parallel_plain = sweeps.kernels(compact.n_actions, "factored", n, hints=False)
+  _, parallel_auto = sweeps.kernels(compact.n_actions, "factored", n)
   block = sweeps.block_kernel(compact.n_actions, "factored", n)
   theta = np.random.default_rng(3).normal(0, 10, (compact.n_sets, compact.n_actions))
   for _ in range(3):
@@ -30,6 +32,8 @@ def test_the_prefetches_change_no_bit_of_any_sweep():
     out, out_plain = np.empty_like(theta), np.empty_like(theta)
     delta = parallel(theta, out, compact.rewards, _GAMMA, *arrays, order)
     assert delta == parallel_plain(theta, out_plain, compact.rewards, _GAMMA, *arrays, order)
+    np.testing.assert_array_equal(out.view(np.int64), out_plain.view(np.int64))
+    parallel_auto(theta, out_plain, compact.rewards, _GAMMA, *arrays, order)
     np.testing.assert_array_equal(out.view(np.int64), out_plain.view(np.int64))
     # The block sweep of the rows from `first` on, from the block's own memberships.
     first = compact.n_sets // 3
@@ -56,6 +60,8 @@ def test_a_prefetch_past_the_array_changes_nothing_and_does_not_fault():
 
 def test_only_the_hinted_factored_module_prefetches_every_line_of_every_corner_row():
   hinted = sweeps.generated_source(9, "factored", 4)
+  assert "\nHINT_FROM_BYTES = 33554432\n" in hinted  # 32 MiB of theta, by default.
+  assert "\nHINT_FROM_BYTES = 0\n" in sweeps.generated_source(9, "factored", 4, hints=True)
   # 16 corners, each row of 9 float64 spanning the lines of its columns 0 and 8.
   assert hinted.count("    prefetch(theta, ") == 32
   assert hinted.count(", 0)\n") >= 16 and hinted.count(", 8)\n") == 16
@@ -71,6 +77,6 @@ def test_the_module_key_covers_the_prefetch_intrinsic(monkeypatch):
   assert sweeps._digest(source, numba.__version__) != key
 
 
-def test_hints_must_be_a_bool():
-  with pytest.raises(ValidationError, match=r"hints must be True or False, got 1"):
+def test_hints_must_be_none_or_a_bool():
+  with pytest.raises(ValidationError, match=r"hints must be None, True or False, got 1"):
     sweeps.kernels(9, "factored", 4, hints=1)  # type: ignore[arg-type]

@@ -184,7 +184,11 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   start = time.perf_counter()
   model = builder.build_model(env, partition, acts)
   build = time.perf_counter() - start
-  theta = np.zeros((model.n_sets, model.n_actions))
+  result = q_iteration.serial_q_iteration(model, gamma=paper_setup.GAMMA, eps=eps)
+  # Every sweep below is timed from the solve's theta, an array in memory as every
+  # iteration's but the first is: a zeroed theta is pages the kernel has never mapped, which
+  # all read as one shared zero page, so its sweeps never wait for the memory.
+  theta = result.theta.copy()
   args = (model.rewards, paper_setup.GAMMA, model.indptr, model.indices, model.degrees)
   out = np.empty_like(theta)
   # The parallel sweep in the partition's own order (the solver's), and tile by tile
@@ -194,23 +198,26 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   parallel_s, tiled_s = alternate_medians(
     lambda: parallel(theta, out, *args, in_order), lambda: parallel(theta, out, *args, tiled), 3
   )
-  result = q_iteration.serial_q_iteration(model, gamma=paper_setup.GAMMA, eps=eps)
   # The same transitions in the factored layout, its sweeps timed beside the CSR ones (a
-  # median of 3 sweeps from zero each, one after the other, in this process).
-  csr_serial = median_seconds(lambda: serial(np.zeros_like(theta), *args), 3)
+  # median of 3 sweeps each, one after the other, in this process; the serial ones in place
+  # on a copy of theta, which they barely change).
+  work = theta.copy()
+  csr_serial = median_seconds(lambda: serial(work, *args), 3)
   compact = fuzzy_model.factored(model)
   serial_f, parallel_f = sweeps.kernels(len(acts), "factored", partition.ndim)
   args_f = (model.rewards, paper_setup.GAMMA, *compact.sweep_arrays())
-  factored_serial = median_seconds(lambda: serial_f(np.zeros_like(theta), *args_f), 3)
+  factored_serial = median_seconds(lambda: serial_f(work, *args_f), 3)
   factored_parallel, factored_tiled = alternate_medians(
     lambda: parallel_f(theta, out, *args_f, in_order),
     lambda: parallel_f(theta, out, *args_f, tiled),
     3,
   )
-  # The same sweep compiled without its prefetches, alternately with it (`kernels`' hints).
+  # The same sweep with prefetches at any size and without any, alternately (`kernels`'
+  # hints; the solver's own, parallel_f's, hint past sweep_loops.HINT_FROM_BYTES of theta).
+  _, hinted_f = sweeps.kernels(len(acts), "factored", partition.ndim, hints=True)
   _, unhinted_f = sweeps.kernels(len(acts), "factored", partition.ndim, hints=False)
   hinted, unhinted = alternate_medians(
-    lambda: parallel_f(theta, out, *args_f, in_order),
+    lambda: hinted_f(theta, out, *args_f, in_order),
     lambda: unhinted_f(theta, out, *args_f, in_order),
     3,
   )

@@ -2,6 +2,7 @@
 
 from typing import Any
 
+from fqi_mujoco.algorithm.sweep_loops import HINT_FROM_BYTES
 from fqi_mujoco.storage import markdown
 from fqi_mujoco.studies.speed.bench import TARGETS
 
@@ -78,7 +79,12 @@ def format_table(report: dict[str, Any]) -> str:
         for g in report["growth"]
       ],
     ).rstrip(),
-    "growth, the two model layouts side by side (sweeps: median of 3 from zero)",
+    "growth, the two model layouts side by side (sweeps: median of 3, "
+    + (
+      "from the serial solve's theta)"
+      if all("factored_parallel_sweep_unhinted_ms" in g for g in report["growth"])
+      else "from zero)"  # Reports made before the bench timed sweeps from the solve's theta.
+    ),
     markdown.table(
       "sets | bytes / transition csr | factored | serial sweep ms csr | factored"
       " | parallel sweep ms csr | factored",
@@ -142,8 +148,9 @@ def format_table(report: dict[str, Any]) -> str:
   hinted = [g for g in report["growth"] if "factored_parallel_sweep_unhinted_ms" in g]
   if hinted:  # Reports from before the prefetches have no such column.
     lines += [
-      "the factored parallel sweep with its prefetches of theta's rows and without"
-      " (alternately, median of 3, the partition's order; the same theta to the last bit)",
+      "the factored parallel sweep prefetching theta's rows at every size and not at all"
+      " (alternately, median of 3, the partition's order; the same theta to the last bit;"
+      f" the solver's sweeps prefetch past {HINT_FROM_BYTES >> 20} MiB of theta)",
       markdown.table(
         "sets | theta MB | without ms | with ms | with / without | M backups/s with",
         [_hints_row(g) for g in hinted],

@@ -1,11 +1,12 @@
 """A cache hint for the compiled sweeps: `prefetch(theta, row, column)`.
 
-A sweep past the caches spends about half its time waiting for the rows of theta that its
-backups read: at the arm's 2,965,284 sets (theta 213 MB), timed alternately here, the
-factored parallel sweep took 0.8 s without hints and 0.4-0.5 s with them (`fqi-mujoco
-bench` reports both). The rows a backup will read are known a few rows of the sweep ahead
+A sweep past the caches spends half or more of its time waiting for the rows of theta that
+its backups read. The rows a backup will read are known a few rows of the sweep ahead
 (they are the model's, not theta's), so the sweep asks for them early and the memory's
-latency overlaps the backups in between.
+latency overlaps the backups in between. At the arm's 2,965,284 sets (theta 213 MB), timed
+alternately, the factored parallel sweep with the hints took 0.43-0.71 of its time without
+in processes of its own and 0.97 in the committed `fqi-mujoco bench` run (0.80 at 944,784
+sets), as the machine's state varied; in the caches they only cost (1.08-1.27 there).
 
 numba has no prefetch of its own, so this is LLVM's `llvm.prefetch` through
 `numba.extending.intrinsic`. A prefetch is only a hint: it changes no value, and on an

@@ -29,7 +29,12 @@ from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import paper_setup
 from fqi_mujoco.storage import provenance
 from fqi_mujoco.studies.speed import planners as planner_speed
-from fqi_mujoco.studies.speed.timing import alternate_medians, child_run, median_seconds
+from fqi_mujoco.studies.speed.timing import (
+  alternate_medians,
+  child_run,
+  copy_bandwidth,
+  median_seconds,
+)
 
 __all__ = ["run"]
 
@@ -185,9 +190,8 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   model = builder.build_model(env, partition, acts)
   build = time.perf_counter() - start
   result = q_iteration.serial_q_iteration(model, gamma=paper_setup.GAMMA, eps=eps)
-  # Every sweep below is timed from the solve's theta, an array in memory as every
-  # iteration's but the first is: a zeroed theta is pages the kernel has never mapped, which
-  # all read as one shared zero page, so its sweeps never wait for the memory.
+  # Sweeps are timed from the solve's theta, written memory as in every iteration but the
+  # first: a zeroed theta's pages all read as one zero page, never waiting for the memory.
   theta = result.theta.copy()
   args = (model.rewards, paper_setup.GAMMA, model.indptr, model.indices, model.degrees)
   out = np.empty_like(theta)
@@ -198,9 +202,8 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
   parallel_s, tiled_s = alternate_medians(
     lambda: parallel(theta, out, *args, in_order), lambda: parallel(theta, out, *args, tiled), 3
   )
-  # The same transitions in the factored layout, its sweeps timed beside the CSR ones (a
-  # median of 3 sweeps each, one after the other, in this process; the serial ones in place
-  # on a copy of theta, which they barely change).
+  # The same transitions factored, timed beside the CSR ones (median of 3, one after the
+  # other; the serial sweeps in place on a copy of theta, which they barely change).
   work = theta.copy()
   csr_serial = median_seconds(lambda: serial(work, *args), 3)
   compact = fuzzy_model.factored(model)
@@ -212,8 +215,7 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
     lambda: parallel_f(theta, out, *args_f, tiled),
     3,
   )
-  # The same sweep with prefetches at any size and without any, alternately (`kernels`'
-  # hints; the solver's own, parallel_f's, hint past sweep_loops.HINT_FROM_BYTES of theta).
+  # Prefetching at any size against never, alternately (parallel_f's hint past 32 MiB).
   _, hinted_f = sweeps.kernels(len(acts), "factored", partition.ndim, hints=True)
   _, unhinted_f = sweeps.kernels(len(acts), "factored", partition.ndim, hints=False)
   hinted, unhinted = alternate_medians(
@@ -221,7 +223,7 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
     lambda: unhinted_f(theta, out, *args_f, in_order),
     3,
   )
-  bandwidth = _copy_bandwidth()
+  bandwidth = copy_bandwidth()
   # What a factored sweep must move at least: its model streamed once, theta written once;
   # and, if every corner's row of theta came from memory, 2**D rows of M floats a backup.
   streamed = compact.nbytes + theta.nbytes
@@ -254,15 +256,6 @@ def _growth_point(size: str, eps: float) -> dict[str, Any]:
     "stream_floor_ms": streamed / bandwidth * 1e3,
     "corner_rows_floor_ms": corner_rows / bandwidth * 1e3,
   }
-
-
-def _copy_bandwidth() -> float:
-  """This machine's memory bandwidth, bytes a second: a 256 MiB copy (read and write),
-  median of 3, measured in the growth point's own process beside its sweeps."""
-  source = np.ones(1 << 25)
-  target = np.empty_like(source)
-  seconds = median_seconds(lambda: np.copyto(target, source), 3)
-  return 2 * source.nbytes / seconds
 
 
 def _growth_section(sizes: list[str], eps: float, log: Log) -> list[dict[str, Any]]:

@@ -1,5 +1,5 @@
 """The bench's one clock: the median wall time of a call over repeats, or of two alternately,
-and a child process's wall time, peak memory and CPU time."""
+a child process's wall time, peak memory and CPU time, and the memory's copy bandwidth."""
 
 from collections.abc import Callable
 import os
@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-__all__ = ["alternate_medians", "child_run", "median_seconds"]
+__all__ = ["alternate_medians", "child_run", "copy_bandwidth", "median_seconds"]
 
 
 def median_seconds(fn: Callable[[], object], repeats: int, *, warm: bool = False) -> float:
@@ -54,3 +54,12 @@ def child_run(args: list[str]) -> tuple[float, float, float, str]:
     if process.returncode != 0:
       raise RuntimeError(f"{args} failed ({process.returncode}): {err.read()[-2000:]}")
     return wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime, out.read()
+
+
+def copy_bandwidth() -> float:
+  """This machine's memory bandwidth, bytes a second: a 256 MiB copy (read and write),
+  median of 3, measured in the calling process (a growth point's, beside its sweeps)."""
+  source = np.ones(1 << 25)
+  target = np.empty_like(source)
+  seconds = median_seconds(lambda: np.copyto(target, source), 3)
+  return 2 * source.nbytes / seconds

@@ -28,13 +28,14 @@ import numpy as np
 prange = range
 
 # Rows of the sweep between asking for a row's corners and backing it up: far enough that
-# the memory has answered, near enough that the lines are still in the caches. Timed at the
-# arm's 2,965,284 sets, 2 to 8 rows ahead were all 1.5 to 2.2 times as fast as no hints,
-# and 3 to 8 were level within the machine's noise.
+# the memory has answered, near enough that the lines are still in the caches. Timed by hand
+# at the arm's 2,965,284 sets, 2 to 8 rows ahead were 1.5 to 2.5 times as fast as no hints,
+# 3 to 8 level within the machine's noise; the committed bench run measured 0.97 of the
+# time without at 4 (the Performance page).
 PREFETCH_AHEAD = 4
 # Below this size theta stays in the caches and the hints only cost: 1.07 to 1.30 times the
-# factored parallel sweep's time at 0.5 to 12 MB of theta here, against 0.53 at 213 MB
-# (timed alternately). 32 MiB is this machine's last-level cache.
+# factored parallel sweep's time at 0.5 to 12 MB of theta here, against 0.43 to 0.97 at
+# 213 MB (timed alternately). 32 MiB is this machine's last-level cache.
 HINT_FROM_BYTES = 32 << 20
 
 

@@ -69,7 +69,7 @@ HINT_FROM_BYTES = {hint_from}
 
 @numba.njit(cache=True, nogil=True, boundscheck=False, inline="always")
 def prefetch_corners(theta, indptr, indices, degrees, i):
-  pass  # The CSR rows' reads are not hinted: see the module docstring.
+  pass  # Not hinted: CSR's sweeps also stream 217-228 bytes of model a transition.
 
 '''
 # The factored layout's backup, unrolled for D: the 2**D memberships multiplied out from the
@@ -236,7 +236,8 @@ def kernels(
 
   Raises:
     ValidationError: n_actions is not a positive integer, an unknown layout, hints not
-      None, True or False, or no folder for the generated module is writable (set FQI_MUJOCO_CACHE).
+      None, True or False, or no folder for the generated module is writable (set
+      FQI_MUJOCO_CACHE).
   """
   n_actions = validation.integer("n_actions", n_actions, low=1)
   if hints is not None and not isinstance(hints, bool):

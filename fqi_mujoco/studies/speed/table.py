@@ -79,12 +79,9 @@ def format_table(report: dict[str, Any]) -> str:
         for g in report["growth"]
       ],
     ).rstrip(),
-    "growth, the two model layouts side by side (sweeps: median of 3, "
-    + (
-      "from the serial solve's theta)"
-      if all("factored_parallel_sweep_unhinted_ms" in g for g in report["growth"])
-      else "from zero)"  # Reports made before the bench timed sweeps from the solve's theta.
-    ),
+    # Which theta a report's sweeps started from is not in the report itself (a zeroed one
+    # before commit b64a0ae): the Performance page says it of each committed report.
+    "growth, the two model layouts side by side (sweeps: median of 3)",
     markdown.table(
       "sets | bytes / transition csr | factored | serial sweep ms csr | factored"
       " | parallel sweep ms csr | factored",

@@ -30,6 +30,7 @@ from fqi_mujoco.algorithm import durations, model_rewards
 from fqi_mujoco.algorithm.planners.finite_differences import AngleWrap
 from fqi_mujoco.algorithm.planners.planning import Cost, Terminal
 from fqi_mujoco.algorithm.planners.terminal_value import FuzzyValue
+from fqi_mujoco.controllers import fqi
 from fqi_mujoco.controllers.interface import Preparation, own_model
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, goals, solving
@@ -111,6 +112,9 @@ class PlanSettings:
       problem's fuzzy Q-iteration value at its last state (`terminal_value`), theta* solved
       once per process (`solving.fixed_point`).
     terminal_weight: that value's weight against the running cost, >= 0.
+    terminal_fqi: the fuzzy Q-iteration whose value it is, as the `fqi` entry's settings
+      (`fqi.Settings`' keys: {"sizes": (61, 61, 33, 33), "gamma": 0.99}); None solves the
+      problem as registered. A finer grid's value costs its solve once per process.
   """
 
   horizon_s: float = 1.0
@@ -118,9 +122,37 @@ class PlanSettings:
   budget: int | None = None
   terminal: str = "none"
   terminal_weight: float = 1.0
+  terminal_fqi: dict[str, Any] | None = None
 
 
 TERMINALS = ("none", "fqi")
+
+
+def _value_problem(settings: PlanSettings, problem: Problem | None) -> Problem | None:
+  """The problem whose theta* is the terminal value: `problem` with `terminal_fqi` applied.
+
+  Raises:
+    ValidationError: terminal_fqi without terminal "fqi", not a mapping, or with a key or
+      value the `fqi` entry refuses.
+  """
+  given = settings.terminal_fqi
+  if given is None:
+    return problem if settings.terminal == "fqi" else None
+  if settings.terminal != "fqi":
+    raise ValidationError(
+      f"terminal_fqi is given, but terminal is {settings.terminal!r}, not 'fqi'"
+    )
+  if not isinstance(given, dict):
+    raise ValidationError(f"terminal_fqi must be a dict of fqi's settings, got {given!r:.60}")
+  assert problem is not None  # Refused before for terminal "fqi".
+  fields = [f.name for f in dataclasses.fields(fqi.Settings)]
+  unknown = sorted(set(given) - set(fields))
+  if unknown:
+    raise ValidationError(f"terminal_fqi takes no setting {unknown[0]!r}; fqi's settings: {fields}")
+  try:
+    return fqi.Settings(**given).applied(problem)
+  except ValidationError as e:
+    raise ValidationError(f"terminal_fqi: {e}") from None
 
 
 class PlannerEntry:
@@ -156,6 +188,7 @@ class PlannerEntry:
     if settings.terminal == "fqi" and problem is None:
       raise ValidationError("terminal 'fqi' needs the problem whose fixed point it is")
     validation.number("terminal_weight", settings.terminal_weight, low=0)
+    self._value_problem = _value_problem(settings, problem)
     self.settings: Any = settings  # The entry's own type (`mpc.Settings`).
     self.horizon_s, self.cost, self.budget = settings.horizon_s, settings.cost, settings.budget
     self.goal, self.problem = goal, problem
@@ -168,8 +201,8 @@ class PlannerEntry:
     """The terminal cost (None for none), its report, and the offline work it took."""
     if self.settings.terminal == "none":
       return None, {}, Preparation()
-    assert self.problem is not None
-    solution, solved_now = solving.fixed_point(self.problem)
+    assert self._value_problem is not None
+    solution, solved_now = solving.fixed_point(self._value_problem)
     value = FuzzyValue(solution.partition, solution.theta)
     weight = float(self.settings.terminal_weight)
 

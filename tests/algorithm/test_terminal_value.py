@@ -67,9 +67,31 @@ def test_mpc_with_the_terminal_value_prepares_on_the_problems_fixed_point():
   made.controller.close()
 
 
+def test_terminal_fqi_takes_the_value_of_another_grid_and_discount():
+  arm = problems.named("two_link_arm/stabilize")
+  made = controllers.entry(
+    "mpc[terminal=fqi,terminal_fqi={'sizes':(5,5,3,3),'gamma':0.9},samples=4]"
+  ).make(arm)
+  prepared = made.prepare(arm.environment())
+  assert prepared.settings["terminal_sets"] == 5 * 5 * 3 * 3
+  assert prepared.settings["terminal_fqi"] == {"sizes": [5, 5, 3, 3], "gamma": 0.9}
+  # The fixed point of the problem with those settings, as the `fqi` entry solves it.
+  solution, _ = solving.fixed_point(arm.with_overrides(sizes=(5, 5, 3, 3), gamma=0.9))
+  assert prepared.offline_transitions == solution.offline_transitions
+  ends = np.random.default_rng(2).normal(size=(6, 4))
+  np.testing.assert_array_equal(
+    made.controller.planner.terminal(ends), -FuzzyValue(solution.partition, solution.theta)(ends)
+  )
+  made.controller.close()
+
+
 @pytest.mark.parametrize(
   "name, message",
   [
+    ("mpc[terminal_fqi={'gamma':0.9}]", "terminal_fqi is given, but terminal is 'none', not"),
+    ("mpc[terminal=fqi,terminal_fqi=0.9]", "terminal_fqi must be a dict of fqi's settings, got"),
+    ("mpc[terminal=fqi,terminal_fqi={'grid':3}]", "terminal_fqi takes no setting 'grid'; fqi"),
+    ("cem[terminal=fqi,terminal_fqi={'sizes':(3,3)}]", "terminal_fqi: sizes of two_link_arm"),
     ("ilqg[terminal='fqi']", "ilqg takes no terminal value: its backward pass needs"),
     ("mpc[terminal='lqr']", "terminal must be one of ['none', 'fqi'], got 'lqr'"),
     ("cem[terminal='fqi',terminal_weight=-1]", "terminal_weight must be a number >= 0, got -1"),

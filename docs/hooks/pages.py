@@ -134,8 +134,9 @@ def _two_commands() -> str:
 # The committed runs whose rows name each task's best entries (benchmark.json files).
 _BEST_FROM = (
   "planners", "planner-terminal", "planner-terminal-wide", "planner-terminal-pendulum",
-  "planner-terminal-cartpole", "planner-terminal-grid", "benchmark", "fqi-scale/acrobot", "fqi-scale/acrobot-4m",
-  "fqi-scale/cartpole", "fqi-scale/cartpole-levels", "pendulum-per-seed",
+  "planner-terminal-cartpole", "planner-terminal-grid", "benchmark", "fqi-scale/acrobot",
+  "fqi-scale/acrobot-4m", "fqi-scale/cartpole", "fqi-scale/cartpole-levels",
+  "pendulum-per-seed",
 )  # fmt: skip
 
 

@@ -32,6 +32,7 @@ from fqi_mujoco.algorithm.planners.planning import Cost, Terminal
 from fqi_mujoco.algorithm.planners.terminal_value import FuzzyValue
 from fqi_mujoco.controllers import fqi
 from fqi_mujoco.controllers.interface import Preparation, own_model
+from fqi_mujoco.controllers.maker import settings_of
 from fqi_mujoco.errors import ValidationError
 from fqi_mujoco.problems import Problem, goals, solving
 from fqi_mujoco.problems.goals import Goal
@@ -145,12 +146,9 @@ def _value_problem(settings: PlanSettings, problem: Problem | None) -> Problem |
   if not isinstance(given, dict):
     raise ValidationError(f"terminal_fqi must be a dict of fqi's settings, got {given!r:.60}")
   assert problem is not None  # Refused before for terminal "fqi".
-  fields = [f.name for f in dataclasses.fields(fqi.Settings)]
-  unknown = sorted(set(given) - set(fields))
-  if unknown:
-    raise ValidationError(f"terminal_fqi takes no setting {unknown[0]!r}; fqi's settings: {fields}")
+  chosen = settings_of(fqi.Settings, fqi.Settings(), "terminal_fqi", given)
   try:
-    return fqi.Settings(**given).applied(problem)
+    return chosen.applied(problem)
   except ValidationError as e:
     raise ValidationError(f"terminal_fqi: {e}") from None
 

@@ -90,7 +90,10 @@ def test_terminal_fqi_takes_the_value_of_another_grid_and_discount():
   [
     ("mpc[terminal_fqi={'gamma':0.9}]", "terminal_fqi is given, but terminal is 'none', not"),
     ("mpc[terminal=fqi,terminal_fqi=0.9]", "terminal_fqi must be a dict of fqi's settings, got"),
-    ("mpc[terminal=fqi,terminal_fqi={'grid':3}]", "terminal_fqi takes no setting 'grid'; fqi"),
+    (
+      "mpc[terminal=fqi,terminal_fqi={'grid':3}]",
+      "terminal_fqi takes no setting 'grid'; its settings: ['sizes'",
+    ),
     ("cem[terminal=fqi,terminal_fqi={'sizes':(3,3)}]", "terminal_fqi: sizes of two_link_arm"),
     ("ilqg[terminal='fqi']", "ilqg takes no terminal value: its backward pass needs"),
     ("mpc[terminal='lqr']", "terminal must be one of ['none', 'fqi'], got 'lqr'"),

@@ -28,6 +28,7 @@ import numpy as np
 from fqi_mujoco import validation
 from fqi_mujoco.algorithm import durations, model_rewards
 from fqi_mujoco.algorithm.planners.finite_differences import AngleWrap
+from fqi_mujoco.algorithm.planners.lqr_catch import LqrCatch, lqr_catch
 from fqi_mujoco.algorithm.planners.planning import Cost, Terminal
 from fqi_mujoco.algorithm.planners.terminal_value import FuzzyValue
 from fqi_mujoco.controllers import fqi
@@ -116,6 +117,11 @@ class PlanSettings:
     terminal_fqi: the fuzzy Q-iteration whose value it is, as the `fqi` entry's settings
       (`fqi.Settings`' keys: {"sizes": (61, 61, 33, 33), "gamma": 0.99}); None solves the
       problem as registered. A finer grid's value costs its solve once per process.
+    catch: "none", or "lqr": the tuned LQR about the goal acts instead of the plan at each
+      control step where its own run on the model from the observed state, catch_horizon_s
+      long, brings the state in (`algorithm.planners.lqr_catch`); the synchronous and
+      "hold" modes only.
+    catch_horizon_s: that run's length, s, a multiple of the control timestep.
   """
 
   horizon_s: float = 1.0
@@ -124,9 +130,12 @@ class PlanSettings:
   terminal: str = "none"
   terminal_weight: float = 1.0
   terminal_fqi: dict[str, Any] | None = None
+  catch: str = "none"
+  catch_horizon_s: float = 2.0
 
 
 TERMINALS = ("none", "fqi")
+CATCHES = ("none", "lqr")
 
 
 def _value_problem(settings: PlanSettings, problem: Problem | None) -> Problem | None:
@@ -186,6 +195,11 @@ class PlannerEntry:
     if settings.terminal == "fqi" and problem is None:
       raise ValidationError("terminal 'fqi' needs the problem whose fixed point it is")
     validation.number("terminal_weight", settings.terminal_weight, low=0)
+    if settings.catch not in CATCHES:
+      raise ValidationError(f"catch must be one of {list(CATCHES)}, got {settings.catch!r}")
+    if settings.catch == "lqr" and not isinstance(goal, Goal):
+      raise ValidationError("catch 'lqr' regulates to a goal (problems.goals.Goal); none given")
+    validation.number("catch_horizon_s", settings.catch_horizon_s, above=0, finite=True)
     self._value_problem = _value_problem(settings, problem)
     self.settings: Any = settings  # The entry's own type (`mpc.Settings`).
     self.horizon_s, self.cost, self.budget = settings.horizon_s, settings.cost, settings.budget
@@ -194,6 +208,7 @@ class PlannerEntry:
     self.terminal: Terminal | None = None  # Set by `prepare`, passed by `_build`.
     # The angles the cost wraps, set by `prepare`; `ilqg` differentiates the cost by them.
     self.cost_wrap: AngleWrap | None = None
+    self.catch: LqrCatch | None = None  # Set by `prepare` for catch "lqr".
 
   def _terminal(self) -> tuple[Terminal | None, dict[str, Any], Preparation]:
     """The terminal cost (None for none), its report, and the offline work it took."""
@@ -246,7 +261,10 @@ class PlannerEntry:
     self._planner, derived = self._build(
       model, cost, spec.minimum, spec.maximum, n_substeps, horizon
     )
+    self.catch = self._catch(model, spec.minimum, spec.maximum, n_substeps, env)
     steps = self._planner.physics_steps_per_plan
+    if self.catch is not None:
+      steps += self.catch.physics_steps_per_check
     report = {**dataclasses.asdict(self.settings), **derived, **terminal_report}
     report |= {"horizon_steps": horizon, "planning_cost": description}
     return Preparation(
@@ -254,6 +272,31 @@ class PlannerEntry:
       online_steps_per_control_step=steps,
       settings=report,
       earlier_offline_s=terminal_work.earlier_offline_s,
+    )
+
+  def _catch(
+    self, model: Any, low: np.ndarray, high: np.ndarray, n_substeps: int, env: control.Environment
+  ) -> LqrCatch | None:
+    """The LQR catch of catch "lqr", with the tuned LQR's weights; None for none."""
+    if self.settings.catch == "none":
+      return None
+    goal = self.goal
+    assert goal is not None  # Refused in __init__ for catch "lqr".
+    horizon = durations.whole_steps(
+      self.settings.catch_horizon_s,
+      env.control_timestep(),
+      message="catch_horizon_s must be a multiple of Ts",
+    )
+    return lqr_catch(
+      model,
+      np.asarray(goal.state, dtype=float),
+      tuple(goal.angles),
+      LQR_Q_SCALE * np.diag(goal.q),
+      LQR_R_SCALE * np.diag(goal.r),
+      low,
+      high,
+      n_substeps=n_substeps,
+      horizon=horizon,
     )
 
   @property
@@ -274,4 +317,6 @@ class PlannerEntry:
   def __call__(self, state: np.ndarray) -> np.ndarray:
     if self._planner is None:
       raise RuntimeError("prepare(env) must run before the controller acts")
+    if self.catch is not None and self.catch.captures(state):
+      return self.catch.action(state)
     return self._planner.plan(state)

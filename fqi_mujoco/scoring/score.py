@@ -168,6 +168,11 @@ def _agent_of(timed: _Timed, env: Any, clock: Callable[[], float]) -> RealTimeAg
       f"real_time 'agent' runs a planner entry (mpc, cem, ilqg, or a PlannerEntry of "
       f"your own); {timed.controller.name} has no planner with whole_plan and advance"
     )
+  if getattr(timed.controller.controller, "catch", None) is not None:
+    raise ValidationError(
+      f"real_time 'agent' does not run catch 'lqr' ({timed.controller.name}): the catch acts "
+      f"in the entry's control step, which the agent replaces by the newest plan's"
+    )
   spec = env.action_spec()
   return RealTimeAgent(
     planner, period=env.control_timestep(), low=spec.minimum, high=spec.maximum, clock=clock

@@ -116,7 +116,7 @@ def _real_time(payload: dict[str, Any]) -> str:
     cells = [
       (r["controller"], r["problem"], f"{r['mean']:.1f}", f"{r['min']:.1f}",
        f"{r['real_time']['factor']:.2f}", f"{r['real_time']['replans_per_s']:.0f}",
-       f"{r['real_time']['plan_age_ms_median']:.0f} / {r['real_time']['plan_age_ms_p99']:.0f}",
+       f"{_ms(r['real_time']['plan_age_ms_median'])} / {_ms(r['real_time']['plan_age_ms_p99'])}",
        f"{r['real_time']['no_plan_steps']:,}")
       for r in rows
     ]  # fmt: skip
@@ -124,6 +124,15 @@ def _real_time(payload: dict[str, Any]) -> str:
       "controller | problem | mean | min | real-time factor | replans a second"
       " | plan age, ms (median / p99) | steps without a plan"
     )
+    # A run with an LQR catch also says how many steps it held and what its check cost.
+    if any("caught_steps" in r["real_time"] for r in rows):
+      cells = [
+        (*c, f"{r['real_time'].get('caught_steps', 0):,}",
+         f"{_ms(r['real_time'].get('catch_ms_median'), 1)} / "
+         f"{_ms(r['real_time'].get('catch_ms_p99'), 1)}")
+        for c, r in zip(cells, rows)
+      ]  # fmt: skip
+      header += " | steps the catch held | catch's check, ms (median / p99)"
     return markdown.table(header, cells) + _machine(payload)
   cells = [
     (r["controller"], r["problem"], f"{r['mean']:.1f}", f"{r['min']:.1f}",
@@ -133,6 +142,11 @@ def _real_time(payload: dict[str, Any]) -> str:
   ]  # fmt: skip
   header = "controller | problem | mean | min | real-time factor | missed deadlines | held steps"
   return markdown.table(header, cells) + _machine(payload)
+
+
+def _ms(value: float | None, digits: int = 0) -> str:
+  """Milliseconds for a table; "-" where none was recorded (no step used a plan)."""
+  return "-" if value is None else f"{value:.{digits}f}"
 
 
 def _machine(payload: dict[str, Any]) -> str:

@@ -119,8 +119,8 @@ class PlanSettings:
       problem as registered. A finer grid's value costs its solve once per process.
     catch: "none", or "lqr": the tuned LQR about the goal acts instead of the plan at each
       control step where its own run on the model from the observed state, catch_horizon_s
-      long, brings the state in (`algorithm.planners.lqr_catch`); the synchronous and
-      "hold" modes only.
+      long, brings the state in (`algorithm.planners.lqr_catch`); the real-time agent asks
+      it at every control step too.
     catch_horizon_s: that run's length, s, a multiple of the control timestep.
   """
 

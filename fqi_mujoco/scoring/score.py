@@ -168,14 +168,14 @@ def _agent_of(timed: _Timed, env: Any, clock: Callable[[], float]) -> RealTimeAg
       f"real_time 'agent' runs a planner entry (mpc, cem, ilqg, or a PlannerEntry of "
       f"your own); {timed.controller.name} has no planner with whole_plan and advance"
     )
-  if getattr(timed.controller.controller, "catch", None) is not None:
-    raise ValidationError(
-      f"real_time 'agent' does not run catch 'lqr' ({timed.controller.name}): the catch acts "
-      f"in the entry's control step, which the agent replaces by the newest plan's"
-    )
   spec = env.action_spec()
   return RealTimeAgent(
-    planner, period=env.control_timestep(), low=spec.minimum, high=spec.maximum, clock=clock
+    planner,
+    period=env.control_timestep(),
+    low=spec.minimum,
+    high=spec.maximum,
+    clock=clock,
+    catch=getattr(timed.controller.controller, "catch", None),
   )
 
 
@@ -246,6 +246,9 @@ def _agent_report(record: AgentRecord, period: float) -> dict[str, Any]:
     "plan_age_ms_median": float(np.median(ages_ms)) if ages_ms.size else None,
     "plan_age_ms_p99": float(np.percentile(ages_ms, 99)) if ages_ms.size else None,
     "no_plan_steps": record.no_plan_steps,
+    "caught_steps": record.caught_steps,
+    "catch_ms_median": float(np.median(record.catch_s)) * 1e3 if record.catch_s else None,
+    "catch_ms_p99": float(np.percentile(record.catch_s, 99)) * 1e3 if record.catch_s else None,
     "missed_deadlines": 0,
     "held_steps": 0,
   }

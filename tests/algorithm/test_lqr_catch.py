@@ -148,9 +148,12 @@ def test_a_catch_horizon_of_no_whole_control_steps_is_refused_at_prepare():
   made.controller.close()
 
 
-def test_the_real_time_agent_refuses_the_catch_rather_than_drop_it():
+def test_the_real_time_agent_runs_the_entrys_catch_and_reports_it():
   made = controllers.entry("mpc[catch=lqr,samples=4,horizon_s=0.1]").make(ACROBOT)
   assert isinstance(made, Checked)
-  with pytest.raises(ValidationError, match="real_time 'agent' does not run catch 'lqr'"):
-    scoring.score_controller(made, ACROBOT, episodes=1, seed=100, real_time="agent")
+  row, first = scoring.score_controller(made, ACROBOT, episodes=1, seed=100, real_time="agent")
+  rt = row["real_time"]
+  # From a random start the LQR about the top holds nothing; its check runs every step.
+  assert rt["caught_steps"] == 0 and rt["catch_ms_median"] > 0
+  assert rt["plans"] > 0 and len(first.actions) == 1000
   made.controller.close()

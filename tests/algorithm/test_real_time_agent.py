@@ -78,6 +78,38 @@ def test_a_planner_faster_than_the_period_replans_from_the_same_state():
   assert agent.record.ages == [1, 1, 1]
 
 
+class _Catching:
+  """Holds the plant at the steps whose state's x[0] is in `at`, with control -1; each check
+  takes `periods` periods on the clock."""
+
+  def __init__(self, clock: _Clock, at: set[int], periods: float):
+    self.clock, self.at, self.periods = clock, at, periods
+
+  def captures(self, x):
+    self.clock.now += self.periods * _PERIOD
+    return int(x[0]) in self.at
+
+  def action(self, x):
+    return np.array([-1.0])
+
+
+def test_a_catch_acts_where_it_captures_and_its_checks_push_the_planner_back():
+  clock = _Clock()
+  planner = _Scripted(clock, 3.0)
+  agent = RealTimeAgent(
+    planner, period=_PERIOD, low=_LOW, high=_HIGH, clock=clock, catch=_Catching(clock, {4, 5}, 0.5)
+  )
+  applied = _drive(agent, 9)
+  # Plan 0 is published at step 3 as before; the six checks until then, half a period
+  # each, move the planner's next start from step 3 to step 6. Steps 4 and 5 apply the
+  # catch's control, the others plan 0 at its age.
+  np.testing.assert_array_equal(applied, [0, 0, 0, 3, -1, -1, 6, 7, 8])
+  assert planner.made_from == [0.0, 6.0]
+  assert agent.record.ages == [3, 6, 7, 8]
+  assert agent.record.caught_steps == 2 and agent.record.no_plan_steps == 3
+  assert agent.record.catch_s == pytest.approx([0.5 * _PERIOD] * 9)
+
+
 def test_a_plan_applies_its_feedback_and_holds_its_last_control_past_the_horizon():
   plan = planning.Plan(
     np.array([[0.1], [0.2]]),

@@ -11,6 +11,10 @@ between their states (`advance`); it is published at s + elapsed, and the planne
 its next plan at once (MuJoCo MPC's planner loop). Control step k applies the newest plan
 published at or before k Ts, k - b steps after its state (the plan's age); before the
 first plan is published, zero (clipped to the bounds), counted as a step without a plan.
+With a catch (`lqr_catch`), each control step first asks it, on the state observed then,
+whether it holds the plant; where it does, its control is applied instead of the plan's.
+Its check runs on the planner's cores: its seconds on the clock push the planner's next
+plan back on the timeline.
 
 The plant stands for the world, so it costs no time on the timeline, and the planner has
 the process to itself, as it has its own thread and cores beside a real plant: MuJoCo MPC
@@ -46,6 +50,14 @@ class WholePlanner(Protocol):
   def advance(self, steps: int) -> None: ...
 
 
+class Catch(Protocol):
+  """What the agent needs of a catch (`lqr_catch.LqrCatch`)."""
+
+  def captures(self, x: np.ndarray) -> bool: ...
+
+  def action(self, x: np.ndarray) -> np.ndarray: ...
+
+
 @dataclasses.dataclass
 class AgentRecord:
   """What one run of the agent did.
@@ -55,11 +67,15 @@ class AgentRecord:
     ages: the age of the plan each control step applied, in control steps (the steps
       since the state it was made from); none for a step without a plan.
     no_plan_steps: the control steps before the first plan was published.
+    catch_s: each control step's check of the catch, s (the clock's); none without one.
+    caught_steps: the control steps whose control was the catch's.
   """
 
   plan_s: list[float] = dataclasses.field(default_factory=list)
   ages: list[int] = dataclasses.field(default_factory=list)
   no_plan_steps: int = 0
+  catch_s: list[float] = dataclasses.field(default_factory=list)
+  caught_steps: int = 0
 
   @classmethod
   def pooled(cls, records: list["AgentRecord"]) -> "AgentRecord":
@@ -68,6 +84,8 @@ class AgentRecord:
       [s for r in records for s in r.plan_s],
       [a for r in records for a in r.ages],
       sum(r.no_plan_steps for r in records),
+      [s for r in records for s in r.catch_s],
+      sum(r.caught_steps for r in records),
     )
 
 
@@ -80,6 +98,7 @@ class RealTimeAgent:
     period: Ts, the control period, s.
     low, high: (nu,) the control bounds (the zero action before the first plan is clipped).
     clock: seconds, monotonic, read around each plan's computation (a fake one in tests).
+    catch: asked at each control step whether its control is applied instead (None: never).
 
   Raises:
     ValidationError: a period that is not positive, or bounds of different shapes.
@@ -93,12 +112,14 @@ class RealTimeAgent:
     low: np.ndarray,
     high: np.ndarray,
     clock: Callable[[], float] = time.perf_counter,
+    catch: Catch | None = None,
   ):
     validation.number("period", period, above=0, finite=True, unit="seconds")
     low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     if low.shape != high.shape or low.ndim != 1:
       raise ValidationError(f"low and high must be (nu,) arrays, got {low.shape}, {high.shape}")
     self.planner, self.period, self.clock = planner, float(period), clock
+    self.catch = catch
     self.idle = np.clip(np.zeros(low.shape), low, high)
     self.record = AgentRecord()
     self._observed: list[np.ndarray] = []  # The state at each control step so far.
@@ -132,6 +153,15 @@ class RealTimeAgent:
     while self._pending and self._pending[0][0] <= now + _TOLERANCE * self.period:
       _, step, plan = self._pending.pop(0)
       self._newest = (step, plan)
+    if self.catch is not None:
+      began = self.clock()
+      caught = self.catch.captures(self._observed[k])
+      elapsed = self.clock() - began
+      self.record.catch_s.append(elapsed)
+      self._free_at += elapsed  # The check ran on the planner's cores.
+      if caught:
+        self.record.caught_steps += 1
+        return np.asarray(self.catch.action(self._observed[k]), dtype=float)
     if self._newest is None:
       self.record.no_plan_steps += 1
       return self.idle.copy()

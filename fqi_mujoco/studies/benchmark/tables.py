@@ -54,6 +54,8 @@ def _real_time_cell(row: dict[str, Any]) -> str:
     return ""
   rt = row["real_time"]
   if rt.get("mode") == "agent":
+    if rt["plan_age_ms_median"] is None:
+      return f"{rt['factor']:.2f} (agent; no step applied a plan)"
     return (
       f"{rt['factor']:.2f} (agent; plan age {rt['plan_age_ms_median']:.0f} / "
       f"{rt['plan_age_ms_p99']:.0f} ms)"

@@ -75,6 +75,18 @@ def test_the_linear_level_is_the_largest_on_which_no_control_saturates():
   made.controller.close()
 
 
+def test_the_check_that_stops_once_inside_gives_the_whole_runs_verdict():
+  made = _prepared("mpc[catch=lqr,samples=4,horizon_s=0.1]")
+  catch = made.controller.catch
+  rng = np.random.default_rng(3)
+  states = [NEAR, DOWN, np.zeros(4)]
+  states += list(rng.normal(size=(60, 4)) * [0.002, 0.005, 0.02, 0.05])
+  verdicts = [catch.captures(x) for x in states]
+  assert verdicts == [catch.captures_slowly(x) for x in states]
+  assert 5 <= sum(verdicts) <= len(states) - 5  # Both verdicts are among them.
+  made.controller.close()
+
+
 def test_the_check_agrees_with_the_lqr_entry_run_in_the_environment():
   made = _prepared("mpc[catch=lqr,samples=4,horizon_s=0.1]")
   catch = made.controller.catch

@@ -15,7 +15,8 @@ over when that run ends inside the LQR's linear region, INSIDE of the largest el
 {e' P e <= c} on which no control saturates (c = min_i b_i^2 / (k_i P^-1 k_i'), k_i the
 gain's rows, b_i the nearer bound): there the regulator is the linear one its Riccati
 solution is for, whose cost-to-go falls at every step. Otherwise the planner acts. The
-check costs `horizon` x n_substeps physics steps a control step.
+check costs at most `horizon` x n_substeps physics steps a control step: it stops once the
+run is inside, since it stays inside from there.
 """
 
 from typing import Any
@@ -103,7 +104,34 @@ class LqrCatch:
 
   def captures(self, x: np.ndarray) -> bool:
     """Whether the clipped LQR, run on the model from (D,) x over the horizon, ends with
-    e' P e at most INSIDE x `linear_level`."""
+    e' P e at most INSIDE x `linear_level`.
+
+    The run stops early once it is there: inside it the regulator lowers e' P e at every
+    step (the margin INSIDE is for; the tests check it on acrobot), so the state stays
+    inside to the horizon's end. `captures_slowly` runs the whole horizon, the reference.
+    """
+    level = INSIDE * self.linear_level
+    if self.value(x) <= level:
+      return True
+    data, model = self.data, self.model
+    mujoco.mj_resetData(model, data)
+    state.set_state(model, data, np.asarray(x, dtype=float))
+    nq = model.nq
+    goal_q, goal_v = self.goal_state[:nq], self.goal_state[nq:]
+    e = np.empty(len(self.goal_state))
+    angles = list(self.angles)
+    for _ in range(self.horizon):
+      np.subtract(data.qpos, goal_q, out=e[:nq])
+      np.subtract(data.qvel, goal_v, out=e[nq:])
+      e[angles] = wrap_angle(e[angles])
+      np.clip(-(self.gain @ e), self.low, self.high, out=data.ctrl)
+      mujoco.mj_step(model, data, nstep=self.n_substeps)
+      if self.value(state.get_state(model, data)) <= level:
+        return True
+    return False
+
+  def captures_slowly(self, x: np.ndarray) -> bool:
+    """`captures` the obvious way: the whole horizon, then the verdict at its end."""
     mujoco.mj_resetData(self.model, self.data)
     state.set_state(self.model, self.data, np.asarray(x, dtype=float))
     now = np.asarray(x, dtype=float)
@@ -111,9 +139,7 @@ class LqrCatch:
       self.data.ctrl[:] = self.action(now)
       mujoco.mj_step(self.model, self.data, nstep=self.n_substeps)
       now = state.get_state(self.model, self.data)
-      if not np.isfinite(now).all():
-        return False
-    return self.value(now) <= INSIDE * self.linear_level
+    return bool(self.value(now) <= INSIDE * self.linear_level)
 
 
 def lqr_catch(

@@ -19,7 +19,8 @@
   planner entry: the planner replans continuously and each control step applies the
   newest plan evaluated at that step (`algorithm.planners.real_time_agent`); the row records the
   real-time factor (the period over a plan's mean computation), the replans per second,
-  the plan's age when applied (median, 99th percentile) and the steps without a plan.
+  the plan's age when applied (median, 99th percentile) and the steps without a plan;
+  with an LQR catch (`catch=lqr`), the steps it held and its check's milliseconds.
 - Compute: the preparation's wall seconds, its simulator transitions and the process's
   peak memory after it, and each control step's wall time (median, 99th percentile).
 - Every action is checked by the control loop (`algorithm.action_check`): one that is not

@@ -66,7 +66,7 @@ def test_the_linear_level_is_the_largest_on_which_no_control_saturates():
   assert controls.max() >= 0.99 * catch.high[0]  # Attained: no larger level would do.
   # Inside INSIDE of it, one control period of the regulator on the model lowers e' P e:
   # the margin the module's docstring claims for the model's nonlinearity.
-  for x in lqr_catch.INSIDE * e[:300]:
+  for x in np.sqrt(lqr_catch.INSIDE) * e[:2000]:  # On e' P e = INSIDE c.
     catch.data.qpos[:], catch.data.qvel[:] = x[:2], x[2:]
     catch.data.ctrl[:] = catch.action(x)
     mujoco.mj_step(catch.model, catch.data, nstep=catch.n_substeps)

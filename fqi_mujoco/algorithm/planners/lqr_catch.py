@@ -111,22 +111,16 @@ class LqrCatch:
     inside to the horizon's end. `captures_slowly` runs the whole horizon, the reference.
     """
     level = INSIDE * self.linear_level
-    if self.value(x) <= level:
+    now = np.asarray(x, dtype=float)
+    if self.value(now) <= level:
       return True
-    data, model = self.data, self.model
-    mujoco.mj_resetData(model, data)
-    state.set_state(model, data, np.asarray(x, dtype=float))
-    nq = model.nq
-    goal_q, goal_v = self.goal_state[:nq], self.goal_state[nq:]
-    e = np.empty(len(self.goal_state))
-    angles = list(self.angles)
+    mujoco.mj_resetData(self.model, self.data)
+    state.set_state(self.model, self.data, now)
     for _ in range(self.horizon):
-      np.subtract(data.qpos, goal_q, out=e[:nq])
-      np.subtract(data.qvel, goal_v, out=e[nq:])
-      e[angles] = wrap_angle(e[angles])
-      np.clip(-(self.gain @ e), self.low, self.high, out=data.ctrl)
-      mujoco.mj_step(model, data, nstep=self.n_substeps)
-      if self.value(state.get_state(model, data)) <= level:
+      self.data.ctrl[:] = self.action(now)
+      mujoco.mj_step(self.model, self.data, nstep=self.n_substeps)
+      now = state.get_state(self.model, self.data)
+      if self.value(now) <= level:
         return True
     return False
 

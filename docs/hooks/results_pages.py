@@ -22,13 +22,16 @@ are its file's.
 - `published`: other methods' published scores on the same tasks, each with its source;
 - `bench`: a `fqi-mujoco bench --json` report, as the command prints it;
 - `per_seed`: a one-problem benchmark.json's returns seed by seed (or start by start),
-  each entry a numbered column, with the best return any of them reached from each.
+  each entry a numbered column, with the best return any of them reached from each;
+- `per_second`: a one-problem benchmark.json's first episode (the trajectory each cell
+  keeps beside it for its video), each entry's rewards summed second by second.
 
 Each kind is the same function the study writes its own `.md` with, so a page shows what
 the run's folder shows. It lives beside the site, not in the package: it renders this
 repository's committed files and nothing a user's run needs.
 """
 
+import hashlib
 import json
 import pathlib
 import re
@@ -37,7 +40,7 @@ from typing import Any
 import targets
 
 from fqi_mujoco.errors import ValidationError
-from fqi_mujoco.storage import markdown
+from fqi_mujoco.storage import markdown, trajectory_files
 from fqi_mujoco.studies import cluster_time, consistency, leaderboard
 from fqi_mujoco.studies.benchmark import study as benchmark
 from fqi_mujoco.studies.benchmark import tables as benchmark_tables
@@ -279,6 +282,46 @@ def _per_seed(payload: dict[str, Any]) -> str:
   return f"{markdown.table(header, cells)}\n{legend}\n"
 
 
+def _per_second(payload: dict[str, Any], folder: pathlib.Path) -> str:
+  """Each entry's first episode, its rewards summed over each second (numbered columns,
+  named beneath), and the episode's return: where in the episode an entry earns or loses.
+
+  The trajectories are the files the run recorded beside its benchmark.json (`files`),
+  each checked against its recorded sha256.
+
+  Raises:
+    ValidationError: rows of more than one problem, first episodes of different seeds, or
+      a trajectory that is missing, unrecorded or not the one the run wrote.
+  """
+  rows = [r for r in payload["rows"] if r.get("budget") is None]
+  if len({r["problem"] for r in rows}) != 1:
+    raise ValidationError("per_second: the file must hold the rows of exactly one problem")
+  if len({r["seeds"][0] for r in rows}) != 1:
+    raise ValidationError("per_second: every entry's first episode must have the same seed")
+  recorded = payload.get("files", {})
+  columns = []
+  for r in rows:
+    key = benchmark.cell_key(r["controller"], r["problem"], r.get("train_seed"))
+    name = benchmark.trajectory_path(key)
+    record = recorded.get(name.removesuffix(".npz"))
+    path = folder / name
+    if record is None or not path.is_file():
+      raise ValidationError(f"per_second: {name} is not recorded beside {folder}")
+    if hashlib.sha256(path.read_bytes()).hexdigest() != record["sha256"]:
+      raise ValidationError(f"per_second: {name} is not the file the run recorded")
+    trajectory = trajectory_files.load(path)
+    per_second = int(round(1.0 / float(trajectory.times[1] - trajectory.times[0])))
+    columns.append(trajectory.rewards.reshape(-1, per_second).sum(axis=1))
+  if len({len(c) for c in columns}) != 1:
+    raise ValidationError("per_second: the entries' first episodes have different lengths")
+  cells = [(f"{i}-{i + 1}", *(f"{c[i]:.1f}" for c in columns)) for i in range(len(columns[0]))]
+  cells.append(("**return**", *(f"**{c.sum():.1f}**" for c in columns)))
+  header = " | ".join(["second", *(f"({i + 1})" for i in range(len(rows)))])
+  legend = "\n".join(f"- ({i + 1}) `{r['controller']}`" for i, r in enumerate(rows))
+  seed = rows[0]["seeds"][0]
+  return f"Seed {seed}, each entry's first episode:\n\n{markdown.table(header, cells)}\n{legend}\n"
+
+
 def _bench(payload: dict[str, Any]) -> str:
   """A `fqi-mujoco bench --json` report, as the command prints it."""
   from fqi_mujoco.studies.speed import table as speed_table  # noqa: PLC0415  # scipy: here only.
@@ -304,6 +347,8 @@ _KINDS = {
   "bench": _bench,
   "per_seed": _per_seed,
 }
+# Kinds that also read the files the run wrote beside the JSON.
+_FROM_FOLDER = {"per_second": _per_second}
 
 
 def render(kind: str, path: pathlib.Path) -> str:
@@ -312,10 +357,13 @@ def render(kind: str, path: pathlib.Path) -> str:
   Raises:
     ValidationError: an unknown kind, or a file that is missing or not JSON.
   """
-  if kind not in _KINDS:
-    raise ValidationError(f"results kind must be one of {sorted(_KINDS)}, got {kind!r}")
+  if kind not in {**_KINDS, **_FROM_FOLDER}:
+    kinds = sorted({**_KINDS, **_FROM_FOLDER})
+    raise ValidationError(f"results kind must be one of {kinds}, got {kind!r}")
   try:
     payload = json.loads(path.read_text())
   except (OSError, json.JSONDecodeError) as e:
     raise ValidationError(f"results file {str(path)!r} cannot be read as JSON: {e}") from None
+  if kind in _FROM_FOLDER:
+    return _FROM_FOLDER[kind](payload, path.parent)
   return _KINDS[kind](payload)

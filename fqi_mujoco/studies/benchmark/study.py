@@ -45,7 +45,14 @@ from fqi_mujoco.studies.benchmark import aggregate, tables
 from fqi_mujoco.studies.benchmark import budgets as budgets_lib
 from fqi_mujoco.studies.benchmark.tables import markdown_report, markdown_table
 
-__all__ = ["run", "markdown_report", "markdown_table", "BENCHMARK_JSON"]
+__all__ = [
+  "run",
+  "markdown_report",
+  "markdown_table",
+  "BENCHMARK_JSON",
+  "cell_key",
+  "trajectory_path",
+]
 
 BENCHMARK_JSON = "benchmark.json"
 # The entries run when none are named: every built-in that needs no optional extra.
@@ -53,6 +60,18 @@ DEFAULT_CONTROLLERS = ("fqi", "fqi-greedy", "lqr", "mpc")
 # Each cell's first episode is kept and filmed up to here: the arm's whole 10 s episode,
 # its final second (the success window) included.
 _VIDEO_SECONDS = 10.0
+
+
+def cell_key(controller: str, problem_name: str, train_seed: int | None = None) -> str:
+  """The file-name-safe key of an entry's cell on a problem ("domain/task"), with its
+  training seed for a learned entry (which has a cell per seed), None for the others."""
+  seed = "" if train_seed is None else f"-seed{train_seed}"
+  return f"{file_name(controller)}{seed}--{problem_name.replace('/', '-')}"
+
+
+def trajectory_path(key: str) -> str:
+  """Where, in a results folder, a cell keeps its first episode's trajectory (10 s of it)."""
+  return f"trajectories/{key}.npz"
 
 
 # A cell's real-time setting: the hold mode's as it was before the agent (its cells kept).
@@ -93,8 +112,9 @@ class EntryCell:
   def key(self) -> str:
     # A learned entry has a cell per training seed; the others, whose results no seed
     # decides, one.
-    seed = f"-seed{self.train_seed}" if self.entry.learned else ""
-    return f"{file_name(self.controller)}{seed}--{self.problem.domain}-{self.problem.task}"
+    return cell_key(
+      self.controller, self.problem.name, self.train_seed if self.entry.learned else None
+    )
 
   def settings(self) -> dict[str, Any]:
     entry = self.entry
@@ -136,7 +156,7 @@ class EntryCell:
       # The line is the entry it was made from, settings and all: "mpc" and "mpc[noise=0.1]"
       # at the same budgets are two planners.
       row["planner"], row["budget"] = entry.unbudgeted_name, entry.given["budget"]
-    trajectory_file = f"trajectories/{self.key}.npz"
+    trajectory_file = trajectory_path(self.key)
     path = root / trajectory_file
     path.parent.mkdir(parents=True, exist_ok=True)
     trajectory_files.save(path, first.head(_VIDEO_SECONDS))
@@ -157,7 +177,7 @@ class EntryCell:
 def _video(cell: EntryCell, results: ResultsDirectory) -> pathlib.Path:
   from fqi_mujoco.rendering import video  # noqa: PLC0415  # Loads GL: only when filming.
 
-  trajectory = trajectory_files.load(results.root / f"trajectories/{cell.key}.npz")
+  trajectory = trajectory_files.load(results.root / trajectory_path(cell.key))
   env = cell.problem.environment()
   path = results.path(f"videos/{cell.key}.mp4")
   return video.render_trajectory(env, trajectory, path, video_settings(env))

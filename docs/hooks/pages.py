@@ -136,7 +136,7 @@ _BEST_FROM = (
   "planners", "planner-terminal", "planner-terminal-wide", "planner-terminal-pendulum",
   "planner-terminal-cartpole", "planner-terminal-grid", "benchmark", "fqi-scale/acrobot",
   "fqi-scale/acrobot-4m", "fqi-scale/cartpole", "fqi-scale/cartpole-levels",
-  "pendulum-per-seed", "planner-catch",
+  "pendulum-per-seed", "planner-catch", "planner-catch-cartpole",
 )  # fmt: skip
 
 

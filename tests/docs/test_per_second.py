@@ -73,3 +73,11 @@ def test_first_episodes_of_other_seeds_are_refused(tmp_path):
   with pytest.raises(ValidationError, match="same seed"):
     results_pages.render("per_second", path)
 
+
+def test_the_committed_cartpole_catch_run_renders_its_rows_returns():
+  # Each first episode's summed rewards are the return its row records for that seed.
+  path = results_pages._DATA / "planner-catch-cartpole" / "benchmark.json"
+  rows = json.loads(path.read_text())["rows"]
+  text = results_pages.render("per_second", path)
+  (totals,) = [line for line in text.splitlines() if line.startswith("| **return**")]
+  assert totals == "| **return** | " + " | ".join(f"**{r['returns'][0]:.1f}**" for r in rows) + " |"

@@ -16,6 +16,7 @@ A block is an opening marker, the generated text, and its closer:
     <!-- two-commands -->        the README's two commands, for the home page
     <!-- task:DOMAIN/TASK -->     a registered task's page (docs/tasks/), closed by /task
     <!-- gallery -->             a video of the best entry on each task, from its run
+    <!-- four-task-mean -->      the best planner rows' mean over the four reference tasks
 
 each closed by `<!-- /NAME -->` (`<!-- /results -->` for results). Blank lines around the
 text keep Markdown from reading it as part of the HTML comment.
@@ -31,9 +32,11 @@ import re
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))  # Its renderer, beside it.
+import best_rows
 import results_pages
 
 from fqi_mujoco.errors import ValidationError
+from fqi_mujoco.studies.benchmark import study as benchmark_study
 
 _ROOT = pathlib.Path(__file__).resolve().parents[2]
 _DATA = _ROOT / "docs" / "results" / "data"
@@ -131,15 +134,6 @@ def _two_commands() -> str:
   )
 
 
-# The committed runs whose rows name each task's best entries (benchmark.json files).
-_BEST_FROM = (
-  "planners", "planner-terminal", "planner-terminal-wide", "planner-terminal-pendulum",
-  "planner-terminal-cartpole", "planner-terminal-grid", "benchmark", "fqi-scale/acrobot",
-  "fqi-scale/acrobot-4m", "fqi-scale/cartpole", "fqi-scale/cartpole-levels",
-  "pendulum-per-seed", "planner-catch", "planner-catch-cartpole",
-)  # fmt: skip
-
-
 def task_page_name(problem_name: str) -> str:
   """The file of a task's page under docs/tasks/: "acrobot/swingup" -> "acrobot-swingup.md"."""
   return problem_name.replace("/", "-") + ".md"
@@ -188,21 +182,11 @@ def _task(problem_name: str) -> str:
     ("Gymnasium id", f"`{problem.gym_id}`" if problem.gym_id else "none"),
   ]  # fmt: skip
   table = "\n".join(["| | |", "|---|---|", *(f"| {k} | {v} |" for k, v in rows)])
-  best, seen = [], set()
-  for run in _BEST_FROM:
-    payload = json.loads((_DATA / run / "benchmark.json").read_text())
-    for row in payload["rows"]:
-      # An entry run again with the same returns (a later run's side-by-side baseline) is
-      # the same result: listed once, from the first run that has it.
-      key = (row["controller"], tuple(row["returns"]))
-      if row["problem"] == problem_name and row.get("budget") is None and key not in seen:
-        seen.add(key)
-        best.append((row["mean"], row, run))
-  best.sort(key=lambda found: -found[0])
+  best = best_rows.best_rows(problem_name)
   lines = [
     f"| {r['controller']} | {r['mean']:.1f} | {r['min']:.1f} | {len(r['returns'])} | "
     f"[{run}](../results/{_page_of_run(run)}) |"
-    for _, r, run in best[:5]
+    for r, run in best[:5]
   ]
   entries = "\n".join(
     ["| entry | mean | min | runs | from the run of |", "|---|---|---|---|---|", *lines]
@@ -233,7 +217,7 @@ def _gallery() -> str:
   for path in sorted((_DATA / "gallery").glob("*/benchmark.json")):
     payload = json.loads(path.read_text())
     for row in payload["rows"]:
-      key = f"{row['controller']}--{row['problem'].replace('/', '-')}"  # Its cell's key.
+      key = benchmark_study.cell_key(row["controller"], row["problem"])
       if f"videos/{key}" not in payload["files"]:
         raise ValueError(f"{path}: no video of {key}")
       first = row["starts"][0]["discounted_return"] if "starts" in row else row["returns"][0]
@@ -270,6 +254,7 @@ _WRITERS = {
   "citation-cff": _citation,
   "two-commands": _two_commands,
   "gallery": _gallery,
+  "four-task-mean": lambda: best_rows.four_task_mean(_page_of_run),
 }
 
 

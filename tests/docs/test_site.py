@@ -12,6 +12,7 @@ import re
 import subprocess
 import sys
 
+import best_rows
 import pages
 from PIL import Image
 import pytest
@@ -378,8 +379,8 @@ def test_a_task_page_lists_each_result_once(tmp_path, monkeypatch):
     (tmp_path / run / "benchmark.json").write_text(
       json.dumps({"rows": [{**row, "returns": returns}]})
     )
-  monkeypatch.setattr(pages, "_DATA", tmp_path)
-  monkeypatch.setattr(pages, "_BEST_FROM", tuple(runs))
+  monkeypatch.setattr(best_rows, "_DATA", tmp_path)
+  monkeypatch.setattr(best_rows, "RUNS", tuple(runs))
   monkeypatch.setattr(pages, "_page_of_run", lambda run: "benchmark.md")
   listed = [line for line in pages._task("pendulum/swingup").splitlines() if "| fqi |" in line]
   assert [line.rsplit("[", 1)[1].split("]")[0] for line in listed] == ["a", "c"]

@@ -1,0 +1,89 @@
+"""The best planner rows' mean over the four reference tasks: which rows it takes, its
+bootstrap interval, and the published mean it is set beside."""
+
+import json
+import re
+
+import best_rows
+import numpy as np
+import pytest
+
+TASKS = best_rows.FOUR_TASKS
+
+
+def _runs(tmp_path, monkeypatch, rows_by_run):
+  for run, rows in rows_by_run.items():
+    (tmp_path / run).mkdir()
+    (tmp_path / run / "benchmark.json").write_text(json.dumps({"rows": rows}))
+  (tmp_path / "published").mkdir()
+  reference = {"task": "mean over the four", "method": "TD-MPC2", "score": 844.1}
+  (tmp_path / "published" / "references.json").write_text(
+    json.dumps(
+      {"rows": [{"task": "acrobot/swingup", "score": 1.0}, {**reference, "model": "learned"}]}
+    )
+  )
+  monkeypatch.setattr(best_rows, "_DATA", tmp_path)
+  monkeypatch.setattr(best_rows, "RUNS", tuple(rows_by_run))
+
+
+def _row(controller, problem, returns):
+  return {
+    "controller": controller,
+    "problem": problem,
+    "returns": returns,
+    "mean": float(np.mean(returns)),
+    "min": float(np.min(returns)),
+  }
+
+
+def test_it_takes_each_tasks_best_planner_row_of_20_episodes(tmp_path, monkeypatch):
+  twenty = {
+    task: [100.0 * (i + 1)] * 10 + [100.0 * (i + 1) + 10] * 10 for i, task in enumerate(TASKS)
+  }
+  _runs(
+    tmp_path,
+    monkeypatch,
+    {
+      "a": [_row("mpc", task, returns) for task, returns in twenty.items()],
+      # Better means, but not a planner's (fqi), or on 5 episodes only: left out.
+      "b": [_row("fqi", task, [1000.0] * 20) for task in TASKS]
+      + [_row("ilqg", task, [1000.0] * 5) for task in TASKS],
+    },
+  )
+  text = best_rows.four_task_mean(lambda run: f"{run}.md")
+  assert "| acrobot/swingup | `mpc` | 105.0 | 100.0 | 20 | [a](a.md) |" in text
+  assert "| cartpole/swingup | `mpc` | 405.0 | 400.0 | 20 | [a](a.md) |" in text
+  (total,) = [line for line in text.splitlines() if "mean of the four" in line]
+  mean, low, high = (
+    float(v)
+    for v in total.replace("*", "")
+    .replace("[", "")
+    .replace("]", "")
+    .replace(",", "")
+    .split("|")[3]
+    .split()
+  )
+  assert mean == pytest.approx(255.0)
+  # Each task's returns are 5 either side of its mean, so the mean of four can move at
+  # most 5; the bootstrap's interval holds the mean and stays within that.
+  assert 250.0 <= low < mean < high <= 260.0
+  assert "TD-MPC2's published mean over the same four tasks is 844.1 (learned model" in text
+
+
+def test_a_task_without_a_planner_row_of_20_episodes_is_refused(tmp_path, monkeypatch):
+  rows = [_row("mpc", task, [1.0] * 20) for task in TASKS[:3]]
+  _runs(tmp_path, monkeypatch, {"a": [*rows, _row("mpc", TASKS[3], [1.0] * 19)]})
+  with pytest.raises(ValueError, match="no planner row of cartpole/swingup has 20 episodes"):
+    best_rows.four_task_mean(lambda run: f"{run}.md")
+
+
+def test_the_committed_runs_mean_is_the_one_the_benchmark_page_states():
+  # The page's prose names the mean and says the target (880, the interval's lower end
+  # above 844.1) is missed: both must follow the committed rows.
+  text = best_rows.four_task_mean(lambda run: f"{run}.md")
+  (total,) = [line for line in text.splitlines() if "mean of the four" in line]
+  mean, low, _ = (float(v) for v in re.findall(r"\d+\.\d", total))
+  page = (best_rows._DATA.parents[1] / "results" / "benchmark.md").read_text()
+  assert f"The mean is {mean:.1f}, " in page
+  assert mean < 880.0 and low <= 844.1
+  assert "target for this mean is missed" in page

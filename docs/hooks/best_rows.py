@@ -1,11 +1,12 @@
-"""The best held-out rows of the committed runs: per task (the task pages), and the best
-planner's mean over the four tasks the learned-model references report together (the
-benchmark page), beside that reference.
+"""The best held-out rows of the committed runs: per task (the task pages, the README's
+second table), and the best planner rows' mean over the four tasks the learned-model
+references report together (the benchmark page, the README), beside that reference.
 
 Every number is read from the committed benchmark.json files of `RUNS` and from
 `published/references.json`; nothing is typed.
 """
 
+from collections.abc import Callable
 import json
 import pathlib
 from typing import Any
@@ -17,7 +18,7 @@ from fqi_mujoco.storage import markdown
 
 _DATA = pathlib.Path(__file__).resolve().parents[1] / "results" / "data"
 
-__all__ = ["RUNS", "best_rows", "four_task_mean"]
+__all__ = ["RUNS", "best_of_each", "best_rows", "four_task_mean"]
 
 # The committed runs whose rows name each task's best entries (benchmark.json files).
 RUNS = (
@@ -25,6 +26,7 @@ RUNS = (
   "planner-terminal-cartpole", "planner-terminal-grid", "benchmark", "fqi-scale/acrobot",
   "fqi-scale/acrobot-4m", "fqi-scale/cartpole", "fqi-scale/cartpole-levels",
   "pendulum-per-seed", "planner-catch", "planner-catch-cartpole", "planner-balance",
+  "planner-point-mass",
 )  # fmt: skip
 
 # The tasks of the learned-model references' four-task mean, and the runs a planner row
@@ -57,13 +59,13 @@ def _reference() -> dict[str, Any]:
   return row
 
 
-def four_task_mean(page_of_run: Any) -> str:
-  """Each of the four tasks' best planner row of at least MIN_RUNS episodes, and the mean
-  of their means with a 95% percentile bootstrap interval (each task's returns resampled
-  on their own, `scipy.stats.bootstrap`), beside the published learned-model mean.
+def _four_tasks() -> tuple[list[tuple[dict[str, Any], str]], float, Any]:
+  """Each of FOUR_TASKS' best planner (row, run) of at least MIN_RUNS episodes, the mean of
+  their means, and its 95% percentile bootstrap interval (each task's returns resampled on
+  their own, `scipy.stats.bootstrap`).
 
-  Args:
-    page_of_run: run -> the results page that renders it (for the links).
+  Raises:
+    ValueError: a task has no such row.
   """
   from fqi_mujoco.controllers import entries  # noqa: PLC0415  # Which rows are planners'.
 
@@ -86,6 +88,18 @@ def four_task_mean(page_of_run: Any) -> str:
     method="percentile",
     random_state=np.random.default_rng(0),
   ).confidence_interval
+  return chosen, mean, interval
+
+
+def four_task_mean(page_of_run: Callable[[str], str]) -> str:
+  """Each of the four tasks' best planner row of at least MIN_RUNS episodes, and the mean
+  of their means with a 95% percentile bootstrap interval, beside the published
+  learned-model mean.
+
+  Args:
+    page_of_run: run -> the link to the results page that renders it.
+  """
+  chosen, mean, interval = _four_tasks()
   cells = [
     (
       row["problem"],
@@ -110,4 +124,38 @@ def four_task_mean(page_of_run: Any) -> str:
     f"tasks is {reference['score']:.1f} ({reference['model']} model, their seeds and "
     f"budgets; [Published references](#published-references)); these rows plan on the true "
     f"model.\n"
+  )
+
+
+def best_of_each(problem_names: list[str], page_of_run: Callable[[str], str]) -> str:
+  """Each problem's best row in `RUNS` (any entry, held out) among those on the most
+  episodes any run has of it, and the planners' four-task mean beside the learned models'
+  (the README's second table).
+
+  Args:
+    problem_names: the problems, in the table's order.
+    page_of_run: run -> the link to the results page that renders it.
+  """
+  cells = []
+  for name in problem_names:
+    rows = best_rows(name)
+    if not rows:
+      raise ValueError(f"no committed run has a row of {name}")
+    # Means on the same seeds only: a 5-episode row's seeds are the first 5 of a 20-episode
+    # row's, and can be easier than the 20.
+    most = max(len(row["returns"]) for row, _ in rows)
+    row, run = next((row, run) for row, run in rows if len(row["returns"]) == most)
+    cells.append(
+      (name, f"`{row['controller']}`", f"{row['mean']:.1f}", f"{row['min']:.1f}",
+       str(len(row["returns"])), f"[{run}]({page_of_run(run)})")
+    )  # fmt: skip
+  _, mean, interval = _four_tasks()
+  reference = _reference()
+  table = markdown.table("problem | best row | mean | min | runs | from the run of", cells)
+  return (
+    f"{table}\n"
+    f"The best planner rows' mean over acrobot swingup, pendulum swingup and both "
+    f"cartpoles, at least {MIN_RUNS} episodes each: {mean:.1f} [{interval.low:.1f}, "
+    f"{interval.high:.1f}] (95% bootstrap), against {reference['method']}'s published "
+    f"{reference['score']:.1f} ({reference['model']} model, their seeds and budgets).\n"
   )

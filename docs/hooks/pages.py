@@ -17,6 +17,7 @@ A block is an opening marker, the generated text, and its closer:
     <!-- task:DOMAIN/TASK -->     a registered task's page (docs/tasks/), closed by /task
     <!-- gallery -->             a video of the best entry on each task, from its run
     <!-- four-task-mean -->      the best planner rows' mean over the four reference tasks
+    <!-- best-rows -->           each task's best row in the committed runs (the README's)
 
 each closed by `<!-- /NAME -->` (`<!-- /results -->` for results). Blank lines around the
 text keep Markdown from reading it as part of the HTML comment.
@@ -241,6 +242,13 @@ def _gallery() -> str:
   return "\n".join(parts)
 
 
+def _best_of_each() -> str:
+  """Each registered task's best row in the committed runs, linked from the README."""
+  from fqi_mujoco import problems  # noqa: PLC0415
+
+  return best_rows.best_of_each(problems.names(), lambda run: f"docs/results/{_page_of_run(run)}")
+
+
 def _citation() -> str:
   return "```yaml\n" + (_ROOT / "CITATION.cff").read_text().strip() + "\n```"
 
@@ -255,6 +263,7 @@ _WRITERS = {
   "two-commands": _two_commands,
   "gallery": _gallery,
   "four-task-mean": lambda: best_rows.four_task_mean(_page_of_run),
+  "best-rows": _best_of_each,
 }
 
 

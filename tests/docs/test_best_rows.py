@@ -87,3 +87,23 @@ def test_the_committed_runs_mean_is_the_one_the_benchmark_page_states():
   assert f"The mean is {mean:.1f}, " in page
   assert mean < 880.0 and low <= 844.1
   assert "target for this mean is missed" in page
+
+
+def test_each_tasks_best_row_is_the_best_on_its_most_episodes(tmp_path, monkeypatch):
+  # A 5-episode row's mean (its seeds the 20-episode rows' first five) does not outrank
+  # the 20-episode rows; fqi counts here, since this table is not the planners'.
+  rows = [_row("mpc", task, [500.0] * 20) for task in TASKS]
+  _runs(
+    tmp_path,
+    monkeypatch,
+    {
+      "a": rows,
+      "b": [_row("fqi", "acrobot/swingup", [600.0] * 20), _row("ilqg", TASKS[1], [999.0] * 5)],
+    },
+  )
+  text = best_rows.best_of_each(list(TASKS), lambda run: f"{run}.md")
+  assert "| acrobot/swingup | `fqi` | 600.0 | 600.0 | 20 | [b](b.md) |" in text
+  assert "| pendulum/swingup | `mpc` | 500.0 | 500.0 | 20 | [a](a.md) |" in text
+  assert "against TD-MPC2's published 844.1 (learned model" in text
+  with pytest.raises(ValueError, match="no committed run has a row of point_mass/easy"):
+    best_rows.best_of_each(["point_mass/easy"], lambda run: f"{run}.md")

@@ -18,7 +18,7 @@ from fqi_mujoco.storage import markdown
 
 _DATA = pathlib.Path(__file__).resolve().parents[1] / "results" / "data"
 
-__all__ = ["RUNS", "best_of_each", "best_rows", "four_task_mean"]
+__all__ = ["RUNS", "best_of_each", "best_rows", "four_task_mean", "most_episodes_first"]
 
 # The committed runs whose rows name each task's best entries (benchmark.json files).
 RUNS = (
@@ -50,6 +50,16 @@ def best_rows(problem_name: str) -> list[tuple[dict[str, Any], str]]:
         seen.add(key)
         found.append((row, run))
   return sorted(found, key=lambda found: -found[0]["mean"])
+
+
+def most_episodes_first(
+  rows: list[tuple[dict[str, Any], str]],
+) -> list[tuple[dict[str, Any], str]]:
+  """`rows` (best mean first) with the rows on the most episodes first, each count's best
+  mean first: the means compare on the same seeds. A 5-episode row's seeds are the first
+  five of a 20-episode row's, and can be easier than the 20 (pendulum's are).
+  """
+  return sorted(rows, key=lambda found: -len(found[0]["returns"]))  # Stable: keeps the means'.
 
 
 def _reference() -> dict[str, Any]:
@@ -141,10 +151,7 @@ def best_of_each(problem_names: list[str], page_of_run: Callable[[str], str]) ->
     rows = best_rows(name)
     if not rows:
       raise ValueError(f"no committed run has a row of {name}")
-    # Means on the same seeds only: a 5-episode row's seeds are the first 5 of a 20-episode
-    # row's, and can be easier than the 20.
-    most = max(len(row["returns"]) for row, _ in rows)
-    row, run = next((row, run) for row, run in rows if len(row["returns"]) == most)
+    row, run = most_episodes_first(rows)[0]
     cells.append(
       (name, f"`{row['controller']}`", f"{row['mean']:.1f}", f"{row['min']:.1f}",
        str(len(row["returns"])), f"[{run}]({page_of_run(run)})")

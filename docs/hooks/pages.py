@@ -183,7 +183,7 @@ def _task(problem_name: str) -> str:
     ("Gymnasium id", f"`{problem.gym_id}`" if problem.gym_id else "none"),
   ]  # fmt: skip
   table = "\n".join(["| | |", "|---|---|", *(f"| {k} | {v} |" for k, v in rows)])
-  best = best_rows.best_rows(problem_name)
+  best = best_rows.most_episodes_first(best_rows.best_rows(problem_name))
   lines = [
     f"| {r['controller']} | {r['mean']:.1f} | {r['min']:.1f} | {len(r['returns'])} | "
     f"[{run}](../results/{_page_of_run(run)}) |"
@@ -192,7 +192,11 @@ def _task(problem_name: str) -> str:
   entries = "\n".join(
     ["| entry | mean | min | runs | from the run of |", "|---|---|---|---|---|", *lines]
   )
-  return f"{table}\n\nIts best entries in the committed runs, held out:\n\n{entries}"
+  return (
+    f"{table}\n\nIts best entries in the committed runs, held out, those on the most "
+    f"episodes first (so that the means next to each other are on the same seeds):\n\n"
+    f"{entries}"
+  )
 
 
 def _page_of_run(run: str) -> str:

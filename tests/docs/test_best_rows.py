@@ -107,3 +107,22 @@ def test_each_tasks_best_row_is_the_best_on_its_most_episodes(tmp_path, monkeypa
   assert "against TD-MPC2's published 844.1 (learned model" in text
   with pytest.raises(ValueError, match="no committed run has a row of point_mass/easy"):
     best_rows.best_of_each(["point_mass/easy"], lambda run: f"{run}.md")
+
+
+def test_committed_rows_on_as_many_episodes_are_on_the_same_seeds():
+  # What lets the task pages and the README set such rows side by side.
+  for name in {row["problem"] for run in best_rows.RUNS for row in _rows_of(run)}:
+    seeds_by_count = {}
+    for row, run in best_rows.best_rows(name):
+      seeds = tuple(row.get("seeds") or ())
+      assert seeds_by_count.setdefault(len(row["returns"]), seeds) == seeds, (name, run)
+
+
+def test_the_most_episodes_come_first_each_count_by_its_mean():
+  rows = [(_row("a", "p", [3.0] * 5), "r"), (_row("b", "p", [2.0] * 20), "r")]
+  rows.append((_row("c", "p", [1.0] * 20), "r"))
+  assert [row["controller"] for row, _ in best_rows.most_episodes_first(rows)] == ["b", "c", "a"]
+
+
+def _rows_of(run):
+  return json.loads((best_rows._DATA / run / "benchmark.json").read_text())["rows"]

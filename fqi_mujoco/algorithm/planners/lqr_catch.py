@@ -71,6 +71,7 @@ class LqrCatch:
     self.model, self.data = model, mujoco.MjData(model)
     self.goal_state = np.asarray(goal_state, dtype=float)
     self.angles = tuple(angles)
+    self._angles = np.asarray(self.angles, dtype=np.intp)
     self.gain, self.cost_to_go = np.asarray(gain), np.asarray(cost_to_go)
     self.low, self.high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     bound = np.minimum(-self.low, self.high)
@@ -89,8 +90,7 @@ class LqrCatch:
   def error(self, x: np.ndarray) -> np.ndarray:
     """(D,) x - goal, its angles wrapped to [-pi, pi)."""
     e = np.asarray(x, dtype=float) - self.goal_state
-    for i in self.angles:
-      e[i] = wrap_angle(e[i])
+    e[self._angles] = wrap_angle(e[self._angles])
     return e
 
   def action(self, x: np.ndarray) -> np.ndarray:
@@ -112,15 +112,18 @@ class LqrCatch:
     """
     level = INSIDE * self.linear_level
     now = np.asarray(x, dtype=float)
-    if self.value(now) <= level:
+    # `action` and `value` of each state, from one error: the same arithmetic, which the
+    # real-time agent pays on the planner's cores at every control step.
+    e = self.error(now)
+    if e @ self.cost_to_go @ e <= level:
       return True
     mujoco.mj_resetData(self.model, self.data)
     state.set_state(self.model, self.data, now)
     for _ in range(self.horizon):
-      self.data.ctrl[:] = self.action(now)
+      self.data.ctrl[:] = np.clip(-self.gain @ e, self.low, self.high)
       mujoco.mj_step(self.model, self.data, nstep=self.n_substeps)
-      now = state.get_state(self.model, self.data)
-      if self.value(now) <= level:
+      e = self.error(state.get_state(self.model, self.data))
+      if e @ self.cost_to_go @ e <= level:
         return True
     return False
 

@@ -71,7 +71,6 @@ class LqrCatch:
     self.model, self.data = model, mujoco.MjData(model)
     self.goal_state = np.asarray(goal_state, dtype=float)
     self.angles = tuple(angles)
-    self._angles = np.asarray(self.angles, dtype=np.intp)
     self.gain, self.cost_to_go = np.asarray(gain), np.asarray(cost_to_go)
     self.low, self.high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     bound = np.minimum(-self.low, self.high)
@@ -90,7 +89,8 @@ class LqrCatch:
   def error(self, x: np.ndarray) -> np.ndarray:
     """(D,) x - goal, its angles wrapped to [-pi, pi)."""
     e = np.asarray(x, dtype=float) - self.goal_state
-    e[self._angles] = wrap_angle(e[self._angles])
+    for i in self.angles:
+      e[i] = wrap_angle(e[i])
     return e
 
   def action(self, x: np.ndarray) -> np.ndarray:

@@ -95,11 +95,16 @@ class LqrCatch:
 
   def action(self, x: np.ndarray) -> np.ndarray:
     """(nu,) the clipped LQR control at (D,) x."""
-    return np.clip(-self.gain @ self.error(x), self.low, self.high)
+    return self._action_of(self.error(x))
 
   def value(self, x: np.ndarray) -> float:
     """e' P e, the LQR's cost-to-go at (D,) x."""
-    e = self.error(x)
+    return self._value_of(self.error(x))
+
+  def _action_of(self, e: np.ndarray) -> np.ndarray:
+    return np.clip(-self.gain @ e, self.low, self.high)
+
+  def _value_of(self, e: np.ndarray) -> float:
     return float(e @ self.cost_to_go @ e)
 
   def captures(self, x: np.ndarray) -> bool:
@@ -112,18 +117,18 @@ class LqrCatch:
     """
     level = INSIDE * self.linear_level
     now = np.asarray(x, dtype=float)
-    # `action` and `value` of each state, from one error: the same arithmetic, which the
-    # real-time agent pays on the planner's cores at every control step.
+    # Each state's control and cost-to-go from one error (`action` and `value` make it
+    # twice): the real-time agent pays for this check on its planner's cores every step.
     e = self.error(now)
-    if e @ self.cost_to_go @ e <= level:
+    if self._value_of(e) <= level:
       return True
     mujoco.mj_resetData(self.model, self.data)
     state.set_state(self.model, self.data, now)
     for _ in range(self.horizon):
-      self.data.ctrl[:] = np.clip(-self.gain @ e, self.low, self.high)
+      self.data.ctrl[:] = self._action_of(e)
       mujoco.mj_step(self.model, self.data, nstep=self.n_substeps)
       e = self.error(state.get_state(self.model, self.data))
-      if e @ self.cost_to_go @ e <= level:
+      if self._value_of(e) <= level:
         return True
     return False
 

@@ -18,6 +18,7 @@ A block is an opening marker, the generated text, and its closer:
     <!-- gallery -->             a video of the best entry on each task, from its run
     <!-- four-task-mean -->      the best planner rows' mean over the four reference tasks
     <!-- best-rows -->           each task's best row in the committed runs (the README's)
+    <!-- best-rows-home -->      the same, linked from the site's home page
 
 each closed by `<!-- /NAME -->` (`<!-- /results -->` for results). Blank lines around the
 text keep Markdown from reading it as part of the HTML comment.
@@ -246,11 +247,13 @@ def _gallery() -> str:
   return "\n".join(parts)
 
 
-def _best_of_each() -> str:
-  """Each registered task's best row in the committed runs, linked from the README."""
+def _best_of_each(results: str) -> str:
+  """Each registered task's best row in the committed runs, linked from a page whose
+  results folder is at `results` (the README's "docs/results/", the home page's
+  "results/")."""
   from fqi_mujoco import problems  # noqa: PLC0415
 
-  return best_rows.best_of_each(problems.names(), lambda run: f"docs/results/{_page_of_run(run)}")
+  return best_rows.best_of_each(problems.names(), lambda run: results + _page_of_run(run))
 
 
 def _citation() -> str:
@@ -267,7 +270,8 @@ _WRITERS = {
   "two-commands": _two_commands,
   "gallery": _gallery,
   "four-task-mean": lambda: best_rows.four_task_mean(_page_of_run),
-  "best-rows": _best_of_each,
+  "best-rows": lambda: _best_of_each("docs/results/"),
+  "best-rows-home": lambda: _best_of_each("results/"),
 }
 
 

@@ -62,6 +62,18 @@ def most_episodes_first(
   return sorted(rows, key=lambda found: -len(found[0]["returns"]))  # Stable: keeps the means'.
 
 
+def _cells(row: dict[str, Any], run: str, page_of_run: Callable[[str], str]) -> tuple[str, ...]:
+  """A row's table cells: problem, entry, mean, min, episodes, and the run, linked."""
+  return (
+    row["problem"],
+    f"`{row['controller']}`",
+    f"{row['mean']:.1f}",
+    f"{row['min']:.1f}",
+    str(len(row["returns"])),
+    f"[{run}]({page_of_run(run)})",
+  )
+
+
 def _reference() -> dict[str, Any]:
   """The published four-task mean (its row of `published/references.json`)."""
   rows = json.loads((_DATA / "published" / "references.json").read_text())["rows"]
@@ -110,17 +122,7 @@ def four_task_mean(page_of_run: Callable[[str], str]) -> str:
     page_of_run: run -> the link to the results page that renders it.
   """
   chosen, mean, interval = _four_tasks()
-  cells = [
-    (
-      row["problem"],
-      f"`{row['controller']}`",
-      f"{row['mean']:.1f}",
-      f"{row['min']:.1f}",
-      str(len(row["returns"])),
-      f"[{run}]({page_of_run(run)})",
-    )
-    for row, run in chosen
-  ]
+  cells = [_cells(row, run, page_of_run) for row, run in chosen]
   reference = _reference()
   cells.append(
     ("**mean of the four**", "", f"**{mean:.1f}** [{interval.low:.1f}, {interval.high:.1f}]")
@@ -151,11 +153,7 @@ def best_of_each(problem_names: list[str], page_of_run: Callable[[str], str]) ->
     rows = best_rows(name)
     if not rows:
       raise ValueError(f"no committed run has a row of {name}")
-    row, run = most_episodes_first(rows)[0]
-    cells.append(
-      (name, f"`{row['controller']}`", f"{row['mean']:.1f}", f"{row['min']:.1f}",
-       str(len(row["returns"])), f"[{run}]({page_of_run(run)})")
-    )  # fmt: skip
+    cells.append(_cells(*most_episodes_first(rows)[0], page_of_run))
   _, mean, interval = _four_tasks()
   reference = _reference()
   table = markdown.table("problem | best row | mean | min | runs | from the run of", cells)

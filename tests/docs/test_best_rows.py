@@ -85,7 +85,7 @@ def test_the_committed_runs_mean_is_the_one_the_benchmark_page_states():
   mean, low, _ = (float(v) for v in re.findall(r"\d+\.\d", total))
   page = (best_rows._DATA.parents[1] / "results" / "benchmark.md").read_text()
   assert f"The mean is {mean:.1f}, " in page
-  assert mean < 880.0 and low <= 844.1
+  assert mean < 880.0 and low <= best_rows._reference()["score"]  # 880: the target.
   assert "target for this mean is missed" in page
 
 
